@@ -1,0 +1,56 @@
+# Controller node (mpd_l1_controller): eqs. (8)-(12) and Remark 2. Why these gains: README.md, 'Gains'.
+# a_m = -0.15 1/s and k = -0.08 give k*omega = 0.40 1/s at the 340 bar point (omega = -4.97 bar/s):
+# the loop is well damped without delay, loses stability with a 1 s input delay unless tau_0 is used.
+
+controller:
+  ros__parameters:
+    # reference-model pole a_m (< 0) [1/s]
+    a_m: -0.15
+    # feedback gain k of the control law (12); negative since the input gain is [1/bar]
+    k: -0.08
+    # adaptation gain Gamma_c of (11)
+    gamma_c: 0.004
+    # nominal and initial input gain omega_hat [bar/s per opening]
+    omega_0: -4.97
+    # projection lower bound on omega_hat [bar/s per opening]
+    omega_min: -9.0
+    # projection upper bound on omega_hat (< 0) [bar/s per opening]
+    omega_max: -1.5
+    # projection lower bound on theta_hat [1/s]
+    theta_min: -1.0
+    # projection upper bound on theta_hat [1/s]
+    theta_max: 1.0
+    # projection lower bound on sigma_hat [bar/s]
+    sigma_min: -500.0
+    # projection upper bound on sigma_hat [bar/s]
+    sigma_max: 500.0
+    # known input delay used by the predictor (Remark 2) [s]
+    tau_0: 0.0
+    # adaptive law (one of: gradient, piecewise_constant)
+    law: gradient
+    # lowest commanded choke opening
+    u_min: 0.0
+    # highest commanded choke opening
+    u_max: 1.0
+    # largest change of the command per second [1/s]
+    rate_limit: 1.0
+    # relative width of the projection boundary layer
+    proj_eps: 0.1
+    # largest fed-back pressure, for the stability check of the sampled gradient law [bar]
+    p_max: 500.0
+    # control sample time [s] (read-only)
+    control_period: 0.05
+    # bottomhole pressure set-point [bar]
+    r: 340.0
+    # largest rate of the effective set-point (0 = steps) [bar/s]
+    r_rate_limit: 0.0
+    # fed-back p_bit: the estimator's (integrated) or the plant's true one (decoupled, paper Sec. 5.1) (one of: estimate, truth)
+    feedback: estimate
+    # L1 control on; off holds the last opening or applies manual_opening
+    enabled: true
+    # opening applied while disabled (< 0: hold the last)
+    manual_opening: -1.0
+    # natural frequency of the actuator model used by the L1-norm design check [rad/s]
+    design_actuator_wn: 1.0
+    # damping of the actuator model used by the L1-norm design check
+    design_actuator_zeta: 0.7

@@ -1,0 +1,50 @@
+# Estimator node (mpd_estimator): eqs. (2)-(5). Gains from EstimatorParams.from_bandwidth(20, 10, zeta=0.7):
+# error loops at 20 rad/s (q_bit) and 10 rad/s (zeta), both well damped; filters C_1, C_2 at 20 rad/s.
+# The drill-string data are trusted, as the paper's Remark 1 requires.
+
+estimator:
+  ros__parameters:
+    # drill-string bulk modulus (trusted) [bar]
+    beta_d: 14000.0
+    # drill-string volume (trusted) [m^3]
+    V_d: 28.3
+    # drill-string density per metre (trusted) [bar s^2/m^3]
+    M_d: 5700.0
+    # drill-string friction factor (trusted) [bar s^2/m^6]
+    F_d: 165000.0
+    # drill-string mud density (trusted) [bar s^2/m^2]
+    rho_d: 0.0125
+    # true vertical depth of the bit [m]
+    h_bit: 2000.0
+    # gravitational acceleration [m/s^2] (read-only)
+    g: 9.8
+    # predictor gain k1 of (2a) [m^3/s/bar]
+    k1: 0.0566
+    # update gain Gamma_1 of (3a) [m^3/s^2/bar]
+    gamma_1: 0.8086
+    # predictor gain k2 of (2b) [bar s/m^3]
+    k2: 79800.0
+    # update gain Gamma_2 of (3b) [bar/m^3]
+    gamma_2: 570000.0
+    # bandwidth of the low-pass filter C_1(s) on q_bit (4a) [rad/s]
+    c1: 20.0
+    # bandwidth of the low-pass filter C_2(s) on zeta (4b) [rad/s]
+    c2: 20.0
+    # projection lower bound on q_bit_hat [m^3/s]
+    q_bit_min: -0.01
+    # projection upper bound on q_bit_hat [m^3/s]
+    q_bit_max: 0.1
+    # projection lower bound on zeta_hat [bar]
+    zeta_min: 0.0
+    # projection upper bound on zeta_hat [bar]
+    zeta_max: 2000.0
+    # relative width of the projection boundary layer
+    proj_eps: 0.1
+    # estimator sample time; equals the plant's dt [s] (read-only)
+    sample_time: 0.01
+    # remove the drill-string model bias with the slow bottomhole telemetry (beyond the paper; false reproduces the paper)
+    telemetry_correction: true
+    # time constant over which a new telemetry bias correction is blended in [s]
+    telemetry_blend_time: 20.0
+    # how far back estimates are kept to compare with a telemetry sample at its downhole time [s] (read-only)
+    telemetry_history: 120.0

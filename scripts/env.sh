@@ -1,0 +1,29 @@
+# shellcheck shell=bash
+# Runtime environment of the MPD rig: `source scripts/env.sh` (bash).
+# Puts .venv/bin on PATH and sets what ROS 2 (Kilted wheels in .venv) needs at run time.
+# It does not build anything: scripts/setup_env.sh does, and sources this file at its end.
+# Safe to source more than once. Does not change shell options.
+
+MPD_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)"
+MPD_VENV="${MPD_ROOT}/.venv"
+export MPD_ROOT MPD_VENV
+
+# Our venv is the (only) ament prefix: the ROS wheels, mpd_interfaces (cmake install) and the
+# ament_python packages (pip install) all install share/, lib/ and the ament index there.
+case ":${AMENT_PREFIX_PATH:-}:" in
+    *":${MPD_VENV}:"*) ;;
+    *) export AMENT_PREFIX_PATH="${MPD_VENV}${AMENT_PREFIX_PATH:+:${AMENT_PREFIX_PATH}}" ;;
+esac
+case ":${PATH}:" in
+    *":${MPD_VENV}/bin:"*) ;;
+    *) export PATH="${MPD_VENV}/bin:${PATH}" ;;
+esac
+export VIRTUAL_ENV="${MPD_VENV}"
+
+# Discovery stays on this machine (Kilted ignores ROS_LOCALHOST_ONLY). ROS_DOMAIN_ID is left to
+# the caller (scripts/test.sh picks one per run when unset).
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# Fast DDS is the only RMW installed; say so explicitly.
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Console scripts and `python -u`-less nodes: flush log lines promptly when piped to files.
+export PYTHONUNBUFFERED="${PYTHONUNBUFFERED:-1}"

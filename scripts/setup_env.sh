@@ -1,0 +1,266 @@
+#!/usr/bin/env bash
+# shellcheck disable=SC2030  # the exports below are meant for the setup subshell only
+# Idempotent bootstrap of the MPD rig environment, from a fresh clone to a ready .venv:
+#   1. .venv at the repo root with Python 3.11 (the ROS 2 Kilted wheels are cp311 only)
+#   2. the exact lock requirements/requirements.txt (ROS wheels, numpy/scipy, bags, test tools)
+#   3. rewrite of the wheel builder's interpreter paths in .venv/share/**/*.cmake
+#   4. src/mpd_interfaces (rosidl) built with plain cmake under build/ and installed into .venv
+#   5. the ament_python packages installed (non-editable, so their share/ data files land in
+#      .venv/share) with pip --no-deps --no-build-isolation
+# Each stage keeps a stamp (hash of its inputs) in .venv/.mpd_stamps and is skipped when its
+# inputs did not change: a run with nothing to do takes a second or two. A change of
+# requirements.txt (or of this script's STAMP_VERSION) recreates .venv from scratch.
+#
+# Usage:  bash scripts/setup_env.sh [--force]     build/refresh
+#         source scripts/setup_env.sh [--force]   the same, then leaves the runtime environment
+#                                                 (scripts/env.sh) set in the calling shell
+#         (from a script with arguments of its own, `bash setup_env.sh; source env.sh` instead:
+#         a script sourced without arguments sees its caller's ones)
+# --force rebuilds everything, .venv included. --no-recreate fails instead of (re)creating .venv
+# (used from inside a running .venv python, see conftest.py).
+# Environment: MPD_PYTHON=/path/to/python3.11 to choose the interpreter.
+
+_mpd_setup_env() (
+    set -euo pipefail
+
+    # Bump to invalidate every stamp (recreates .venv) when this script's output changes.
+    local STAMP_VERSION=1
+    local PY_PACKAGES=(mpd_common mpd_plant_sim mpd_estimator mpd_l1_controller mpd_rig)
+
+    local ROOT VENV STAMPS BUILD T0
+    ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+    VENV="$ROOT/.venv"
+    STAMPS="$VENV/.mpd_stamps"
+    BUILD="$ROOT/build"
+    T0=$SECONDS
+    local FORCE=0 NO_RECREATE=0
+    for arg in "$@"; do
+        case "$arg" in
+            --force) FORCE=1 ;;
+            --no-recreate) NO_RECREATE=1 ;;
+            -h|--help) awk 'NR > 2 && /^#/ {print; next} NR > 2 {exit}' "${BASH_SOURCE[0]}"; return 0 ;;
+            *) echo "setup_env.sh: unknown argument: $arg" >&2; return 2 ;;
+        esac
+    done
+
+    log() { printf '[setup_env] %s\n' "$*"; }
+    die() { printf '[setup_env] ERROR: %s\n' "$*" >&2; exit 1; }
+    # pip prints a harmless warning per configured local index that is missing; drop it.
+    vpip() {
+        set +e
+        "$VENV/bin/python" -m pip "$@" 2>&1 \
+            | grep -v "is ignored: it is neither a file nor a directory"
+        local rc=${PIPESTATUS[0]}
+        set -e
+        return "$rc"
+    }
+    # Hash of a file tree (paths + contents), without build products and tests.
+    tree_hash() {
+        local dir
+        for dir in "$@"; do
+            [ -d "$dir" ] || { echo "missing:$dir"; continue; }
+            (cd "$dir" && find . \
+                \( -name build -o -name '*.egg-info' -o -name __pycache__ -o -name '.*_cache' \
+                   -o -path ./test \) -prune -o -type f ! -name '*.pyc' -print0 \
+                | LC_ALL=C sort -z | xargs -0 -r sha256sum)
+        done | sha256sum | cut -d' ' -f1
+    }
+    stamp_ok() { [ "$FORCE" = 0 ] && [ -f "$STAMPS/$1" ] && [ "$(cat "$STAMPS/$1")" = "$2" ]; }
+    stamp_set() { mkdir -p "$STAMPS" && printf '%s\n' "$2" > "$STAMPS/$1"; }
+
+    mkdir -p "$BUILD"
+    # One setup at a time (e.g. two test runs started together).
+    exec 9> "$BUILD/.setup_env.lock"
+    if ! flock -n 9; then
+        log "waiting for another setup_env.sh to finish ..."
+        flock 9
+    fi
+
+    # ---- 1. Python 3.11 and the venv ------------------------------------------------------
+    local REQ="$ROOT/requirements/requirements.txt"
+    [ -f "$REQ" ] || die "missing $REQ"
+    local REQ_HASH
+    REQ_HASH="v$STAMP_VERSION-$(sha256sum "$REQ" | cut -d' ' -f1)"
+
+    local venv_ok=0
+    if [ -x "$VENV/bin/python" ] && [ -f "$VENV/pyvenv.cfg" ] \
+        && stamp_ok location "$VENV" && stamp_ok requirements "$REQ_HASH"; then
+        local home
+        home="$(sed -n 's/^home *= *//p' "$VENV/pyvenv.cfg")"
+        [ -x "$home/python3.11" ] && venv_ok=1
+    fi
+
+    if [ "$venv_ok" = 0 ] && [ "$NO_RECREATE" = 1 ]; then
+        die ".venv must be (re)created (new requirements.txt, interpreter or location): run bash scripts/setup_env.sh"
+    fi
+    if [ "$venv_ok" = 0 ]; then
+        local PY="" cand real
+        for cand in "${MPD_PYTHON:-}" python3.11 python3 "$HOME"/.pyenv/versions/3.11*/bin/python3.11 \
+            /usr/local/bin/python3.11 /usr/bin/python3.11; do
+            [ -n "$cand" ] || continue
+            real="$("$cand" -c 'import sys; print(sys.executable if sys.version_info[:2] == (3, 11) else "")' \
+                2>/dev/null)" || continue
+            if [ -n "$real" ]; then PY="$real"; break; fi
+        done
+        [ -n "$PY" ] || die "no Python 3.11 found (tried \$MPD_PYTHON, python3.11, python3, ~/.pyenv).
+    The ROS 2 Kilted wheels are built for CPython 3.11 only. Install Python 3.11 (e.g. pyenv
+    install 3.11.7) or point MPD_PYTHON at a python3.11 interpreter."
+        "$PY" -c 'import venv, ensurepip' 2>/dev/null \
+            || die "$PY lacks the venv/ensurepip modules (Debian: apt-get install python3.11-venv)"
+
+        if [ -e "$VENV" ]; then
+            log "recreating .venv (requirements, interpreter or location changed)"
+            rm -rf "$VENV"
+        fi
+        rm -rf "$BUILD/mpd_interfaces"
+        log "creating .venv with $PY ($("$PY" -c 'import platform; print(platform.python_version())'))"
+        "$PY" -m venv "$VENV"
+        local pip_pin
+        pip_pin="$(grep -iE '^pip==' "$REQ" || true)"
+        if [ -n "$pip_pin" ]; then vpip install -q "$pip_pin"; fi
+        log "installing $(grep -cvE '^\s*(#|$)' "$REQ") pinned packages from requirements/requirements.txt (about 30 s) ..."
+        vpip install -q --no-deps -r "$REQ"
+        vpip check >/dev/null || { vpip check || true; die "the lock is inconsistent (pip check above): regenerate it with scripts/freeze_requirements.sh"; }
+        stamp_set location "$VENV"
+        stamp_set requirements "$REQ_HASH"
+    else
+        log "requirements up to date"
+    fi
+
+    # ---- 2. fix the wheel builder's paths in the exported CMake files ---------------------
+    if ! stamp_ok cmake_paths "$REQ_HASH"; then
+        local PYINC NPINC
+        PYINC="$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')"
+        NPINC="$("$VENV/bin/python" -c 'import numpy; print(numpy.get_include())')"
+        [ -f "$PYINC/Python.h" ] || die "no Python.h in $PYINC (Python 3.11 development headers needed)"
+        log "rewriting /opt/python/cp311-cp311 paths in .venv/share/**/*.cmake"
+        { grep -rlZ --include='*.cmake' -e '/opt/python/cp311-cp311' "$VENV/share" || true; } \
+            | xargs -0 -r sed -i \
+                -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include#$NPINC#g" \
+                -e "s#/opt/python/cp311-cp311/include/python3.11#$PYINC#g"
+        if grep -rl --include='*.cmake' -e '/opt/python/' "$VENV/share" >/dev/null; then
+            grep -rn --include='*.cmake' -e '/opt/python/' "$VENV/share" | head -5 >&2
+            die "unexpected builder paths left in .venv/share/**/*.cmake (see above)"
+        fi
+        stamp_set cmake_paths "$REQ_HASH"
+    fi
+
+    # Build-time environment of the stages below (this function runs in a subshell; the
+    # runtime environment is scripts/env.sh).
+    export AMENT_PREFIX_PATH="$VENV"
+    export CMAKE_PREFIX_PATH="$VENV"
+    export PATH="$VENV/bin:$PATH"
+    export VIRTUAL_ENV="$VENV"
+
+    # ---- 3. src/mpd_interfaces (rosidl, ament_cmake) --------------------------------------
+    local IFACE_SRC="$ROOT/src/mpd_interfaces" IFACE_BUILD="$BUILD/mpd_interfaces"
+    local IFACE_HASH
+    IFACE_HASH="$REQ_HASH-$(tree_hash "$IFACE_SRC")"
+    if ! stamp_ok mpd_interfaces "$IFACE_HASH" \
+        || [ ! -f "$VENV/share/ament_index/resource_index/packages/mpd_interfaces" ]; then
+        local tool
+        for tool in cmake c++ make; do
+            command -v "$tool" >/dev/null \
+                || die "$tool not found: cmake, a C++ compiler and make are needed (Debian: apt-get install cmake g++ make)"
+        done
+        log "building src/mpd_interfaces with cmake (about 20 s) ..."
+        mkdir -p "$BUILD/logs"
+        local blog="$BUILD/logs/mpd_interfaces.log" t1=$SECONDS
+        : > "$blog"
+        if [ -f "$IFACE_BUILD/install_manifest.txt" ]; then
+            # drop the previous install first, so removed messages do not linger in .venv
+            xargs -r -d '\n' rm -f < "$IFACE_BUILD/install_manifest.txt"
+        fi
+        if ! { cmake -S "$IFACE_SRC" -B "$IFACE_BUILD" \
+                    -DCMAKE_INSTALL_PREFIX="$VENV" \
+                    -DCMAKE_PREFIX_PATH="$VENV" \
+                    -DCMAKE_BUILD_TYPE=Release \
+                    -DBUILD_TESTING=OFF \
+                    -DPython3_EXECUTABLE="$VENV/bin/python" \
+                && cmake --build "$IFACE_BUILD" -j "$(nproc)" \
+                && cmake --install "$IFACE_BUILD"; } >> "$blog" 2>&1; then
+            tail -n 40 "$blog" >&2
+            die "building src/mpd_interfaces failed (full log: $blog)"
+        fi
+        "$VENV/bin/python" -c 'from mpd_interfaces.msg import TopsideMeasurement; TopsideMeasurement()' \
+            || die "mpd_interfaces was installed but does not import"
+        stamp_set mpd_interfaces "$IFACE_HASH"
+        log "mpd_interfaces built and installed in $((SECONDS - t1)) s"
+    else
+        log "mpd_interfaces up to date"
+    fi
+
+    # ---- 4. ament_python packages ---------------------------------------------------------
+    local pkg changed=() hashes=() h
+    for pkg in "${PY_PACKAGES[@]}"; do
+        [ -f "$ROOT/src/$pkg/setup.py" ] || die "missing src/$pkg/setup.py"
+        if [ "$pkg" = mpd_rig ]; then
+            # mpd_rig's setup.py also installs the repository-level config/ (share/mpd_rig/config)
+            h="$REQ_HASH-$(tree_hash "$ROOT/src/$pkg" "$ROOT/config")"
+        else
+            h="$REQ_HASH-$(tree_hash "$ROOT/src/$pkg")"
+        fi
+        hashes+=("$h")
+        if ! stamp_ok "$pkg" "$h" \
+            || [ ! -f "$VENV/share/ament_index/resource_index/packages/$pkg" ]; then
+            changed+=("$pkg")
+            rm -f "$STAMPS/$pkg"
+        fi
+    done
+    if [ "${#changed[@]}" -gt 0 ]; then
+        log "installing ${changed[*]} ..."
+        local args=()
+        for pkg in "${changed[@]}"; do
+            # setuptools builds in-tree and never prunes build/lib: start clean, every time
+            rm -rf "$ROOT/src/$pkg/build" "$ROOT/src/$pkg/"*.egg-info
+            args+=("$ROOT/src/$pkg")
+        done
+        local prc=0
+        (cd "$ROOT" && vpip install -q --no-deps --no-build-isolation --force-reinstall \
+            "${args[@]}") || prc=$?
+        for pkg in "${changed[@]}"; do
+            rm -rf "$ROOT/src/$pkg/build" "$ROOT/src/$pkg/"*.egg-info
+        done
+        [ "$prc" = 0 ] || die "pip install of ${changed[*]} failed"
+        # `ros2 run <pkg> <exe>` looks in <prefix>/lib/<pkg>/: link the console scripts there
+        # too (pip puts them in .venv/bin, see the packages' setup.cfg).
+        local ep name
+        for pkg in "${changed[@]}"; do
+            rm -rf "${VENV:?}/lib/${pkg:?}"
+            for ep in "$VENV"/lib/python3.11/site-packages/"$pkg"-*.dist-info/entry_points.txt; do
+                [ -f "$ep" ] || continue
+                awk '/^\[/{s=($0=="[console_scripts]")} s && /=/{sub(/ *=.*/, ""); print}' "$ep" \
+                    | while read -r name; do
+                        mkdir -p "$VENV/lib/$pkg"
+                        ln -sfn "../../bin/$name" "$VENV/lib/$pkg/$name"
+                    done
+            done
+        done
+    fi
+    local i
+    for i in "${!PY_PACKAGES[@]}"; do
+        pkg="${PY_PACKAGES[$i]}"
+        [ -f "$VENV/share/ament_index/resource_index/packages/$pkg" ] \
+            && [ -f "$VENV/share/$pkg/package.xml" ] \
+            || die "$pkg is not in the ament index of .venv after its install"
+        stamp_set "$pkg" "${hashes[$i]}"
+    done
+    if [ "${#changed[@]}" = 0 ]; then log "python packages up to date"; fi
+
+    log "ready in $((SECONDS - T0)) s: source scripts/env.sh (or .venv/bin/python) to use it"
+)
+
+if (return 0 2>/dev/null); then
+    # sourced: build, then leave the runtime environment in the caller's shell
+    if _mpd_setup_env "$@"; then
+        unset -f _mpd_setup_env
+        # shellcheck source=scripts/env.sh
+        source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+    else
+        _mpd_rc=$?
+        unset -f _mpd_setup_env
+        return "$_mpd_rc"
+    fi
+else
+    _mpd_setup_env "$@"
+fi

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Full check of the repository, as CI runs it (.ci/run): bootstrap/refresh .venv, lint, tests.
+#   bash scripts/test.sh [pytest args...]     e.g. bash scripts/test.sh -k estimator -x
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+
+# build/refresh .venv, then take the runtime environment into this shell
+# (not `source setup_env.sh`: a sourced script would see this script's pytest arguments)
+bash "$ROOT/scripts/setup_env.sh"
+source "$ROOT/scripts/env.sh"
+export MPD_ENV_SYNCED=1  # tells conftest.py not to run setup_env.sh again
+
+# A DDS domain of this run's own unless the caller chose one (tests may still pick their own).
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( RANDOM % 100 + 1 ))}"
+echo "[test] ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE"
+
+lint=()
+for p in src test scripts conftest.py; do
+    if [ -e "$p" ]; then lint+=("$p"); fi  # test/ is absent from a clone while it is empty
+done
+echo "[test] ruff check ${lint[*]}"
+ruff check "${lint[@]}"
+
+echo "[test] python -m pytest $*"
+rc=0
+python -m pytest "$@" || rc=$?
+if [ "$rc" = 5 ]; then
+    echo "[test] FAILED: pytest collected no tests (exit 5)" >&2
+    exit 1
+fi
+exit "$rc"

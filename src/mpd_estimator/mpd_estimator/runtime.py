@@ -1,0 +1,111 @@
+"""The estimator as the rig runs it: parameters, scheduled changes, telemetry correction.
+
+Shared by the ROS estimator node and the offline simulation. :meth:`EstimatorRuntime.process`
+handles one top-side sample: first the changes due at its time, then the telemetry words that
+arrived with it, then the estimator step, always in this order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from typing import NamedTuple
+
+from mpd_common.changes import AppliedChange
+from mpd_common.parameters import ParamTable
+from mpd_common.schedule import EventSchedule, apply_due
+
+from .estimator import BottomholeEstimator, Estimate, check_stable
+from .parameters import CORE_NAMES, SPECS
+from .params import EstimatorParams
+from .telemetry_correction import TelemetryBiasCorrector
+
+
+class CorrectedEstimate(NamedTuple):
+    """The estimate published for one sample: eq. (5) output plus the telemetry correction."""
+
+    t: float
+    p_bit: float  #: p̄_bit including the correction (bar)
+    q_bit: float  #: q̄_bit (m³/s)
+    correction: float  #: telemetry bias correction included in p_bit (bar)
+    telemetry_age: float  #: time since the downhole sample of the last word used (s), NaN
+    raw: Estimate
+
+
+class EstimatorStep(NamedTuple):
+    """Result of processing one sample: changes applied first, the estimate, telemetry used."""
+
+    applied: tuple[AppliedChange, ...]
+    estimate: CorrectedEstimate
+    telemetry_used: tuple[bool, ...]
+
+
+class EstimatorRuntime:
+    """A :class:`BottomholeEstimator` with validated live parameters and telemetry correction."""
+
+    node = "estimator"
+
+    def __init__(self, overrides: Mapping[str, object] = ()) -> None:
+        self.params = ParamTable(SPECS.values(), overrides)
+        self.T = float(self.params["sample_time"])
+        self.estimator = BottomholeEstimator(self._core_params(self.params.values), self.T)
+        self.corrector = TelemetryBiasCorrector(self.T, float(self.params["telemetry_blend_time"]),
+                                                float(self.params["telemetry_history"]))
+        self.schedule = EventSchedule()
+
+    @staticmethod
+    def _core_params(values: Mapping[str, object]) -> EstimatorParams:
+        return EstimatorParams(**{n: float(values[n]) for n in CORE_NAMES})
+
+    def set_parameter(self, name: str, value: object, t: float, ramp_time: float = 0.0,
+                      source: str = "") -> AppliedChange:
+        """Validate and apply a change at sim time t; raise (nothing changed) if refused.
+
+        Gain, filter and bound changes keep the estimator's state (no transient); a set that
+        would make the sampled estimator unstable is refused with the reason.
+        """
+        if ramp_time > 0.0:
+            raise ValueError(f"estimator parameter {name} cannot be ramped")
+        new = self.params.validated(name, value)
+        old = self.params[name]
+        if name in CORE_NAMES:
+            trial = dict(self.params.values)
+            trial[name] = new
+            core = self._core_params(trial)
+            check_stable(core, self.T)
+            self.estimator.set_params(core)
+        elif name == "telemetry_blend_time":
+            self.corrector.set_blend_time(float(new))
+        elif name == "telemetry_correction" and not new:
+            self.corrector.target = self.corrector.correction = 0.0
+        self.params.values[name] = new
+        return AppliedChange(t, self.node, name, old, new, 0.0, source)
+
+    def apply_due(self, t: float) -> list[AppliedChange]:
+        """Apply the scheduled changes due at t (refused ones are recorded as rejected)."""
+        return apply_due(self.schedule, t, self.node, lambda e: self.set_parameter(
+            e.parameter, e.value, t, e.ramp_time, e.source or "event"), self.params.values)
+
+    def reset(self, p_pump: float, q_pump: float) -> None:
+        """Re-initialise from a measurement (bar, m³/s) and forget the telemetry correction."""
+        self.estimator.reset(p_pump, q_pump)
+        self.corrector.reset()
+
+    def process(self, t: float, p_pump: float, q_pump: float,
+                telemetry: Iterable[tuple[float, float]] = ()) -> EstimatorStep:
+        """One sample at t (s): due changes, arrived telemetry (downhole time, p_bit), estimate."""
+        applied = self.apply_due(t)
+        used = tuple(self.telemetry(sample_time, p_bit) for sample_time, p_bit in telemetry)
+        raw = self.estimator.step(p_pump, q_pump)
+        correction = self.corrector.record(t, raw.p_bit)
+        if not self.params["telemetry_correction"]:
+            correction = 0.0
+        age = t - self.corrector.last_sample_time
+        estimate = CorrectedEstimate(t, raw.p_bit + correction, raw.q_bit, correction, age, raw)
+        return EstimatorStep(tuple(applied), estimate, used)
+
+    def telemetry(self, sample_time: float, p_bit: float) -> bool:
+        """Use a telemetry word (downhole time in s, p_bit in bar); False if it was unusable."""
+        if not (math.isfinite(sample_time) and math.isfinite(p_bit)):
+            return False
+        return self.corrector.telemetry(sample_time, p_bit)

@@ -1,0 +1,21 @@
+# One sample of the topside (surface) instruments of the MPD rig, published by the plant.
+# Units follow the paper: pressure in bar, flow in m^3/s, time in s.
+
+# header.stamp: simulation time at which the sample was taken; header.frame_id unused.
+std_msgs/Header header
+
+# Plant sample index (0, 1, 2, ...), increments by one per plant sample.
+uint64 step
+
+# Pump (standpipe) pressure p_pump [bar].
+float64 p_pump
+# Choke (upstream of the MPD choke) pressure p_choke [bar].
+float64 p_choke
+# Main mud pump flow rate q_pump [m^3/s].
+float64 q_pump
+# Flow through the MPD choke q_choke [m^3/s].
+float64 q_choke
+# Back-pressure pump flow rate q_back [m^3/s].
+float64 q_back
+# Measured actual choke opening z_c [-], 0 = closed, 1 = fully open.
+float64 z_c

@@ -1,0 +1,61 @@
+"""The controller node's parameters: L1 design (L1Params), set-point, mode, sampling."""
+
+from __future__ import annotations
+
+from mpd_common.parameters import ParamSpec
+
+from .params import LAWS, L1Params
+
+_D = L1Params()
+
+CORE = (
+    ParamSpec("a_m", _D.a_m, "reference-model pole a_m (< 0)", "1/s", -10.0, -0.001),
+    ParamSpec("k", _D.k, "feedback gain k of the control law (12); negative since the input "
+              "gain is", "1/bar", -10.0, -1e-6),
+    ParamSpec("gamma_c", _D.gamma_c, "adaptation gain Gamma_c of (11)", "", 1e-9, 1e3),
+    ParamSpec("omega_0", _D.omega_0, "nominal and initial input gain omega_hat",
+              "bar/s per opening", -100.0, -0.01),
+    ParamSpec("omega_min", _D.omega_min, "projection lower bound on omega_hat",
+              "bar/s per opening", -100.0, -0.01),
+    ParamSpec("omega_max", _D.omega_max, "projection upper bound on omega_hat (< 0)",
+              "bar/s per opening", -100.0, -0.01),
+    ParamSpec("theta_min", _D.theta_min, "projection lower bound on theta_hat", "1/s",
+              -100.0, 0.0),
+    ParamSpec("theta_max", _D.theta_max, "projection upper bound on theta_hat", "1/s",
+              0.0, 100.0),
+    ParamSpec("sigma_min", _D.sigma_min, "projection lower bound on sigma_hat", "bar/s",
+              -1e4, 0.0),
+    ParamSpec("sigma_max", _D.sigma_max, "projection upper bound on sigma_hat", "bar/s",
+              0.0, 1e4),
+    ParamSpec("tau_0", _D.tau_0, "known input delay used by the predictor (Remark 2)", "s",
+              0.0, 10.0),
+    ParamSpec("law", _D.law, "adaptive law", choices=LAWS),
+    ParamSpec("u_min", _D.u_min, "lowest commanded choke opening", "", 0.0, 1.0),
+    ParamSpec("u_max", _D.u_max, "highest commanded choke opening", "", 0.0, 1.0),
+    ParamSpec("rate_limit", _D.rate_limit, "largest change of the command per second",
+              "1/s", 1e-4, 100.0),
+    ParamSpec("proj_eps", _D.proj_eps, "relative width of the projection boundary layer", "",
+              0.01, 0.99),
+    ParamSpec("p_max", _D.p_max, "largest fed-back pressure, for the stability check of the "
+              "sampled gradient law", "bar", 10.0, 2000.0),
+)
+
+OTHER = (
+    ParamSpec("control_period", 0.05, "control sample time", "s", 0.001, 1.0, read_only=True),
+    ParamSpec("r", 340.0, "bottomhole pressure set-point", "bar", 1.0, 1000.0),
+    ParamSpec("r_rate_limit", 0.0, "largest rate of the effective set-point (0 = steps)",
+              "bar/s", 0.0, 100.0),
+    ParamSpec("feedback", "estimate", "fed-back p_bit: the estimator's (integrated) or the "
+              "plant's true one (decoupled, paper Sec. 5.1)", choices=("estimate", "truth")),
+    ParamSpec("enabled", True, "L1 control on; off holds the last opening or applies "
+              "manual_opening"),
+    ParamSpec("manual_opening", -1.0, "opening applied while disabled (< 0: hold the last)",
+              "", -1.0, 1.0),
+    ParamSpec("design_actuator_wn", 1.0, "natural frequency of the actuator model used by the "
+              "L1-norm design check", "rad/s", 0.01, 100.0),
+    ParamSpec("design_actuator_zeta", 0.7, "damping of the actuator model used by the "
+              "L1-norm design check", "", 0.01, 10.0),
+)
+
+SPECS = {s.name: s for s in CORE + OTHER}
+CORE_NAMES = tuple(s.name for s in CORE)

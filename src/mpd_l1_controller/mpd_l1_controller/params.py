@@ -1,0 +1,80 @@
+"""Parameters of the L1 adaptive controller (eqs. 8-12). Units: bar, s, opening in [0, 1]."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+LAWS = ("gradient", "piecewise_constant")
+
+
+@dataclass(frozen=True)
+class L1Params:
+    """Design parameters of the L1 controller.
+
+    The plant's input gain φ K_c sqrt(p_choke − p_0) F(0) is negative (opening the choke
+    lowers the pressure), so ω̂ lives in a negative interval [omega_min, omega_max] and the
+    feedback gain k is negative too: k·ω > 0 is what makes C(s) = kωFD/(1 + kωFD) a stable
+    low-pass filter with C(0) = 1 (Assumption 1 printed with ω > 0 cannot hold).
+    """
+
+    a_m: float = -0.15  #: reference-model pole (1/s), < 0
+    k: float = -0.08  #: feedback gain of u_c = −k D(s)(η̂ − k_g r), D(s) = 1/s (1/bar)
+    gamma_c: float = 0.004  #: adaptation gain Γ_c of (11)
+    omega_0: float = -4.97  #: nominal / initial ω̂ at 340 bar, 600 l/min (bar/s per opening)
+    omega_min: float = -9.0
+    omega_max: float = -1.5
+    theta_min: float = -1.0  #: projection bounds on θ̂ (1/s); Θ = max(|min|, |max|)
+    theta_max: float = 1.0
+    sigma_min: float = -500.0  #: projection bounds on σ̂ (bar/s)
+    sigma_max: float = 500.0
+    tau_0: float = 0.0  #: known input delay used by the predictor (Remark 2), s
+    law: str = "gradient"  #: "gradient" (eq. 11) or "piecewise_constant"
+    u_min: float = 0.0  #: command saturation (opening)
+    u_max: float = 1.0
+    rate_limit: float = 1.0  #: maximum command rate (opening per s)
+    proj_eps: float = 0.1
+    p_max: float = 500.0  #: largest p_bit fed back (bar), for the sampled-law stability check
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type == "float" and not math.isfinite(value):
+                raise ValueError(f"controller parameter {f.name} must be finite, got {value}")
+        if self.a_m >= 0.0:
+            raise ValueError(f"a_m must be negative (a stable reference model), got {self.a_m}")
+        if self.law not in LAWS:
+            raise ValueError(f"law must be one of {LAWS}, got {self.law!r}")
+        if not self.omega_min < self.omega_max < 0.0:
+            raise ValueError("omega bounds must satisfy omega_min < omega_max < 0 "
+                             "(the choke's input gain is negative)")
+        if not self.omega_min <= self.omega_0 <= self.omega_max:
+            raise ValueError(f"omega_0 = {self.omega_0} is outside [omega_min, omega_max]")
+        if self.k >= 0.0:
+            raise ValueError(f"k must be negative so that k·ω > 0 with ω < 0, got {self.k}")
+        if not self.theta_min < self.theta_max or not self.sigma_min < self.sigma_max:
+            raise ValueError("theta and sigma bounds must satisfy min < max")
+        if self.gamma_c <= 0.0:
+            raise ValueError(f"gamma_c must be positive, got {self.gamma_c}")
+        if self.tau_0 < 0.0:
+            raise ValueError(f"tau_0 must be >= 0, got {self.tau_0}")
+        if not 0.0 <= self.u_min < self.u_max <= 1.0:
+            raise ValueError("command limits must satisfy 0 <= u_min < u_max <= 1")
+        if self.rate_limit <= 0.0:
+            raise ValueError(f"rate_limit must be positive, got {self.rate_limit}")
+        if not 0.0 < self.proj_eps < 1.0:
+            raise ValueError(f"proj_eps must be in (0, 1), got {self.proj_eps}")
+
+    @property
+    def k_g(self) -> float:
+        """DC gain k_g = −a_m: at equilibrium η̂ = k_g r makes the predictor settle at p̂ = r."""
+        return -self.a_m
+
+    @property
+    def theta_bound(self) -> float:
+        """Θ, the bound on |θ| (1/s), which is L in condition (9)."""
+        return max(abs(self.theta_min), abs(self.theta_max))
+
+    def replace(self, **changes) -> L1Params:
+        """Return a copy with some parameters changed (validated)."""
+        return replace(self, **changes)

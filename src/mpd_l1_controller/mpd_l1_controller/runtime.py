@@ -1,0 +1,151 @@
+"""The controller as the rig runs it: sampling, set-point, mode, live retuning, events.
+
+Shared by the ROS controller node and the offline simulation. :meth:`ControllerRuntime.process`
+is called for every plant sample; it applies the changes due at its time and returns a
+command at control instants only (t = t_first + n · control_period).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import NamedTuple
+
+from mpd_common.changes import AppliedChange
+from mpd_common.parameters import ParamTable
+from mpd_common.schedule import TIME_EPS, EventSchedule, apply_due
+
+from .controller import ControlOutput, L1Controller
+from .design_check import DesignPoint, condition_9
+from .parameters import CORE_NAMES, SPECS
+from .params import L1Params
+
+MODE_L1, MODE_HOLD, MODE_MANUAL = 0, 1, 2
+
+
+class Command(NamedTuple):
+    """A command for the plant and the state behind it."""
+
+    t: float
+    u_c: float
+    mode: int  #: MODE_L1, MODE_HOLD or MODE_MANUAL
+    r: float  #: effective (rate-limited) set-point used (bar)
+    p_fb: float  #: fed-back pressure (bar)
+    output: ControlOutput | None  #: the L1 step, None when not in L1 mode
+
+
+class ControllerStep(NamedTuple):
+    """Result of one sample: changes applied first, then the command if one was due."""
+
+    applied: tuple[AppliedChange, ...]
+    command: Command | None
+
+
+class ControllerRuntime:
+    """An :class:`L1Controller` with validated live parameters, set-point handling and modes."""
+
+    node = "controller"
+
+    def __init__(self, overrides: Mapping[str, object] = ()) -> None:
+        self.params = ParamTable(SPECS.values(), overrides)
+        self.T = float(self.params["control_period"])
+        self.controller = L1Controller(self._core_params(self.params.values), self.T)
+        self.schedule = EventSchedule()
+        self.r_eff = float(self.params["r"])
+        self.u_c: float | None = None
+        self.p_fb = float("nan")
+        self._t_first: float | None = None
+        self._n = 0
+
+    @staticmethod
+    def _core_params(values: Mapping[str, object]) -> L1Params:
+        return L1Params(**{n: values[n] for n in CORE_NAMES})
+
+    def design_check(self) -> list[DesignPoint]:
+        """Condition (9) at omega_min, omega_0 and omega_max with L = Θ."""
+        p = self.controller.params
+        return condition_9(p, (p.omega_min, p.omega_0, p.omega_max),
+                           actuator_wn=float(self.params["design_actuator_wn"]),
+                           actuator_zeta=float(self.params["design_actuator_zeta"]))
+
+    def set_parameter(self, name: str, value: object, t: float, ramp_time: float = 0.0,
+                      source: str = "") -> AppliedChange:
+        """Validate and apply a change at sim time t; raise (nothing changed) if refused.
+
+        Retuning an L1 parameter re-initialises the adaptive estimates bumplessly at the
+        current pressure and opening. Re-enabling does the same.
+        """
+        if ramp_time > 0.0:
+            raise ValueError(f"controller parameter {name} cannot be ramped; use r_rate_limit")
+        new = self.params.validated(name, value)
+        old = self.params[name]
+        if name in CORE_NAMES:
+            trial = dict(self.params.values)
+            trial[name] = new
+            controller = L1Controller(self._core_params(trial), self.T)
+            if self.controller.initialised and self.u_c is not None:
+                controller.reset(self.p_fb, self.u_c, self.r_eff)
+            self.controller = controller
+        elif name == "enabled" and new and not old and self.u_c is not None:
+            self.controller.reset(self.p_fb, self.u_c, self.r_eff)
+        self.params.values[name] = new
+        return AppliedChange(t, self.node, name, old, new, 0.0, source)
+
+    def apply_due(self, t: float) -> list[AppliedChange]:
+        """Apply the scheduled changes due at t (refused ones are recorded as rejected)."""
+        return apply_due(self.schedule, t, self.node, lambda e: self.set_parameter(
+            e.parameter, e.value, t, e.ramp_time, e.source or "event"), self.params.values)
+
+    def is_control_instant(self, t: float) -> bool:
+        """True if a command is due at sample time t (s)."""
+        if self._t_first is None:
+            return True
+        return t >= self._t_first + self._n * self.T - TIME_EPS
+
+    def next_control_time(self) -> float | None:
+        """Sim time of the next control instant, once the first has happened."""
+        return None if self._t_first is None else self._t_first + self._n * self.T
+
+    def process(self, t: float, p_est: float, p_true: float | None,
+                z_c: float) -> ControllerStep:
+        """One sample at t (s): due changes, then maybe a command.
+
+        p_est is the estimator's p̄_bit, p_true the plant's p_bit (needed only with
+        feedback = truth), z_c the measured opening (used to start bumplessly).
+        """
+        applied = tuple(self.apply_due(t))
+        if not self.is_control_instant(t):
+            return ControllerStep(applied, None)
+        if self.params["feedback"] == "truth":
+            if p_true is None:
+                raise ValueError("feedback = truth needs the plant's true p_bit")
+            p_fb = p_true
+        else:
+            p_fb = p_est
+        return ControllerStep(applied, self._control(t, p_fb, z_c))
+
+    def _control(self, t: float, p_fb: float, z_c: float) -> Command:
+        if self._t_first is None:
+            self._t_first = t
+        self._n += 1
+        p = self.params
+        self.p_fb = p_fb
+        r_set = float(p["r"])
+        rate = float(p["r_rate_limit"])
+        if rate > 0.0:
+            step = rate * self.T
+            self.r_eff = min(max(r_set, self.r_eff - step), self.r_eff + step)
+        else:
+            self.r_eff = r_set
+        if self.u_c is None:
+            self.u_c = z_c
+        if not self.controller.initialised:
+            self.controller.reset(p_fb, self.u_c, self.r_eff)
+        if not p["enabled"]:
+            manual = float(p["manual_opening"])
+            mode = MODE_MANUAL if manual >= 0.0 else MODE_HOLD
+            if manual >= 0.0:
+                self.u_c = manual
+            return Command(t, self.u_c, mode, self.r_eff, p_fb, None)
+        out = self.controller.step(p_fb, self.r_eff)
+        self.u_c = out.u_c
+        return Command(t, out.u_c, MODE_L1, self.r_eff, p_fb, out)

@@ -1,0 +1,126 @@
+"""The L1 controller: signs, adaptive laws, stability bound, saturation, delay predictor."""
+
+import math
+
+import numpy as np
+import pytest
+from mpd_l1_controller.adaptive_laws import gradient_gamma_max
+from mpd_l1_controller.controller import L1Controller
+from mpd_l1_controller.design_check import condition_9, format_report
+from mpd_l1_controller.l1_norm import l1_norm
+from mpd_l1_controller.params import L1Params
+
+
+def test_l1_norm_of_known_transfer_functions():
+    assert l1_norm([1.0], [1.0, 2.0]) == pytest.approx(0.5, rel=1e-6)
+    zeta, wn = 0.3, 2.0
+    expected = 1.0 / math.tanh(math.pi * zeta / (2.0 * math.sqrt(1.0 - zeta ** 2)))
+    assert l1_norm([wn ** 2], [1.0, 2 * zeta * wn, wn ** 2]) == pytest.approx(expected, rel=1e-4)
+    # an overdamped, non-negative impulse response: L1 norm = DC gain
+    assert l1_norm([6.0], [1.0, 5.0, 6.0]) == pytest.approx(1.0, rel=1e-5)
+    with pytest.raises(ValueError, match="not stable"):
+        l1_norm([1.0], [1.0, -1.0])
+    with pytest.raises(ValueError, match="strictly proper"):
+        l1_norm([1.0, 0.0], [1.0, 1.0])
+
+
+def test_condition_9_is_computed_and_reported():
+    p = L1Params()
+    points = condition_9(p, [p.omega_0], L=0.3)
+    (pt,) = points
+    assert pt.c_stable and pt.k_omega == pytest.approx(p.k * p.omega_0)
+    assert 3.0 < pt.g_norm < 5.0  # ||G||_L1 for the shipped a_m, k and F(s)
+    assert pt.product == pytest.approx(pt.g_norm * 0.3)
+    assert "not met" in format_report(points)  # sufficient condition, honestly reported
+    loose = condition_9(p.replace(k=-0.4), [-9.0])[0]
+    assert not loose.c_stable  # k·ω = 3.6 > 1.4 destabilises C(s)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"a_m": 0.1}, "a_m must be negative"),
+    ({"k": 0.08}, "k must be negative"),
+    ({"omega_max": 1.0}, "omega bounds"),
+    ({"law": "euler"}, "law must be one of"),
+    ({"gamma_c": -1.0}, "gamma_c must be positive"),
+])
+def test_invalid_designs_are_refused(change, message):
+    with pytest.raises(ValueError, match=message):
+        L1Params().replace(**change)
+
+
+def test_gradient_gamma_above_sampled_stability_bound_is_refused():
+    p = L1Params()
+    bound = gradient_gamma_max(p, 0.05)
+    assert bound == pytest.approx(4 / (0.05 ** 2 * 500 ** 2), rel=0.02)  # ~ (2/(p T))²
+    with pytest.raises(ValueError, match="unstable"):
+        L1Controller(p.replace(gamma_c=bound * 1.01), 0.05)
+    L1Controller(p.replace(gamma_c=bound * 0.99), 0.05)
+
+
+def _ideal_loop(params, sigma_d, seconds=120.0, T=0.05, omega=-4.97, r=340.0, p0=320.0):
+    """Plant p' = a_m p + ω u + σ_d exactly (the predictor's own structure)."""
+    ctl = L1Controller(params, T)
+    u0 = -(params.a_m * p0 + sigma_d) / omega
+    ctl.reset(p0, u0, r)
+    p = p0
+    e = math.exp(params.a_m * T)
+    ph = (e - 1.0) / params.a_m
+    out = []
+    for _ in range(int(seconds / T)):
+        o = ctl.step(p, r)
+        out.append((p, o.u_c, o.sigma_hat, o.theta_hat, o.omega_hat, o.p_hat))
+        p = e * p + ph * (omega * o.u_c + sigma_d)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("law", ["gradient", "piecewise_constant"])
+def test_sigma_hat_converges_to_a_constant_disturbance(law):
+    # ω known and θ frozen (tight bounds): σ̂ must learn the disturbance alone
+    sigma_d = 52.0 + 3.0  # bar/s; the plant at u = 0.36 needs σ = -a_m p - ω u
+    params = L1Params(law=law, omega_min=-4.9701, omega_max=-4.9699, theta_min=-1e-9,
+                      theta_max=1e-9, gamma_c=0.004)
+    out = _ideal_loop(params, sigma_d, seconds=600.0)
+    late = out[-200:]
+    if law == "gradient":
+        expected = sigma_d
+    else:  # reference-centred predictor: σ̂(kT) = e^{a_m T} (σ_d + a_m r) at steady state
+        expected = math.exp(params.a_m * 0.05) * (sigma_d + params.a_m * 340.0)
+    assert late[:, 2] == pytest.approx(expected, abs=0.01)
+    assert late[:, 0] == pytest.approx(340.0, abs=0.01)
+
+
+def test_command_stays_in_travel_and_does_not_wind_up():
+    params = L1Params()
+    ctl = L1Controller(params, 0.05)
+    ctl.reset(320.0, 0.36, 340.0)
+    # an impossible set-point for 60 s: the command saturates at the closed end ...
+    for _ in range(1200):
+        o = ctl.step(320.0, 600.0)
+        assert params.u_min <= o.u_c <= params.u_max
+    assert o.u_c == params.u_min and o.saturated
+    # ... and leaves saturation at once when the set-point comes back below the pressure
+    steps = 0
+    while ctl.step(320.0, 300.0).u_c == params.u_min:
+        steps += 1
+    assert steps < 20  # within one second: no integrator windup to unwind
+
+
+def test_rate_limit_bounds_command_changes():
+    params = L1Params(rate_limit=0.2)
+    ctl = L1Controller(params, 0.05)
+    ctl.reset(320.0, 0.36, 340.0)
+    prev = 0.36
+    for _ in range(100):
+        o = ctl.step(320.0, 400.0)
+        assert abs(o.u_c - prev) <= 0.2 * 0.05 + 1e-12
+        prev = o.u_c
+
+
+def test_delay_aware_predictor_uses_the_delayed_command():
+    params = L1Params(tau_0=0.9)
+    ctl = L1Controller(params, 0.05)
+    assert ctl.n_delay == 18
+    ctl.reset(320.0, 0.36, 340.0)
+    ctl.step(320.0, 340.0)
+    # the history holds 18 past commands plus the current one
+    assert len(ctl._history) == 19 and ctl._history[0] == pytest.approx(0.36)

@@ -1,0 +1,1 @@
+"""Simulated MPD rig: Kaasa's simplified hydraulics (Li, Hovakimyan, Kaasa, eq. 1)."""

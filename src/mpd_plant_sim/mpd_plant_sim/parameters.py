@@ -1,0 +1,59 @@
+"""The plant's parameters: physics (PlantParams), inputs, delay, telemetry, sampling, noise."""
+
+from __future__ import annotations
+
+from mpd_common.parameters import ParamSpec
+
+PHYSICS = (
+    ParamSpec("beta_d", 14000.0, "drill-string bulk modulus", "bar", 1000.0, 50000.0),
+    ParamSpec("beta_a", 14000.0, "annulus bulk modulus", "bar", 1000.0, 50000.0),
+    ParamSpec("V_d", 28.3, "drill-string volume", "m^3", 1.0, 500.0),
+    ParamSpec("V_a", 96.1, "annulus volume", "m^3", 1.0, 1000.0),
+    ParamSpec("M_d", 5700.0, "drill-string density per metre", "bar s^2/m^3", 100.0, 1e5),
+    ParamSpec("M_a", 1700.0, "annulus density per metre", "bar s^2/m^3", 100.0, 1e5),
+    ParamSpec("F_d", 165000.0, "drill-string friction factor", "bar s^2/m^6", 1000.0, 1e7),
+    ParamSpec("F_a", 20800.0, "annulus friction factor", "bar s^2/m^6", 100.0, 1e7),
+    ParamSpec("rho_d", 1250e-5, "drill-string mud density", "bar s^2/m^2", 0.005, 0.025),
+    ParamSpec("rho_a", 1250e-5, "annulus mud density", "bar s^2/m^2", 0.005, 0.025),
+    ParamSpec("h_bit", 2000.0, "true vertical depth of the bit", "m", 100.0, 10000.0),
+    ParamSpec("g", 9.8, "gravitational acceleration", "m/s^2", 9.7, 9.9, read_only=True),
+    ParamSpec("p_0", 1.0, "pressure downstream of the choke", "bar", 0.0, 50.0),
+    ParamSpec("K_c", 4.63e-3, "choke valve constant (a plugging choke lowers it)",
+              "m^3/s/sqrt(bar)", 1e-5, 0.1),
+    ParamSpec("actuator_wn", 1.0, "natural frequency of the choke actuator F(s)", "rad/s",
+              0.05, 50.0),
+    ParamSpec("actuator_zeta", 0.7, "damping ratio of the choke actuator F(s)", "", 0.05, 5.0),
+)
+
+INPUTS = (
+    ParamSpec("q_pump", 0.01, "main pump flow (ramped over flow_ramp_time)", "m^3/s", 0.0, 0.1),
+    ParamSpec("q_back", 0.003, "back-pressure pump flow (ramped over flow_ramp_time)", "m^3/s",
+              0.0, 0.05),
+    ParamSpec("q_res", 0.001, "reservoir flow into the annulus: > 0 kick, < 0 losses",
+              "m^3/s", -0.02, 0.02),
+    ParamSpec("Va_dot", 0.0, "rate of change of the annulus volume", "m^3/s", -0.01, 0.01),
+    ParamSpec("flow_ramp_time", 0.0, "time over which later q_pump / q_back changes ramp "
+              "linearly (0 = step)", "s", 0.0, 600.0),
+)
+
+OTHER = (
+    ParamSpec("tau", 0.0, "input delay on the choke command", "s", 0.0, 10.0),
+    ParamSpec("p_bit_0", 320.0, "bottomhole pressure of the initial steady state", "bar",
+              10.0, 1000.0, read_only=True),
+    ParamSpec("dt", 0.01, "plant sample period (top-side measurement period)", "s",
+              0.001, 0.1, read_only=True),
+    ParamSpec("substeps", 1, "RK4 steps per plant sample", "", 1, 100, read_only=True),
+    ParamSpec("telemetry_enabled", True, "mud-pulse telemetry of p_bit, q_bit on/off"),
+    ParamSpec("telemetry_period", 10.0, "telemetry sample period", "s", 0.1, 600.0),
+    ParamSpec("telemetry_latency", 3.0, "telemetry transport delay", "s", 0.0, 120.0),
+    ParamSpec("telemetry_min_flow", 0.002, "pump flow below which no pulses get through",
+              "m^3/s", 0.0, 0.05),
+    ParamSpec("noise_pressure_std", 0.0, "standard deviation of pressure measurement noise",
+              "bar", 0.0, 10.0),
+    ParamSpec("noise_flow_std", 0.0, "standard deviation of flow measurement noise", "m^3/s",
+              0.0, 0.01),
+    ParamSpec("noise_seed", 0, "seed of the measurement noise", "", 0, 2**31 - 1,
+              read_only=True),
+)
+
+SPECS = {s.name: s for s in PHYSICS + INPUTS + OTHER}

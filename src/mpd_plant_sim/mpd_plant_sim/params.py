@@ -1,0 +1,71 @@
+"""Physical parameters of the well (paper Section 5), in bar, m³, m³/s, s."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """Parameters of eq. (1) and of the choke actuator F(s).
+
+    Units: pressures bar, volumes m³, flows m³/s, time s. β in bar, M in bar·s²/m³,
+    F in bar·s²/m⁶, ρ in bar·s²/m² (so that ρ g h_bit is in bar), K_c in m³/s/sqrt(bar).
+    """
+
+    beta_d: float = 14000.0  #: drill-string bulk modulus (bar)
+    beta_a: float = 14000.0  #: annulus bulk modulus (bar)
+    V_d: float = 28.3  #: drill-string volume (m³)
+    V_a: float = 96.1  #: annulus volume (m³)
+    M_d: float = 5700.0  #: drill-string density per metre (bar·s²/m³)
+    M_a: float = 1700.0  #: annulus density per metre (bar·s²/m³)
+    F_d: float = 165000.0  #: drill-string friction factor (bar·s²/m⁶)
+    F_a: float = 20800.0  #: annulus friction factor (bar·s²/m⁶)
+    rho_d: float = 1250e-5  #: drill-string mud density (bar·s²/m²)
+    rho_a: float = 1250e-5  #: annulus mud density (bar·s²/m²)
+    h_bit: float = 2000.0  #: true vertical depth of the bit (m)
+    g: float = 9.8  #: gravity (m/s²)
+    p_0: float = 1.0  #: pressure downstream of the choke (bar)
+    K_c: float = 4.63e-3  #: choke valve constant (m³/s per sqrt(bar))
+    actuator_wn: float = 1.0  #: F(s) natural frequency (rad/s)
+    actuator_zeta: float = 0.7  #: F(s) damping ratio; F(s) = wn²/(s² + 2 ζ wn s + wn²)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not math.isfinite(value):
+                raise ValueError(f"plant parameter {f.name} must be finite, got {value}")
+            if f.name != "p_0" and value <= 0.0:
+                raise ValueError(f"plant parameter {f.name} must be positive, got {value}")
+
+    @property
+    def M(self) -> float:
+        """M = M_a + M_d (bar·s²/m³), the total density per metre of eq. (6)."""
+        return self.M_a + self.M_d
+
+    def replace(self, **changes: float) -> PlantParams:
+        """Return a copy with some parameters changed (validated)."""
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict[str, float]:
+        """Parameters as a plain dict."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Exogenous flows of eq. (1), m³/s: pump, back-pressure pump, reservoir, annulus change."""
+
+    q_pump: float = 0.01  #: main pump flow (m³/s)
+    q_back: float = 0.003  #: back-pressure pump flow (m³/s)
+    q_res: float = 0.001  #: reservoir influx (m³/s; > 0 kick, < 0 losses)
+    Va_dot: float = 0.0  #: rate of change of the annulus volume (m³/s)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not math.isfinite(value):
+                raise ValueError(f"input {f.name} must be finite, got {value}")
+        if self.q_pump < 0.0 or self.q_back < 0.0:
+            raise ValueError("pump flows q_pump and q_back cannot be negative")

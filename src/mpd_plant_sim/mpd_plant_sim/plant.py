@@ -1,0 +1,196 @@
+"""The simulated well: eq. (1) with actuator F(s), input delay, integrated by fixed-step RK4."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from .delay import InputDelay
+from .hydraulics import DP_LIN, choke_flow, p_bit_algebraic, steady_state
+from .params import Inputs, PlantParams
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """State of eq. (1) and F(s): pressures (bar), flow (m³/s), opening and its rate (1/s)."""
+
+    p_pump: float
+    p_choke: float
+    q_bit: float
+    z_c: float
+    z_c_dot: float
+
+
+class Topside(NamedTuple):
+    """Top-side measurements: pressures (bar), flows (m³/s), actual choke opening."""
+
+    p_pump: float
+    p_choke: float
+    q_pump: float
+    q_choke: float
+    q_back: float
+    z_c: float
+
+
+class Plant:
+    """Kaasa's MPD hydraulics (eq. 1) with choke actuator z_c = F(s) e^{−τs} u_c.
+
+    States p_pump (1a), p_choke (1b), q_bit ((1c)+(1d)), and the actuator's z_c, ż_c. The
+    command u_c is held between calls (ZOH) and delayed by τ. :meth:`step` advances by ``dt``
+    with ``substeps`` classic RK4 steps. The hydraulic modes of the paper's well are at most
+    about 0.3 rad/s and the fastest eigenvalue of the linearised plant is the actuator's,
+    about 1 rad/s (|λ h| ≈ 0.01 at h = 10 ms), far inside RK4's accuracy region; see the
+    step-halving test and ``docs/model.md``.
+    """
+
+    def __init__(self, params: PlantParams, inputs: Inputs, dt: float = 0.01,
+                 substeps: int = 1, tau: float = 0.0, state: PlantState | None = None,
+                 t0: float = 0.0) -> None:
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"plant sample time dt must be positive, got {dt}")
+        if substeps < 1:
+            raise ValueError(f"substeps must be >= 1, got {substeps}")
+        self._params = params
+        self._inputs = inputs
+        self._f = None
+        self.dt = dt
+        self.substeps = substeps
+        self.t0 = t0
+        self.k = 0
+        if state is None:
+            state = self.equilibrium(320.0, params, inputs)
+        self._x = [state.p_pump, state.p_choke, state.q_bit, state.z_c, state.z_c_dot]
+        self.u_c = state.z_c
+        self.delay = InputDelay(tau, state.z_c)
+
+    @staticmethod
+    def equilibrium(p_bit: float, params: PlantParams, inputs: Inputs) -> PlantState:
+        """Steady state at p_bit (bar) with q_bit = q_pump, actuator at rest."""
+        p_pump, p_choke, z_c = steady_state(p_bit, inputs.q_pump, inputs, params)
+        return PlantState(p_pump, p_choke, inputs.q_pump, z_c, 0.0)
+
+    @property
+    def t(self) -> float:
+        """Current sim time t0 + k dt (s), without accumulated rounding."""
+        return self.t0 + self.k * self.dt
+
+    @property
+    def state(self) -> PlantState:
+        """Current state."""
+        return PlantState(*self._x)
+
+    def set_command(self, u_c: float) -> None:
+        """Apply a new choke command (clamped to [0, 1]) from the current time on."""
+        if not math.isfinite(u_c):
+            raise ValueError(f"choke command must be finite, got {u_c}")
+        self.u_c = min(max(u_c, 0.0), 1.0)
+        self.delay.push(self.t, self.u_c)
+
+    @property
+    def params(self) -> PlantParams:
+        """Physical parameters (changing them takes effect at the next step)."""
+        return self._params
+
+    @params.setter
+    def params(self, params: PlantParams) -> None:
+        self._params = params
+        self._f = None
+
+    @property
+    def inputs(self) -> Inputs:
+        """Exogenous flows (changing them takes effect at the next step)."""
+        return self._inputs
+
+    @inputs.setter
+    def inputs(self, inputs: Inputs) -> None:
+        self._inputs = inputs
+        self._f = None
+
+    def step(self) -> None:
+        """Advance the plant by dt (s) with the delayed command held over the step (RK4)."""
+        u = self.delay.value(self.t)
+        f = self._f or self._derivative_function()
+        self._f = f
+        h = self.dt / self.substeps
+        h2 = 0.5 * h
+        h6 = h / 6.0
+        x0, x1, x2, x3, x4 = self._x
+        for _ in range(self.substeps):
+            a0, a1, a2, a3, a4 = f(x0, x1, x2, x3, x4, u)
+            b0, b1, b2, b3, b4 = f(x0 + h2 * a0, x1 + h2 * a1, x2 + h2 * a2, x3 + h2 * a3,
+                                   x4 + h2 * a4, u)
+            c0, c1, c2, c3, c4 = f(x0 + h2 * b0, x1 + h2 * b1, x2 + h2 * b2, x3 + h2 * b3,
+                                   x4 + h2 * b4, u)
+            d0, d1, d2, d3, d4 = f(x0 + h * c0, x1 + h * c1, x2 + h * c2, x3 + h * c3,
+                                   x4 + h * c4, u)
+            x0 += h6 * (a0 + 2.0 * (b0 + c0) + d0)
+            x1 += h6 * (a1 + 2.0 * (b1 + c1) + d1)
+            x2 += h6 * (a2 + 2.0 * (b2 + c2) + d2)
+            x3 += h6 * (a3 + 2.0 * (b3 + c3) + d3)
+            x4 += h6 * (a4 + 2.0 * (b4 + c4) + d4)
+        x = [x0, x1, x2, x3, x4]
+        if not math.isfinite(x0 + x1 + x2 + x3 + x4):
+            raise FloatingPointError(f"plant state became non-finite at t = {self.t:.3f} s: {x}")
+        self._x = x
+        self.k += 1
+
+    def _derivative_function(self):
+        """Right-hand side of eq. (1) and F(s) as a closure f(x0..x4, u) over the parameters."""
+        p = self.params
+        i = self.inputs
+        cd = p.beta_d / p.V_d
+        ca = p.beta_a / p.V_a
+        inv_m = 1.0 / p.M
+        gh_diff = (p.rho_d - p.rho_a) * p.g * p.h_bit
+        wn2 = p.actuator_wn ** 2
+        two_zeta_wn = 2.0 * p.actuator_zeta * p.actuator_wn
+        q_pump, q_in_ann = i.q_pump, i.q_res + i.q_back - i.Va_dot
+        q_res, F_a, F_d, K_c, p_0 = i.q_res, p.F_a, p.F_d, p.K_c, p.p_0
+        root_lin = 1.0 / math.sqrt(DP_LIN)
+        sqrt = math.sqrt
+
+        def f(p_pump: float, p_choke: float, q_bit: float, z: float, zdot: float,
+              u: float) -> tuple[float, float, float, float, float]:
+            opening = 0.0 if z < 0.0 else (1.0 if z > 1.0 else z)
+            dp = p_choke - p_0
+            if dp > DP_LIN:
+                q_choke = K_c * opening * sqrt(dp)
+            elif dp > 0.0:
+                q_choke = K_c * opening * dp * root_lin
+            else:
+                q_choke = 0.0
+            q_ann = q_bit + q_res
+            return (
+                cd * (q_pump - q_bit),                                       # (1a)
+                ca * (q_bit + q_in_ann - q_choke),                           # (1b)
+                inv_m * (p_pump - p_choke - F_a * q_ann * abs(q_ann)         # (1c)+(1d)
+                         - F_d * q_bit * abs(q_bit) + gh_diff),
+                zdot,                                                        # F(s)
+                wn2 * (u - z) - two_zeta_wn * zdot,
+            )
+
+        return f
+
+    @property
+    def opening(self) -> float:
+        """Actual choke opening z_c clamped to the valve's travel [0, 1]."""
+        return min(max(self._x[3], 0.0), 1.0)
+
+    def topside(self) -> Topside:
+        """Top-side measurements at the current time."""
+        p_pump, p_choke = self._x[0], self._x[1]
+        q_choke = choke_flow(self.opening, p_choke, self.params)
+        return Topside(p_pump, p_choke, self.inputs.q_pump, q_choke, self.inputs.q_back,
+                       self.opening)
+
+    @property
+    def q_bit(self) -> float:
+        """Flow through the bit (m³/s)."""
+        return self._x[2]
+
+    @property
+    def p_bit(self) -> float:
+        """Bottomhole pressure (bar), eq. (6)."""
+        x = self._x
+        return p_bit_algebraic(x[0], x[1], x[2], self.inputs.q_res, self.params)

@@ -1,0 +1,58 @@
+"""``mpd-l1-check``: the L1-norm condition (9) for a controller design and the plant envelope."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import yaml
+from mpd_l1_controller.design_check import condition_9, format_report
+from mpd_l1_controller.runtime import ControllerRuntime
+
+from ..design import envelope
+from ..scenarios import config_dir
+
+
+def _controller_overrides(path: Path) -> dict[str, object]:
+    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    try:
+        return dict(data["controller"]["ros__parameters"])
+    except (KeyError, TypeError):
+        raise ValueError(f"{path}: expected controller: ros__parameters: {{...}}") from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="mpd-l1-check", description=__doc__)
+    parser.add_argument("--params", type=Path,
+                        help="controller parameter YAML (default: the shipped controller.yaml)")
+    args = parser.parse_args(argv)
+    path = args.params or config_dir() / "controller.yaml"
+    try:
+        overrides = _controller_overrides(path) if path.exists() else {}
+        runtime = ControllerRuntime({k: v for k, v in overrides.items()
+                                     if k != "use_sim_time"})
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"mpd-l1-check: error: {exc}", file=sys.stderr)
+        return 2
+    p = runtime.controller.params
+    print(f"controller: a_m = {p.a_m}, k = {p.k}, Gamma_c = {p.gamma_c}, law = {p.law}, "
+          f"T = {runtime.T} s  ({path if path.exists() else 'defaults'})")
+    print("\nWith the design bounds (omega_hat projection bounds, L = Theta of theta_hat):")
+    print(format_report(runtime.design_check()))
+    env = envelope(p.a_m)
+    print(f"\nPlant envelope (250-1000 l/min, 300-400 bar, beta_a and F_a +/-30 %, "
+          f"{env.points} points): omega in [{env.omega_min:.2f}, {env.omega_max:.2f}], "
+          f"theta in [{env.theta_min:.3f}, {env.theta_max:.3f}]")
+    points = condition_9(p, (env.omega_min, p.omega_0, env.omega_max), L=env.theta_bound,
+                         actuator_wn=float(runtime.params["design_actuator_wn"]),
+                         actuator_zeta=float(runtime.params["design_actuator_zeta"]))
+    print(format_report(points))
+    if not all(pt.satisfied for pt in points):
+        print("\nCondition (9) is sufficient only; where it is not met, stability rests on the "
+              "simulated envelope (tests and Monte Carlo), not on Theorem 3.")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

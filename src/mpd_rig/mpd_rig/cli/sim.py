@@ -1,0 +1,81 @@
+"""``mpd-sim``: run a scenario offline with the rig's cores; write timeseries.csv and a PNG."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from mpd_common.scenario import ScenarioError
+
+from ..plotting import plot_run
+from ..scenarios import get_scenario, scenario_names
+from ..simulation import simulate
+from ..timeseries import write_csv
+
+
+def _override(text: str) -> tuple[str, str, object]:
+    """Parse NODE.PARAM=VALUE (VALUE as YAML scalar)."""
+    import yaml
+
+    key, sep, value = text.partition("=")
+    node, dot, name = key.partition(".")
+    if not sep or not dot or not node or not name:
+        raise argparse.ArgumentTypeError(f"expected NODE.PARAM=VALUE, got {text!r}")
+    return node, name, yaml.safe_load(value)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="mpd-sim", description=__doc__)
+    parser.add_argument("scenario", nargs="?", help="scenario name or YAML file")
+    parser.add_argument("--list", action="store_true", help="list the shipped scenarios")
+    parser.add_argument("--out", type=Path, help="output folder (default runs/sim_<name>)")
+    parser.add_argument("--set", type=_override, action="append", default=[],
+                        metavar="NODE.PARAM=VALUE", help="override a node parameter")
+    parser.add_argument("--duration", type=float, help="override the scenario duration (s)")
+    parser.add_argument("--no-plot", action="store_true", help="skip the PNG")
+    args = parser.parse_args(argv)
+    if args.list:
+        for name in scenario_names():
+            print(f"{name:28s} {get_scenario(name).description}")
+        return 0
+    if not args.scenario:
+        parser.error("a scenario is required (see --list)")
+    overrides: dict[str, dict[str, object]] = {}
+    for node, name, value in args.set:
+        overrides.setdefault(node, {})[name] = value
+    try:
+        scenario = get_scenario(args.scenario)
+        if args.duration is not None:
+            if not args.duration > 0.0:
+                raise ScenarioError(f"--duration must be positive, got {args.duration}")
+            scenario = type(scenario)(**{**scenario.__dict__, "duration": args.duration})
+        unknown = set(overrides) - {"plant", "estimator", "controller"}
+        if unknown:
+            raise ScenarioError(f"--set: unknown node {sorted(unknown)[0]!r}")
+        start = time.perf_counter()
+        result = simulate(scenario, overrides)
+        wall = time.perf_counter() - start
+    except (ScenarioError, KeyError, ValueError) as exc:
+        print(f"mpd-sim: error: {exc}", file=sys.stderr)
+        return 2
+    out = args.out or Path("runs") / f"sim_{scenario.name}"
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "timeseries.csv", result.data)
+    if not args.no_plot:
+        plot_run(out / "figures.png", result.data, scenario.name,
+                 [e.t for e in scenario.events])
+    for change in result.changes:
+        print(change)
+    p = result["p_bit"]
+    print(f"{scenario.name}: {scenario.duration:g} s simulated in {wall:.3f} s wall "
+          f"(x{scenario.duration / wall:.0f}); final p_bit {p[-1]:.3f} bar, "
+          f"r {result['r'][-1]:.1f} bar")
+    print(f"wrote {out / 'timeseries.csv'}" + ("" if args.no_plot else
+                                                f" and {out / 'figures.png'}"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,106 @@
+"""Offline batch simulation: the three runtimes in one process, in the rig's step order.
+
+Per plant sample k at t_k (the same order the ROS nodes follow in lock-step):
+
+1. plant: changes due at t_k, measurement y_k, true p_bit, telemetry words arriving at t_k;
+2. estimator: changes due, those telemetry words, then the estimate from y_k;
+3. controller: changes due, and at control instants the command u_k from the estimate
+   (or the true p_bit in decoupled mode);
+4. plant: u_k applied (after the input delay) and the plant integrated to t_{k+1}.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from mpd_common.changes import AppliedChange
+from mpd_common.scenario import Scenario
+from mpd_estimator.runtime import EstimatorRuntime
+from mpd_l1_controller.runtime import ControllerRuntime
+from mpd_plant_sim.runtime import PlantRuntime
+
+from .scenarios import node_parameters
+
+#: columns of the time series, all SI as the paper: bar, m³/s, s, opening in [0, 1].
+COLUMNS = ("t", "r", "p_bit", "p_bit_est", "q_bit", "q_bit_est", "u_c", "z_c", "q_pump",
+           "p_choke", "p_pump", "q_choke", "q_back", "zeta_est", "p_bit_correction",
+           "p_bit_hat", "omega_hat", "theta_hat", "sigma_hat", "eta_hat", "saturated", "mode")
+
+
+@dataclass
+class SimResult:
+    """A finished run: one array per column and every applied change."""
+
+    scenario: Scenario
+    data: dict[str, np.ndarray]
+    changes: list[AppliedChange] = field(default_factory=list)
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        return self.data[column]
+
+
+class Rig:
+    """The three runtimes wired in the rig's step order.
+
+    Parameters come, in increasing precedence, from the node parameter files
+    (``config/<node>.yaml``, the same files the ROS nodes load), the scenario's ``initial``
+    section, and ``overrides``.
+    """
+
+    def __init__(self, scenario: Scenario,
+                 overrides: Mapping[str, Mapping[str, object]] | None = None,
+                 use_config: bool = True) -> None:
+        params = {}
+        for node in ("plant", "estimator", "controller"):
+            params[node] = node_parameters(node) if use_config else {}
+            params[node].update(scenario.initial.get(node, {}))
+        for node, values in (overrides or {}).items():
+            if node not in params:
+                raise KeyError(f"unknown node {node!r}; expected plant, estimator, controller")
+            params[node].update(values)
+        self.plant = PlantRuntime(params["plant"])
+        self.estimator = EstimatorRuntime(params["estimator"])
+        self.controller = ControllerRuntime(params["controller"])
+        runtimes = {"plant": self.plant, "estimator": self.estimator,
+                    "controller": self.controller}
+        for event in scenario.events:
+            runtimes[event.node].schedule.add(event.t, event.node, event.parameter, event.value,
+                                              event.ramp_time, "scenario")
+        self.scenario = scenario
+
+    def run(self) -> SimResult:
+        """Simulate the scenario's duration and return the time series."""
+        plant, estimator, controller = self.plant, self.estimator, self.controller
+        n = int(round(self.scenario.duration / plant.plant.dt)) + 1
+        rows = []
+        changes: list[AppliedChange] = []
+        held = (np.nan,) * 9
+        for _ in range(n):
+            s = plant.begin_step()
+            est = estimator.process(s.t, s.topside.p_pump, s.topside.q_pump,
+                                    [(w.sample_time, w.p_bit) for w in s.telemetry])
+            e = est.estimate
+            ctl = controller.process(s.t, e.p_bit, s.p_bit, s.topside.z_c)
+            changes.extend(s.applied + est.applied + ctl.applied)
+            cmd = ctl.command
+            if cmd is not None:
+                plant.command(cmd.u_c)
+                o = cmd.output
+                held = ((cmd.r, cmd.u_c, o.p_hat, o.omega_hat, o.theta_hat, o.sigma_hat,
+                         o.eta_hat, float(o.saturated), float(cmd.mode)) if o is not None else
+                        (cmd.r, cmd.u_c, *held[2:8], float(cmd.mode)))
+            y = s.topside
+            rows.append((s.t, held[0], s.p_bit, e.p_bit, s.q_bit, e.q_bit, held[1], y.z_c,
+                      y.q_pump, y.p_choke, y.p_pump, y.q_choke, y.q_back, e.raw.zeta,
+                      e.correction, *held[2:]))
+            plant.end_step()
+        out = np.array(rows, dtype=float)
+        return SimResult(self.scenario, {c: out[:, i] for i, c in enumerate(COLUMNS)}, changes)
+
+
+def simulate(scenario: Scenario,
+             overrides: Mapping[str, Mapping[str, object]] | None = None) -> SimResult:
+    """Run a scenario offline with optional per-node parameter overrides."""
+    return Rig(scenario, overrides).run()
