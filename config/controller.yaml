@@ -4,6 +4,8 @@
 
 controller:
   ros__parameters:
+    # follow the plant's /clock (the plant is the only time source)
+    use_sim_time: true
     # reference-model pole a_m (< 0) [1/s]
     a_m: -0.15
     # feedback gain k of the control law (12); negative since the input gain is [1/bar]

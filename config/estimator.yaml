@@ -4,6 +4,8 @@
 
 estimator:
   ros__parameters:
+    # follow the plant's /clock (the plant is the only time source)
+    use_sim_time: true
     # drill-string bulk modulus (trusted) [bar]
     beta_d: 14000.0
     # drill-string volume (trusted) [m^3]

@@ -3,6 +3,8 @@
 
 plant:
   ros__parameters:
+    # follow the plant's /clock (the plant is the only time source)
+    use_sim_time: true
     # drill-string bulk modulus [bar]
     beta_d: 14000.0
     # annulus bulk modulus [bar]

@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerState.msg"
   "msg/ScenarioEvent.msg"
   "msg/RigStatus.msg"
+  "msg/AppliedChange.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -56,6 +56,7 @@ setup(
         'console_scripts': [
             'mpd-sim = mpd_rig.cli.sim:main',
             'mpd-l1-check = mpd_rig.cli.l1_check:main',
+            'mpd-monitor = mpd_rig.monitor:main',
         ],
     },
 )

@@ -203,3 +203,10 @@ def load_scenario(path: str | Path,
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror}") from None
     return parse_scenario(text, str(path), specs)
+
+
+def node_section(path: str | Path, node: str, specs: Mapping[str, ParamSpec]
+                 ) -> tuple[dict[str, Value], list[ScenarioEvent]]:
+    """The initial parameters and the events of one node in a scenario file (validated)."""
+    scenario = load_scenario(path, {node: specs})
+    return dict(scenario.initial.get(node, {})), scenario.events_for(node)

@@ -26,3 +26,6 @@ bool rate_limited
 uint8 mode
 # Name of the control law that produced u_c, e.g. "l1", "pi", "hold", "manual".
 string law
+# Simulation time of the controller's next control instant. In lock-step the plant advances
+# without waiting until the first sample at or after this time; zero if unknown.
+builtin_interfaces/Time next_stamp

@@ -19,3 +19,7 @@ float64 q_choke
 float64 q_back
 # Measured actual choke opening z_c [-], 0 = closed, 1 = fully open.
 float64 z_c
+# Number of bottomhole telemetry words (BottomholeTelemetry) the plant has published up to and
+# including this sample. A consumer that has received fewer waits for them before using this
+# sample, which makes the order of the two topics deterministic.
+uint32 telemetry_count

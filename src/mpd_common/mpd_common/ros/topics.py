@@ -1,0 +1,66 @@
+"""Every topic of the rig, its type and its QoS, in one place (documented in the README).
+
+Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choices:
+
+* Data streams the next node must process sample by sample (topside, estimate, truth,
+  telemetry, controller state): RELIABLE, VOLATILE, KEEP_LAST with a deep queue, so that no
+  sample is dropped when a consumer lags (lock-step relies on it).
+* The choke command: RELIABLE, TRANSIENT_LOCAL, depth 10: a restarted plant or controller
+  sees the last command at once.
+* Status and applied changes: RELIABLE, TRANSIENT_LOCAL, so a late subscriber (a monitor, the
+  recorder) gets the latest status and the recent history of changes.
+* Events: RELIABLE, TRANSIENT_LOCAL, depth 100, so scheduled events published before a node
+  starts still reach it.
+* /clock: RELIABLE, KEEP_LAST 10 (compatible with rclpy's best-effort time source).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic: name, ROS type name ("pkg/msg/Type"), QoS and meaning."""
+
+    name: str
+    type_name: str
+    depth: int
+    latched: bool
+    doc: str
+
+    @property
+    def qos(self) -> QoSProfile:
+        """The QoS profile publishers and subscribers of this topic use."""
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=self.depth,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=(DurabilityPolicy.TRANSIENT_LOCAL if self.latched
+                        else DurabilityPolicy.VOLATILE))
+
+
+TOPSIDE = Topic("mpd/topside", "mpd_interfaces/msg/TopsideMeasurement", 1000, False,
+                "fast top-side measurements, one per plant sample")
+TELEMETRY = Topic("mpd/telemetry", "mpd_interfaces/msg/BottomholeTelemetry", 100, False,
+                  "slow, delayed mud-pulse telemetry of p_bit and q_bit")
+TRUTH = Topic("mpd/truth", "mpd_interfaces/msg/BottomholeTruth", 1000, False,
+              "the plant's true p_bit, q_bit (debug and decoupled mode), one per sample")
+ESTIMATE = Topic("mpd/estimate", "mpd_interfaces/msg/BottomholeEstimate", 1000, False,
+                 "p_bar_bit, q_bar_bit, one per processed top-side sample")
+COMMAND = Topic("mpd/choke_command", "mpd_interfaces/msg/ChokeCommand", 10, True,
+                "choke opening command u_c, one per control instant")
+CONTROLLER_STATE = Topic("mpd/controller_state", "mpd_interfaces/msg/ControllerState", 1000,
+                         False, "L1 controller internals at each control instant")
+RIG_STATUS = Topic("mpd/rig_status", "mpd_interfaces/msg/RigStatus", 1, True,
+                   "plant time mode, sim time and achieved real-time factor (1 Hz wall)")
+EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, True,
+               "scenario events: parameter changes, optionally scheduled for a sim time")
+APPLIED = Topic("mpd/applied_changes", "mpd_interfaces/msg/AppliedChange", 100, True,
+                "every parameter change applied or refused by any node, on any path")
+CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", 10, False,
+              "simulation time, published by the plant (the only clock source)")
+
+ALL = (TOPSIDE, TELEMETRY, TRUTH, ESTIMATE, COMMAND, CONTROLLER_STATE, RIG_STATUS, EVENTS,
+       APPLIED, CLOCK)

@@ -1,0 +1,133 @@
+"""The estimator node: p̄_bit and q̄_bit from top-side measurements (eqs. 2-5).
+
+Thin ROS shell over :class:`mpd_estimator.runtime.EstimatorRuntime`. Driven by the
+measurements it receives, not by timers: every top-side sample produces one estimate. A
+sample is processed only once every telemetry word the plant published up to it has arrived
+(TopsideMeasurement.telemetry_count), so the order of the two topics cannot change results.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+from mpd_common.parameters import ParamSpec
+from mpd_common.ros import topics
+from mpd_common.ros.changes import ChangeReporter
+from mpd_common.ros.main import run
+from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
+from mpd_common.ros.time import from_time_msg
+from mpd_common.scenario import node_section
+from mpd_interfaces.msg import BottomholeEstimate, BottomholeTelemetry, TopsideMeasurement
+from rclpy.node import Node
+
+from .parameters import SPECS
+from .runtime import EstimatorRuntime
+
+NODE_SPECS = {s.name: s for s in (
+    ParamSpec("scenario_file", "", "scenario YAML whose estimator section and events this "
+              "node applies", read_only=True),
+    ParamSpec("max_telemetry_wait", 500, "top-side samples to hold back waiting for telemetry "
+              "words announced but not yet received, before going on without them", "", 1,
+              100000),
+)}
+
+
+class EstimatorNode(Node):
+    """ROS shell of the estimator runtime."""
+
+    def __init__(self) -> None:
+        super().__init__("estimator")
+        values = declare(self, SPECS.values())
+        self.cfg = declare(self, NODE_SPECS.values())
+        initial, events = ({}, [])
+        if self.cfg["scenario_file"]:
+            initial, events = node_section(self.cfg["scenario_file"], "estimator", SPECS)
+            self.set_parameters(as_parameters(initial))
+            values.update(initial)
+        self.runtime = EstimatorRuntime(values)
+        for e in events:
+            self.runtime.schedule.add(e.t, "estimator", e.parameter, e.value, e.ramp_time,
+                                      "scenario")
+        self.report = ChangeReporter(self)
+        RuntimeBridge(self, self.runtime, lambda rt, n, v: rt.set_parameter(
+            n, v, self.t_last, source="parameter"), self.report, SPECS)
+        self.pub = self.create_publisher(BottomholeEstimate, topics.ESTIMATE.name,
+                                         topics.ESTIMATE.qos)
+        self.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside,
+                                 topics.TOPSIDE.qos)
+        self.create_subscription(BottomholeTelemetry, topics.TELEMETRY.name,
+                                 self._on_telemetry, topics.TELEMETRY.qos)
+        self.t_last = 0.0
+        self.last_step: int | None = None
+        self._last_msg: BottomholeEstimate | None = None
+        self._waiting: deque[TopsideMeasurement] = deque()
+        self._words: dict[int, BottomholeTelemetry] = {}
+        self._words_used = 0  # telemetry words consumed so far (by sequence)
+        self._count_base: int | None = None  # words published before this node started
+        self.get_logger().info(
+            f"estimator ready: T = {self.runtime.T} s, telemetry correction "
+            f"{'on' if self.runtime.params['telemetry_correction'] else 'off'}")
+
+    def _on_telemetry(self, msg: BottomholeTelemetry) -> None:
+        self._words[msg.sequence] = msg
+        self._drain()
+
+    def _on_topside(self, msg: TopsideMeasurement) -> None:
+        if self.last_step is not None and msg.step <= self.last_step:
+            if msg.step == self.last_step and self._last_msg is not None:
+                self.pub.publish(self._last_msg)  # a re-sent sample: answer again
+            return
+        if self._count_base is None:
+            self._count_base = msg.telemetry_count
+            self._words_used = msg.telemetry_count
+        self._waiting.append(msg)
+        self._drain()
+
+    def _drain(self) -> None:
+        while self._waiting:
+            msg = self._waiting[0]
+            missing = any(seq not in self._words
+                          for seq in range(self._words_used, msg.telemetry_count))
+            if missing and len(self._waiting) <= int(self.cfg["max_telemetry_wait"]):
+                return
+            if missing:
+                self.get_logger().warning(
+                    f"telemetry words {self._words_used}..{msg.telemetry_count - 1} never "
+                    f"arrived; going on without them", throttle_duration_sec=10.0)
+            self._waiting.popleft()
+            words = [self._words.pop(seq) for seq in range(self._words_used,
+                                                         msg.telemetry_count)
+                     if seq in self._words]
+            self._words_used = max(self._words_used, msg.telemetry_count)
+            self._process(msg, words)
+
+    def _process(self, msg: TopsideMeasurement, words: list[BottomholeTelemetry]) -> None:
+        t = from_time_msg(msg.header.stamp)
+        self.t_last = t
+        self.last_step = msg.step
+        result = self.runtime.process(t, msg.p_pump, msg.q_pump,
+                                      [(from_time_msg(w.sample_stamp), w.p_bit) for w in words])
+        for change in result.applied:
+            self.report(change)
+        e = result.estimate
+        out = BottomholeEstimate()
+        out.header.stamp = msg.header.stamp
+        out.step = msg.step
+        out.p_bit_est = e.p_bit
+        out.q_bit_est = e.q_bit
+        out.zeta_est = e.raw.zeta
+        out.q_bit_hat = e.raw.q_bit_hat
+        out.zeta_hat = e.raw.zeta_hat
+        out.p_pump_err = e.raw.p_pump_err
+        out.q_bit_residual = e.raw.q_bit_residual
+        out.p_bit_correction = e.correction
+        out.telemetry_age = e.telemetry_age
+        out.valid = True
+        out.status = "ok"
+        self._last_msg = out
+        self.pub.publish(out)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console entry point ``estimator_node``."""
+    return run(EstimatorNode, args)

@@ -1,0 +1,165 @@
+"""The controller node: the L1 adaptive choke controller (eqs. 8-12, Remark 2).
+
+Thin ROS shell over :class:`mpd_l1_controller.runtime.ControllerRuntime`, driven by the
+estimates it receives. Sample k is processed once what it needs has arrived: the estimate
+of sample k, the true p_bit of sample k when ``feedback`` is ``truth`` (decoupled mode), and,
+before the first command, the top-side sample k (its measured opening starts the controller
+bumplessly). At control instants it publishes the choke command and its state.
+"""
+
+from __future__ import annotations
+
+from mpd_common.parameters import ParamSpec
+from mpd_common.ros import topics
+from mpd_common.ros.changes import ChangeReporter
+from mpd_common.ros.main import run
+from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
+from mpd_common.ros.time import from_time_msg, to_time_msg
+from mpd_common.scenario import node_section
+from mpd_interfaces.msg import (
+    BottomholeEstimate,
+    BottomholeTruth,
+    ChokeCommand,
+    ControllerState,
+    TopsideMeasurement,
+)
+from rclpy.node import Node
+
+from .design_check import format_report
+from .parameters import SPECS
+from .runtime import Command, ControllerRuntime
+
+NODE_SPECS = {s.name: s for s in (
+    ParamSpec("scenario_file", "", "scenario YAML whose controller section and events this "
+              "node applies", read_only=True),
+)}
+
+_KEEP = 2000  # samples of top-side / truth kept while waiting for the matching estimate
+
+
+class ControllerNode(Node):
+    """ROS shell of the controller runtime."""
+
+    def __init__(self) -> None:
+        super().__init__("controller")
+        values = declare(self, SPECS.values())
+        self.cfg = declare(self, NODE_SPECS.values())
+        initial, events = ({}, [])
+        if self.cfg["scenario_file"]:
+            initial, events = node_section(self.cfg["scenario_file"], "controller", SPECS)
+            self.set_parameters(as_parameters(initial))
+            values.update(initial)
+        self.runtime = ControllerRuntime(values)
+        for e in events:
+            self.runtime.schedule.add(e.t, "controller", e.parameter, e.value, e.ramp_time,
+                                      "scenario")
+        self.report = ChangeReporter(self)
+        RuntimeBridge(self, self.runtime, lambda rt, n, v: rt.set_parameter(
+            n, v, self.t_last, source="parameter"), self.report, SPECS)
+        self.pub_command = self.create_publisher(ChokeCommand, topics.COMMAND.name,
+                                                 topics.COMMAND.qos)
+        self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE.name,
+                                               topics.CONTROLLER_STATE.qos)
+        self.create_subscription(BottomholeEstimate, topics.ESTIMATE.name, self._on_estimate,
+                                 topics.ESTIMATE.qos)
+        self.create_subscription(BottomholeTruth, topics.TRUTH.name, self._on_truth,
+                                 topics.TRUTH.qos)
+        self.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside,
+                                 topics.TOPSIDE.qos)
+        self.t_last = 0.0
+        self.last_step: int | None = None
+        self._last_command: ChokeCommand | None = None
+        self._estimates: dict[int, BottomholeEstimate] = {}
+        self._truth: dict[int, float] = {}
+        self._openings: dict[int, float] = {}
+        report = format_report(self.runtime.design_check())
+        self.get_logger().info(
+            f"controller ready: law {self.runtime.params['law']}, T = {self.runtime.T} s, "
+            f"feedback {self.runtime.params['feedback']}\n{report}")
+
+    def _on_topside(self, msg: TopsideMeasurement) -> None:
+        if self.runtime.u_c is None:
+            self._openings[msg.step] = msg.z_c
+            self._prune(self._openings)
+            self._drain()
+
+    def _on_truth(self, msg: BottomholeTruth) -> None:
+        if self.runtime.params["feedback"] == "truth":
+            self._truth[msg.step] = msg.p_bit
+            self._prune(self._truth)
+            self._drain()
+
+    def _on_estimate(self, msg: BottomholeEstimate) -> None:
+        if self.last_step is not None and msg.step <= self.last_step:
+            if msg.step == self.last_step and self._last_command is not None:
+                self.pub_command.publish(self._last_command)  # a re-sent sample: answer again
+            return
+        self._estimates[msg.step] = msg
+        self._drain()
+
+    @staticmethod
+    def _prune(buffer: dict[int, float]) -> None:
+        while len(buffer) > _KEEP:
+            del buffer[min(buffer)]
+
+    def _drain(self) -> None:
+        while self._estimates:
+            step = min(self._estimates)
+            need_truth = self.runtime.params["feedback"] == "truth"
+            if need_truth and step not in self._truth:
+                return
+            if self.runtime.u_c is None and step not in self._openings:
+                return
+            self._process(self._estimates.pop(step), self._truth.pop(step, None),
+                          self._openings.get(step, 0.0))
+            for buffer in (self._truth, self._openings):
+                for old in [k for k in buffer if k <= step]:
+                    del buffer[old]
+
+    def _process(self, est: BottomholeEstimate, p_true: float | None, z_c: float) -> None:
+        t = from_time_msg(est.header.stamp)
+        self.t_last = t
+        self.last_step = est.step
+        result = self.runtime.process(t, est.p_bit_est, p_true, z_c)
+        for change in result.applied:
+            self.report(change)
+        if result.command is not None:
+            self._publish(est, result.command)
+
+    def _publish(self, est: BottomholeEstimate, cmd: Command) -> None:
+        msg = ChokeCommand()
+        msg.header.stamp = est.header.stamp
+        msg.step = est.step
+        msg.u_c = cmd.u_c
+        out = cmd.output
+        msg.saturated = bool(out.saturated) if out is not None else False
+        msg.rate_limited = bool(out.rate_limited) if out is not None else False
+        msg.mode = cmd.mode
+        msg.law = str(self.runtime.params["law"]) if out is not None else (
+            "manual" if cmd.mode == ChokeCommand.MODE_MANUAL else "hold")
+        nxt = self.runtime.next_control_time()
+        msg.next_stamp = to_time_msg(nxt if nxt is not None else 0.0)
+        self._last_command = msg
+        self.pub_command.publish(msg)
+        state = ControllerState()
+        state.header.stamp = est.header.stamp
+        state.step = est.step
+        state.r = cmd.r
+        state.p_bit_fb = cmd.p_fb
+        state.u_c = cmd.u_c
+        state.feedback = str(self.runtime.params["feedback"])
+        state.law = msg.law
+        if out is not None:
+            state.p_bit_hat, state.omega_hat = out.p_hat, out.omega_hat
+            state.theta_hat, state.sigma_hat, state.eta_hat = (out.theta_hat, out.sigma_hat,
+                                                               out.eta_hat)
+        else:
+            nan = float("nan")
+            state.p_bit_hat = state.omega_hat = state.theta_hat = nan
+            state.sigma_hat = state.eta_hat = nan
+        self.pub_state.publish(state)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console entry point ``controller_node``."""
+    return run(ControllerNode, args)

@@ -1,0 +1,282 @@
+"""The plant node: integrates the well, publishes measurements, telemetry and /clock.
+
+Thin ROS shell over :class:`mpd_plant_sim.runtime.PlantRuntime`. It is the rig's only time
+source. Two time modes (parameter ``time_mode``):
+
+* ``lockstep``: sample k is published, and at control instants the plant waits for the
+  command computed from sample k before integrating to k + 1 (bounded by
+  ``lockstep_timeout``, re-sending the sample meanwhile), so results do not depend on speed.
+* ``free``: the plant runs ``time_scale`` times faster than the wall clock and applies
+  commands when they arrive; it measures and publishes the real-time factor it achieves.
+"""
+
+from __future__ import annotations
+
+import time
+
+from mpd_common.parameters import ParamSpec
+from mpd_common.ros import topics
+from mpd_common.ros.changes import ChangeReporter
+from mpd_common.ros.main import NodeExit, run
+from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
+from mpd_common.ros.time import from_time_msg, to_time_msg
+from mpd_common.scenario import node_section
+from mpd_common.schedule import TIME_EPS
+from mpd_interfaces.msg import (
+    BottomholeTelemetry,
+    BottomholeTruth,
+    ChokeCommand,
+    RigStatus,
+    TopsideMeasurement,
+)
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from .parameters import SPECS
+from .runtime import PlantRuntime, PlantSample
+
+NODE_SPECS = {s.name: s for s in (
+    ParamSpec("time_mode", "lockstep", "lockstep: wait for each control step's command; free: "
+              "run time_scale times the wall clock", choices=("lockstep", "free"),
+              read_only=True),
+    ParamSpec("time_scale", 1.0, "free-running speed, sim seconds per wall second", "",
+              0.01, 1000.0),
+    ParamSpec("lockstep_timeout", 10.0, "wall time to wait for a command in lock-step before "
+              "stopping with an error", "s", 0.1, 3600.0),
+    ParamSpec("duration", 0.0, "sim time after which the plant stops the run (0: never)", "s",
+              0.0, 1e7, read_only=True),
+    ParamSpec("wait_for", "estimator,controller", "comma-separated nodes that must be up and "
+              "matched before time starts", read_only=True),
+    ParamSpec("start_timeout", 120.0, "wall time to wait for those nodes", "s", 1.0, 3600.0,
+              read_only=True),
+    ParamSpec("clock_period", 0.01, "sim-time period of /clock messages", "s", 0.001, 1.0,
+              read_only=True),
+    ParamSpec("scenario_file", "", "scenario YAML whose plant section and events this node "
+              "applies", read_only=True),
+)}
+
+_RESEND_PERIOD = 0.5  # s wall: lock-step re-sends the waiting sample this often
+
+
+class PlantNode(Node):
+    """ROS shell of the plant runtime."""
+
+    def __init__(self) -> None:
+        super().__init__("plant")
+        values = declare(self, SPECS.values())
+        self.cfg = declare(self, NODE_SPECS.values())
+        initial, events = ({}, [])
+        if self.cfg["scenario_file"]:
+            initial, events = node_section(self.cfg["scenario_file"], "plant", SPECS)
+            self.set_parameters(as_parameters(initial))
+            values.update(initial)
+        self.runtime = PlantRuntime(values)
+        for e in events:
+            self.runtime.schedule.add(e.t, "plant", e.parameter, e.value, e.ramp_time, "scenario")
+        self.report = ChangeReporter(self)
+        RuntimeBridge(self, self.runtime, lambda rt, n, v: rt.set_parameter(n, v,
+                      source="parameter"), self.report, SPECS)
+        self.add_post_set_parameters_callback(self._node_params)
+        self.pub_topside = self.create_publisher(TopsideMeasurement, topics.TOPSIDE.name,
+                                                 topics.TOPSIDE.qos)
+        self.pub_truth = self.create_publisher(BottomholeTruth, topics.TRUTH.name,
+                                               topics.TRUTH.qos)
+        self.pub_telemetry = self.create_publisher(BottomholeTelemetry, topics.TELEMETRY.name,
+                                                   topics.TELEMETRY.qos)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK.name, topics.CLOCK.qos)
+        self.pub_status = self.create_publisher(RigStatus, topics.RIG_STATUS.name,
+                                                topics.RIG_STATUS.qos)
+        self.sub_command = self.create_subscription(ChokeCommand, topics.COMMAND.name,
+                                                    self._on_command, topics.COMMAND.qos)
+        self.lockstep = self.cfg["time_mode"] == "lockstep"
+        self.running = False
+        self.next_control = 0.0  # sim time of the next command to wait for (lock-step)
+        self._command: ChokeCommand | None = None
+        self._telemetry_count = 0
+        self._next_clock = 0.0
+        self._sample: PlantSample | None = None
+        self._topside_msg: TopsideMeasurement | None = None
+        self._wall0 = self._sim0 = 0.0
+        self._status_wall = 0.0
+        self._rtf = 0.0
+        self._rtf_window = (time.monotonic(), 0.0)
+        self._start_deadline = time.monotonic() + float(self.cfg["start_timeout"])
+        self.get_logger().info(
+            f"plant ready: {self.cfg['time_mode']} mode, dt = {self.runtime.plant.dt} s, "
+            f"p_bit(0) = {self.runtime.plant.p_bit:.3f} bar, waiting for "
+            f"[{self.cfg['wait_for']}]")
+
+    # ----- parameters the node handles itself
+    def _node_params(self, params) -> None:
+        for p in params:
+            if p.name in NODE_SPECS:
+                self.cfg[p.name] = p.value
+                if p.name == "time_scale":  # re-anchor the free-running clock
+                    self._wall0, self._sim0 = time.monotonic(), self.runtime.t
+                self.get_logger().info(f"{p.name} set to {p.value!r}")
+
+    # ----- commands
+    def _on_command(self, msg: ChokeCommand) -> None:
+        if self.lockstep:
+            self._command = msg
+        else:
+            self.runtime.command(msg.u_c)
+            self._note_next(msg)
+
+    def _note_next(self, msg: ChokeCommand) -> None:
+        nxt = from_time_msg(msg.next_stamp)
+        if nxt > 0.0:
+            self.next_control = nxt
+
+    # ----- start-up
+    def _ready(self) -> bool:
+        wanted = [n.strip() for n in str(self.cfg["wait_for"]).split(",") if n.strip()]
+        names = set(self.get_node_names())
+        if any(n not in names for n in wanted):
+            return False
+        if self.pub_topside.get_subscription_count() < len(wanted):
+            return False
+        return "controller" not in wanted or self.sub_command.get_publisher_count() >= 1
+
+    # ----- one step
+    def _publish_sample(self, s: PlantSample) -> None:
+        for change in s.applied:
+            self.report(change)
+        stamp = to_time_msg(s.t)
+        if s.t + TIME_EPS >= self._next_clock:
+            self.pub_clock.publish(Clock(clock=stamp))
+            self._next_clock = s.t + float(self.cfg["clock_period"])
+        for w in s.telemetry:
+            tm = BottomholeTelemetry()
+            tm.header.stamp = stamp
+            tm.sample_stamp = to_time_msg(w.sample_time)
+            tm.sequence = w.sequence
+            tm.p_bit = w.p_bit
+            tm.q_bit = w.q_bit
+            self.pub_telemetry.publish(tm)
+            self._telemetry_count = w.sequence + 1
+        truth = BottomholeTruth()
+        truth.header.stamp = stamp
+        truth.step = s.step
+        truth.p_bit = s.p_bit
+        truth.q_bit = s.q_bit
+        self.pub_truth.publish(truth)
+        y = s.topside
+        m = TopsideMeasurement()
+        m.header.stamp = stamp
+        m.step = s.step
+        m.p_pump, m.p_choke, m.q_pump = y.p_pump, y.p_choke, y.q_pump
+        m.q_choke, m.q_back, m.z_c = y.q_choke, y.q_back, y.z_c
+        m.telemetry_count = self._telemetry_count
+        self._topside_msg = m
+        self.pub_topside.publish(m)
+
+    def _finish_if_done(self) -> None:
+        duration = float(self.cfg["duration"])
+        if duration > 0.0 and self.runtime.t > duration + TIME_EPS:
+            self.running = False
+            self._publish_status(force=True)
+            raise NodeExit(0, f"duration {duration:g} s reached")
+
+    def _publish_status(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self._status_wall < 1.0:
+            return
+        w0, s0 = self._rtf_window
+        if now > w0:
+            self._rtf = (self.runtime.t - s0) / (now - w0)
+        self._rtf_window = (now, self.runtime.t)
+        self._status_wall = now
+        msg = RigStatus()
+        msg.header.stamp = to_time_msg(self.runtime.t)
+        msg.step = self.runtime.step_index
+        msg.sim_time = self.runtime.t
+        msg.real_time_factor = self._rtf
+        msg.time_scale = 0.0 if self.lockstep else float(self.cfg["time_scale"])
+        msg.time_mode = str(self.cfg["time_mode"])
+        msg.running = self.running
+        self.pub_status.publish(msg)
+        if not self.lockstep and self.running and self._rtf < 0.9 * msg.time_scale:
+            self.get_logger().warning(
+                f"cannot keep time_scale {msg.time_scale:g}: achieved {self._rtf:.1f}x",
+                throttle_duration_sec=10.0)
+
+    # ----- main loop body, called by mpd_common.ros.main.run
+    def spin_once(self, executor) -> None:
+        if not self.running:
+            executor.spin_once(timeout_sec=0.05)
+            if self._ready():
+                self.running = True
+                self._wall0, self._sim0 = time.monotonic(), self.runtime.t
+                self._rtf_window = (self._wall0, self._sim0)
+                self.get_logger().info("all nodes matched: starting time")
+            elif time.monotonic() > self._start_deadline:
+                raise NodeExit(1, f"nodes [{self.cfg['wait_for']}] not up and matched within "
+                                  f"{self.cfg['start_timeout']} s")
+            self._publish_status()
+            return
+        if self.lockstep:
+            self._lockstep_step(executor)
+        else:
+            self._free_steps(executor)
+        self._publish_status()
+
+    def _lockstep_step(self, executor) -> None:
+        self._finish_if_done()
+        rt = self.runtime
+        s = rt.begin_step()
+        self._publish_sample(s)
+        if s.t + TIME_EPS >= self.next_control:
+            cmd = self._wait_command(executor, s.step)
+            rt.command(cmd.u_c)
+            self._note_next(cmd)
+        else:
+            executor.spin_once(timeout_sec=0.0)
+        rt.end_step()
+
+    def _wait_command(self, executor, step: int) -> ChokeCommand:
+        start = time.monotonic()
+        resend = start + _RESEND_PERIOD
+        while True:
+            cmd = self._command
+            if cmd is not None and cmd.step == step:
+                self._command = None
+                return cmd
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if now - start > float(self.cfg["lockstep_timeout"]):
+                raise NodeExit(1, f"lock-step: no choke command for step {step} "
+                                  f"(t = {self.runtime.t:.3f} s) within "
+                                  f"{self.cfg['lockstep_timeout']} s; is the controller alive?")
+            if now > resend:
+                self.pub_topside.publish(self._topside_msg)
+                resend = now + _RESEND_PERIOD
+
+    def _free_steps(self, executor) -> None:
+        rt = self.runtime
+        dt = rt.plant.dt
+        scale = float(self.cfg["time_scale"])
+        now = time.monotonic()
+        target = self._sim0 + scale * (now - self._wall0)
+        behind = 0
+        while rt.t + dt <= target + TIME_EPS and behind < 200:
+            self._finish_if_done()
+            self._publish_sample(rt.begin_step())
+            rt.end_step()
+            behind += 1
+            executor.spin_once(timeout_sec=0.0)
+        if behind >= 200:  # far behind: re-anchor instead of bursting forever
+            self._wall0, self._sim0 = now, rt.t
+        wait = (rt.t + dt - target) / scale
+        executor.spin_once(timeout_sec=max(0.0, min(wait, 0.05)))
+
+
+    def close(self) -> None:
+        """Announce the end of the run (a monitor or recorder stops on it)."""
+        self.running = False
+        self._publish_status(force=True)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console entry point ``plant_node``."""
+    return run(PlantNode, args)

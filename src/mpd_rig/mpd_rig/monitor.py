@@ -1,0 +1,175 @@
+"""The rig monitor: follows a running rig, prints progress, and writes its time series.
+
+It subscribes to every sample stream and assembles them by plant step into the same columns
+as the offline ``mpd-sim`` (see :data:`mpd_rig.simulation.COLUMNS`), so a ROS run and an
+offline run of the same scenario compare line by line. It ends when the plant's status says
+the run is over, when the plant disappears, or on SIGINT/SIGTERM.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+from mpd_common.ros import topics
+from mpd_common.ros.time import from_time_msg
+from mpd_interfaces.msg import (
+    BottomholeEstimate,
+    BottomholeTruth,
+    ChokeCommand,
+    ControllerState,
+    RigStatus,
+    TopsideMeasurement,
+)
+from rclpy.node import Node
+
+from .simulation import COLUMNS
+from .timeseries import write_csv
+
+_NAN = math.nan
+
+
+class Monitor(Node):
+    """Collects the rig's samples by step and reports progress once a wall second."""
+
+    def __init__(self, name: str = "monitor", quiet: bool = False) -> None:
+        super().__init__(name)
+        self.quiet = quiet
+        self.rows: dict[int, dict[str, float]] = {}
+        self.commands: dict[int, tuple[float, float]] = {}
+        self.states: dict[int, ControllerState] = {}
+        self.status: RigStatus | None = None
+        self.plant_seen = False
+        self._last_print = 0.0
+        self._last_graph = 0.0
+        sub = self.create_subscription
+        sub(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
+        sub(BottomholeTruth, topics.TRUTH.name, self._on_truth, topics.TRUTH.qos)
+        sub(BottomholeEstimate, topics.ESTIMATE.name, self._on_estimate, topics.ESTIMATE.qos)
+        sub(ChokeCommand, topics.COMMAND.name, self._on_command, topics.COMMAND.qos)
+        sub(ControllerState, topics.CONTROLLER_STATE.name, self._on_state,
+            topics.CONTROLLER_STATE.qos)
+        sub(RigStatus, topics.RIG_STATUS.name, self._on_status, topics.RIG_STATUS.qos)
+
+    def _row(self, step: int, stamp) -> dict[str, float]:
+        row = self.rows.get(step)
+        if row is None:
+            row = self.rows[step] = {"t": from_time_msg(stamp)}
+        return row
+
+    def _on_topside(self, m: TopsideMeasurement) -> None:
+        self._row(m.step, m.header.stamp).update(
+            q_pump=m.q_pump, p_choke=m.p_choke, p_pump=m.p_pump, q_choke=m.q_choke,
+            q_back=m.q_back, z_c=m.z_c)
+
+    def _on_truth(self, m: BottomholeTruth) -> None:
+        self._row(m.step, m.header.stamp).update(p_bit=m.p_bit, q_bit=m.q_bit)
+
+    def _on_estimate(self, m: BottomholeEstimate) -> None:
+        self._row(m.step, m.header.stamp).update(
+            p_bit_est=m.p_bit_est, q_bit_est=m.q_bit_est, zeta_est=m.zeta_est,
+            p_bit_correction=m.p_bit_correction)
+
+    def _on_command(self, m: ChokeCommand) -> None:
+        self.commands[m.step] = (m.u_c, float(m.saturated), float(m.mode))
+
+    def _on_state(self, m: ControllerState) -> None:
+        self.states[m.step] = m
+
+    def _on_status(self, m: RigStatus) -> None:
+        self.status = m
+
+    def finished(self) -> bool:
+        """True once the plant reported a finished run or has left the graph."""
+        status = self.status
+        if status is not None and not status.running and status.step > 0:
+            return True
+        now = time.monotonic()
+        if now - self._last_graph < 0.5:
+            return False
+        self._last_graph = now
+        present = "plant" in self.get_node_names()
+        gone = self.plant_seen and not present
+        self.plant_seen = self.plant_seen or present
+        return gone
+
+    def progress(self) -> None:
+        """Print sim time, real-time factor and p_bit against r, once a wall second."""
+        now = time.monotonic()
+        if self.quiet or now - self._last_print < 1.0 or not self.rows:
+            return
+        self._last_print = now
+        step = max(self.rows)
+        row = self.rows[step]
+        state = self.states[max(self.states)] if self.states else None
+        rtf = self.status.real_time_factor if self.status else _NAN
+        r = state.r if state else _NAN
+        print(f"t = {row['t']:8.2f} s  x{rtf:5.1f}  p_bit {row.get('p_bit', _NAN):8.3f}  "
+              f"p_est {row.get('p_bit_est', _NAN):8.3f}  r {r:6.1f} bar  "
+              f"u_c {self.commands[max(self.commands)][0] if self.commands else _NAN:.3f}",
+              flush=True)
+
+    def table(self) -> dict[str, list[float]]:
+        """The collected samples as offline-style columns (commands held between instants)."""
+        cols: dict[str, list[float]] = {c: [] for c in COLUMNS}
+        held = {"r": _NAN, "u_c": _NAN, "p_bit_hat": _NAN, "omega_hat": _NAN,
+                "theta_hat": _NAN, "sigma_hat": _NAN, "eta_hat": _NAN, "saturated": _NAN,
+                "mode": _NAN}
+        for step in sorted(self.rows):
+            if step in self.commands:
+                held["u_c"], held["saturated"], held["mode"] = self.commands[step]
+            s = self.states.get(step)
+            if s is not None:
+                held.update(r=s.r, p_bit_hat=s.p_bit_hat, omega_hat=s.omega_hat,
+                            theta_hat=s.theta_hat, sigma_hat=s.sigma_hat, eta_hat=s.eta_hat)
+            row = self.rows[step]
+            for c in COLUMNS:
+                cols[c].append(held[c] if c in held else row.get(c, _NAN))
+        return cols
+
+    def write(self, path: str | Path) -> int:
+        """Write the time series CSV; return the number of samples."""
+        import numpy as np
+
+        cols = self.table()
+        write_csv(path, {c: np.asarray(v, dtype=float) for c, v in cols.items()})
+        return len(cols["t"])
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``mpd-monitor [--csv FILE] [--quiet]``: follow a rig until its run ends."""
+    import argparse
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+
+    parser = argparse.ArgumentParser(prog="mpd-monitor", description=__doc__)
+    parser.add_argument("--csv", type=Path, help="write the time series here at the end")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.add_argument("--name", default="monitor", help="node name")
+    args, ros_args = parser.parse_known_args(argv)
+    rclpy.init(args=[sys.argv[0], *ros_args])
+    node = Monitor(args.name, args.quiet)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok() and not node.finished():
+            executor.spin_once(timeout_sec=0.1)
+            node.progress()
+        # drain what is still in flight
+        deadline = time.monotonic() + 1.0
+        while rclpy.ok() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if args.csv:
+            n = node.write(args.csv)
+            print(f"mpd-monitor: wrote {n} samples to {args.csv}", flush=True)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
