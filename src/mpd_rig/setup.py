@@ -57,6 +57,7 @@ setup(
             'mpd-sim = mpd_rig.cli.sim:main',
             'mpd-l1-check = mpd_rig.cli.l1_check:main',
             'mpd-monitor = mpd_rig.monitor:main',
+            'mpd-scenario = mpd_rig.cli.scenario:main',
         ],
     },
 )

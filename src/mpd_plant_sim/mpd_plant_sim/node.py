@@ -17,7 +17,7 @@ import time
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
 from mpd_common.ros.changes import ChangeReporter
-from mpd_common.ros.main import NodeExit, run
+from mpd_common.ros.main import NodeExit, run, shutdown_requested
 from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
 from mpd_common.ros.time import from_time_msg, to_time_msg
 from mpd_common.scenario import node_section
@@ -243,6 +243,8 @@ class PlantNode(Node):
                 self._command = None
                 return cmd
             executor.spin_once(timeout_sec=0.05)
+            if shutdown_requested():
+                raise NodeExit(0, "stopped by signal while waiting for a command")
             now = time.monotonic()
             if now - start > float(self.cfg["lockstep_timeout"]):
                 raise NodeExit(1, f"lock-step: no choke command for step {step} "
@@ -259,7 +261,7 @@ class PlantNode(Node):
         now = time.monotonic()
         target = self._sim0 + scale * (now - self._wall0)
         behind = 0
-        while rt.t + dt <= target + TIME_EPS and behind < 200:
+        while rt.t + dt <= target + TIME_EPS and behind < 200 and not shutdown_requested():
             self._finish_if_done()
             self._publish_sample(rt.begin_step())
             rt.end_step()

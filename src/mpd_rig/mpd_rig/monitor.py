@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from mpd_common.ros import topics
+from mpd_common.ros.main import NodeExit
 from mpd_common.ros.time import from_time_msg
 from mpd_interfaces.msg import (
     BottomholeEstimate,
@@ -34,9 +35,12 @@ _NAN = math.nan
 class Monitor(Node):
     """Collects the rig's samples by step and reports progress once a wall second."""
 
-    def __init__(self, name: str = "monitor", quiet: bool = False) -> None:
+    def __init__(self, name: str = "monitor", quiet: bool = False,
+                 csv: Path | None = None) -> None:
         super().__init__(name)
         self.quiet = quiet
+        self.csv = csv
+        self._drain_until: float | None = None
         self.rows: dict[int, dict[str, float]] = {}
         self.commands: dict[int, tuple[float, float]] = {}
         self.states: dict[int, ControllerState] = {}
@@ -101,8 +105,9 @@ class Monitor(Node):
         if self.quiet or now - self._last_print < 1.0 or not self.rows:
             return
         self._last_print = now
-        step = max(self.rows)
-        row = self.rows[step]
+        complete = [k for k in sorted(self.rows)[-200:] if "p_bit_est" in self.rows[k]
+                    and "p_bit" in self.rows[k]]
+        row = self.rows[complete[-1] if complete else max(self.rows)]
         state = self.states[max(self.states)] if self.states else None
         rtf = self.status.real_time_factor if self.status else _NAN
         r = state.r if state else _NAN
@@ -110,6 +115,21 @@ class Monitor(Node):
               f"p_est {row.get('p_bit_est', _NAN):8.3f}  r {r:6.1f} bar  "
               f"u_c {self.commands[max(self.commands)][0] if self.commands else _NAN:.3f}",
               flush=True)
+
+    def spin_once(self, executor) -> None:
+        """Main-loop body: collect, print progress, and end a second after the run ends."""
+        executor.spin_once(timeout_sec=0.1)
+        self.progress()
+        if self._drain_until is None and self.finished():
+            self._drain_until = time.monotonic() + 1.0  # what is still in flight
+        if self._drain_until is not None and time.monotonic() > self._drain_until:
+            raise NodeExit(0, "run finished")
+
+    def close(self) -> None:
+        """Write the CSV, if asked for."""
+        if self.csv:
+            n = self.write(self.csv)
+            print(f"mpd-monitor: wrote {n} samples to {self.csv}", flush=True)
 
     def table(self) -> dict[str, list[float]]:
         """The collected samples as offline-style columns (commands held between instants)."""
@@ -142,34 +162,11 @@ def main(argv: list[str] | None = None) -> int:
     """``mpd-monitor [--csv FILE] [--quiet]``: follow a rig until its run ends."""
     import argparse
 
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
+    from mpd_common.ros.main import run
 
     parser = argparse.ArgumentParser(prog="mpd-monitor", description=__doc__)
     parser.add_argument("--csv", type=Path, help="write the time series here at the end")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     parser.add_argument("--name", default="monitor", help="node name")
-    args, ros_args = parser.parse_known_args(argv)
-    rclpy.init(args=[sys.argv[0], *ros_args])
-    node = Monitor(args.name, args.quiet)
-    executor = EventsExecutor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok() and not node.finished():
-            executor.spin_once(timeout_sec=0.1)
-            node.progress()
-        # drain what is still in flight
-        deadline = time.monotonic() + 1.0
-        while rclpy.ok() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if args.csv:
-            n = node.write(args.csv)
-            print(f"mpd-monitor: wrote {n} samples to {args.csv}", flush=True)
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
+    return run(lambda: Monitor(args.name, args.quiet, args.csv), [sys.argv[0], *ros_args])

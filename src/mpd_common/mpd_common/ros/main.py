@@ -1,19 +1,26 @@
-"""The common main of the rig's nodes: init, spin, clean shutdown on SIGINT/SIGTERM.
+"""The common main of the rig's processes: init, spin, clean shutdown on SIGINT/SIGTERM.
 
-rclpy turns SIGINT and SIGTERM into ExternalShutdownException raised from spin_once. The
+rclpy's own signal handlers would shut the context down at once, so a node could no longer
+publish its last words (the plant's end-of-run status, a recorder's final flush). Here SIGINT
+and SIGTERM only set a flag (raising from the handler would surface inside the executor's C++
+callbacks); the loop checks it after every spin_once, long waits check
+:func:`shutdown_requested`, the node's ``close()`` runs with the context still valid, and only
+then is rclpy shut down. The
 EventsExecutor of this rclpy build only dispatches through spin_once, and must be shut down
-before rclpy itself or it leaks a shared-memory segment.
+before rclpy or it leaks a shared-memory segment.
 """
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import ParameterException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 
 class NodeExit(Exception):  # noqa: N818 (a control-flow signal, not an error)
@@ -24,30 +31,46 @@ class NodeExit(Exception):  # noqa: N818 (a control-flow signal, not an error)
         self.code = code
 
 
+_signals: list[str] = []
+
+
+def _on_signal(signum, frame) -> None:
+    _signals.append(signal.Signals(signum).name)
+
+
+def shutdown_requested() -> bool:
+    """True once SIGINT or SIGTERM has arrived."""
+    return bool(_signals)
+
+
 def run(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create the node and spin it until shutdown; return the process exit code.
 
     A node may define ``spin_once(executor)`` (its own loop body, e.g. the plant's steps);
-    otherwise the executor is spun with a 0.1 s timeout. ``close()`` is called on the way out.
+    otherwise the executor is spun with a 0.1 s timeout. ``close()`` is called on the way out,
+    while the node can still publish.
     """
-    rclpy.init(args=args if args is not None else sys.argv)
+    rclpy.init(args=args if args is not None else sys.argv,
+               signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
     executor = EventsExecutor()
     node = None
     code = 0
     try:
         try:
             node = make_node()
-        except (ValueError, KeyError, OSError) as exc:
-            print(f"error: {exc}", file=sys.stderr)
+        except (ValueError, KeyError, OSError, ParameterException) as exc:
+            print(f"error: cannot start node: {exc}", file=sys.stderr)
             return 2
         executor.add_node(node)
         step = getattr(node, "spin_once", None)
-        while rclpy.ok():
+        while rclpy.ok() and not _signals:
             if step is not None:
                 step(executor)
             else:
                 executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except KeyboardInterrupt:
         pass
     except NodeExit as exc:
         code = exc.code
@@ -56,6 +79,8 @@ def run(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
         else:
             node.get_logger().info(str(exc))
     finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
             close = getattr(node, "close", None)
             if close is not None:

@@ -1,0 +1,157 @@
+#!/usr/bin/env bash
+# Run the virtual MPD rig: plant, estimator and controller as three ROS 2 processes, plus the
+# monitor that shows progress and writes the run's time series. Bootstraps .venv on first use.
+#
+# Usage: scripts/run_rig.sh [options]
+#   --scenario NAME|FILE   scenario to run (default paper_integrated; `mpd-scenario list`)
+#   --mode lockstep|free   time mode (default lockstep: deterministic, as fast as possible)
+#   --scale N              free-running speed, sim seconds per wall second (default 1)
+#   --duration S           sim seconds to run (default: the scenario's duration)
+#   --domain ID            ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else a random one in 1..100)
+#   --out DIR              run folder (default runs/<date>_<scenario>)
+#   --plant-params FILE    parameter files (default config/<node>.yaml)
+#   --estimator-params FILE
+#   --controller-params FILE
+#   --quiet                no progress lines
+# Ctrl-C stops every process cleanly. Exit status: 0 when the run completed, 1 when a node
+# died (the message names it; its log is in the run folder), 2 on bad arguments.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+SCENARIO=paper_integrated
+MODE=lockstep
+SCALE=1.0
+DURATION=""
+DOMAIN="${ROS_DOMAIN_ID:-}"
+OUT=""
+QUIET=""
+declare -A PARAMS=([plant]="$ROOT/config/plant.yaml" [estimator]="$ROOT/config/estimator.yaml"
+                   [controller]="$ROOT/config/controller.yaml")
+
+usage() { awk 'NR > 1 && /^#/ {sub(/^# ?/, ""); print; next} NR > 1 {exit}' "$0"; }
+die() { echo "run_rig: error: $*" >&2; exit 2; }
+while [[ $# -gt 0 ]]; do
+    case "$1" in
+        --scenario) SCENARIO="${2:?}"; shift 2 ;;
+        --mode) MODE="${2:?}"; shift 2 ;;
+        --scale) SCALE="${2:?}"; shift 2 ;;
+        --duration) DURATION="${2:?}"; shift 2 ;;
+        --domain) DOMAIN="${2:?}"; shift 2 ;;
+        --out) OUT="${2:?}"; shift 2 ;;
+        --plant-params) PARAMS[plant]="${2:?}"; shift 2 ;;
+        --estimator-params) PARAMS[estimator]="${2:?}"; shift 2 ;;
+        --controller-params) PARAMS[controller]="${2:?}"; shift 2 ;;
+        --quiet) QUIET=--quiet; shift ;;
+        -h|--help) usage; exit 0 ;;
+        *) usage >&2; die "unknown option $1" ;;
+    esac
+done
+[[ "$MODE" == lockstep || "$MODE" == free ]] || die "--mode must be lockstep or free"
+for node in plant estimator controller; do
+    [[ -f "${PARAMS[$node]}" ]] || die "parameter file ${PARAMS[$node]} not found"
+done
+
+bash "$ROOT/scripts/setup_env.sh" | grep -v "up to date" || true
+# shellcheck source=env.sh
+source "$ROOT/scripts/env.sh"
+
+SCENARIO_FILE="$(mpd-scenario path "$SCENARIO")" || exit 2
+mpd-scenario check "$SCENARIO_FILE" >/dev/null || exit 2
+NAME="$(basename "$SCENARIO_FILE" .yaml)"
+[[ -n "$DURATION" ]] || DURATION="$(mpd-scenario duration "$SCENARIO_FILE")"
+# ROS parses "-p x:=100" as an integer: pass floats as floats
+float() { python3 -c 'import sys; v = float(sys.argv[1]); assert v > 0; print(repr(v))' "$1" \
+    2>/dev/null || die "$2 must be a positive number, got '$1'"; }
+DURATION="$(float "$DURATION" --duration)"
+SCALE="$(float "$SCALE" --scale)"
+[[ -n "$DOMAIN" ]] || DOMAIN=$((RANDOM % 100 + 1))
+[[ "$DOMAIN" =~ ^[0-9]+$ && "$DOMAIN" -le 232 ]] || die "--domain must be 0..232"
+export ROS_DOMAIN_ID="$DOMAIN"
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+OUT="${OUT:-$ROOT/runs/$(date +%Y%m%d_%H%M%S)_$NAME}"
+mkdir -p "$OUT/logs"
+OUT="$(cd "$OUT" && pwd)"
+
+echo "run_rig: $NAME, $MODE$([[ $MODE == free ]] && echo " x$SCALE"), ${DURATION} s," \
+     "ROS_DOMAIN_ID=$DOMAIN, run folder $OUT"
+
+declare -A PIDS=()
+start() {  # start NAME CMD...: a node in its own process group, log to the run folder
+    local name="$1"; shift
+    setsid "$@" >"$OUT/logs/$name.log" 2>&1 &
+    PIDS[$name]=$!
+}
+stop_all() {  # SIGTERM everything still running, then SIGKILL what has not exited in 10 s
+    local name pid deadline=$((SECONDS + 10))
+    for name in "${!PIDS[@]}"; do kill -TERM -- "-${PIDS[$name]}" 2>/dev/null || true; done
+    for name in "${!PIDS[@]}"; do
+        pid=${PIDS[$name]}
+        while kill -0 "$pid" 2>/dev/null && [[ $SECONDS -lt $deadline ]]; do sleep 0.1; done
+        if kill -0 "$pid" 2>/dev/null; then
+            echo "run_rig: $name did not stop, killing it" >&2
+            kill -KILL -- "-$pid" 2>/dev/null || true
+        fi
+        wait "$pid" 2>/dev/null || true
+    done
+}
+INTERRUPTED=0
+trap 'INTERRUPTED=1' INT TERM
+trap 'stop_all' EXIT
+
+ROS=(--ros-args -p "scenario_file:=$SCENARIO_FILE")
+WAIT_FOR=estimator,controller
+start estimator estimator_node "${ROS[@]}" --params-file "${PARAMS[estimator]}"
+start controller controller_node "${ROS[@]}" --params-file "${PARAMS[controller]}"
+start monitor mpd-monitor --csv "$OUT/timeseries.csv" $QUIET
+WAIT_FOR+=,monitor
+start plant plant_node "${ROS[@]}" --params-file "${PARAMS[plant]}" \
+    -p "time_mode:=$MODE" -p "time_scale:=$SCALE" -p "duration:=$DURATION" \
+    -p "wait_for:=$WAIT_FOR"
+# the monitor prints progress: show its log as it grows
+tail -n +1 -F "$OUT/logs/monitor.log" 2>/dev/null &
+TAIL=$!
+
+STATUS=0
+while true; do
+    if [[ $INTERRUPTED -eq 1 ]]; then
+        echo "run_rig: interrupted, stopping"
+        break
+    fi
+    if ! kill -0 "${PIDS[plant]}" 2>/dev/null; then
+        wait "${PIDS[plant]}" && rc=0 || rc=$?
+        unset 'PIDS[plant]'
+        if [[ $rc -ne 0 ]]; then
+            echo "run_rig: plant died (exit $rc), see $OUT/logs/plant.log" >&2
+            tail -n 5 "$OUT/logs/plant.log" >&2
+            STATUS=1
+        fi
+        # the monitor finishes by itself at the end of the run; give it time to write
+        if [[ $rc -eq 0 ]]; then
+            for _ in $(seq 100); do kill -0 "${PIDS[monitor]}" 2>/dev/null || break; sleep 0.1; done
+        fi
+        break
+    fi
+    for name in estimator controller monitor; do
+        if ! kill -0 "${PIDS[$name]}" 2>/dev/null; then
+            wait "${PIDS[$name]}" && rc=0 || rc=$?
+            unset "PIDS[$name]"
+            echo "run_rig: $name died (exit $rc), see $OUT/logs/$name.log" >&2
+            tail -n 5 "$OUT/logs/$name.log" >&2
+            STATUS=1
+            break 2
+        fi
+    done
+    sleep 0.2
+done
+stop_all
+PIDS=()
+kill "$TAIL" 2>/dev/null || true
+wait "$TAIL" 2>/dev/null || true
+if [[ $INTERRUPTED -eq 1 ]]; then
+    echo "run_rig: interrupted; partial time series in $OUT/timeseries.csv, logs in $OUT/logs"
+    exit 130
+fi
+if [[ $STATUS -eq 0 && -s "$OUT/timeseries.csv" ]]; then
+    echo "run_rig: done; time series in $OUT/timeseries.csv, logs in $OUT/logs"
+fi
+exit $STATUS
