@@ -4,12 +4,9 @@ import functools
 
 import numpy as np
 import pytest
-from mpd_common.units import m3s_to_lpm
+from mpd_rig.paper_claims import CHECKS, check, settle_time
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
-
-PAPER = ("paper_decoupled", "paper_integrated", "paper_delay_unmodified",
-         "paper_delay_compensated", "paper_steps", "paper_pump_drop")
 
 
 @functools.cache
@@ -17,62 +14,28 @@ def run(name, **plant):
     return simulate(get_scenario(name), {"plant": dict(plant)} if plant else None)
 
 
-def settle_time(t, p, r, band):
-    """First time after which |p - r| stays within band."""
-    outside = np.abs(p - r) > band
-    return float(t[np.nonzero(outside)[0][-1] + 1]) if outside.any() else float(t[0])
+@pytest.mark.parametrize("name", sorted(CHECKS))
+def test_paper_claims_hold_offline(name):
+    claims = check(name, run(name).data)
+    assert claims and all(c.holds for c in claims), "\n".join(map(str, claims))
 
 
 @pytest.mark.parametrize("name", ["paper_integrated", "paper_decoupled"])
-def test_set_point_340_reached_without_overshoot(name):
+def test_choke_saturates_and_settles_near_the_physical_limit(name):
     res = run(name)
-    t, p = res["t"], res["p_bit"]
-    assert np.all(np.abs(p[t >= 25.0] - 340.0) <= 1.0)
-    assert np.all(np.abs(p[t >= 60.0] - 340.0) <= 0.1)
-    assert p.max() - 340.0 <= 1.0
     assert np.all((res["u_c"] >= 0.0) & (res["u_c"] <= 1.0))
-    assert res["u_c"].min() == 0.0  # the choke really saturates closed on the way up
-    # report: settling to ±1 bar in about 17-18 s (physical limit about 13 s)
-    assert settle_time(t, p, 340.0, 1.0) < 20.0
+    assert res["u_c"].min() == 0.0  # the choke really closes fully on the way up
+    # about 17.5 s to +/-1 bar; the physics allow about 13 s for +20 bar at 600 l/min
+    assert 13.0 < settle_time(res["t"], res["p_bit"], 340.0, 1.0) < 20.0
 
 
-@pytest.mark.parametrize("name", PAPER)
-def test_estimation_error_after_five_seconds(name):
-    res = run(name)
-    late = res["t"] >= 5.0
-    assert np.max(np.abs(res["p_bit_est"] - res["p_bit"])[late]) < 1.0
-    assert np.max(m3s_to_lpm(np.abs(res["q_bit_est"] - res["q_bit"]))[late]) < 15.0
-
-
-def test_delay_destabilises_unmodified_and_tau0_restores():
-    bad = run("paper_delay_unmodified")
-    last = bad["t"] >= bad["t"][-1] - 20.0
-    assert np.ptp(bad["p_bit"][last]) > 1.0
-    good = run("paper_delay_compensated")
-    assert np.all(np.abs(good["p_bit"][good["t"] >= 40.0] - 340.0) <= 1.0)
-
-
-def test_scaled_step_responses_coincide():
-    res = run("paper_steps")
-    t, p = res["t"], res["p_bit"]
-    segments = []
-    for start, before in ((0.0, 320.0), (50.0, 340.0), (100.0, 360.0)):
-        window = (t >= start) & (t < start + 50.0)
-        segments.append((p[window] - before) / 20.0)
-    n = min(len(s) for s in segments)
-    for a in segments:
-        for b in segments:
-            assert np.max(np.abs(a[:n] - b[:n])) < 0.05
-
-
-def test_pump_drop_is_held():
+def test_pump_drop_starts_at_1000_and_drops_to_250_lpm():
     res = run("paper_pump_drop")
-    t, p = res["t"], res["p_bit"]
-    after = t >= 40.0
-    assert np.max(np.abs(p[after] - 340.0)) <= 5.0
-    assert np.all(np.abs(p[t >= 65.0] - 340.0) <= 1.0)
     assert res["q_pump"][0] == pytest.approx(1000 / 60000)
     assert res["q_pump"][-1] == pytest.approx(250 / 60000)
+    i = np.searchsorted(res["t"], 40.0)
+    assert res["q_pump"][i - 1] == pytest.approx(1000 / 60000)
+    assert res["q_pump"][i] == pytest.approx(250 / 60000)
 
 
 def test_robust_to_annulus_uncertainty():
@@ -83,6 +46,13 @@ def test_robust_to_annulus_uncertainty():
 
 
 def test_all_scenarios_start_at_320_steady_state():
-    for name in PAPER:
-        res = run(name)
-        assert res["p_bit"][0] == pytest.approx(320.0, abs=1e-9)
+    for name in CHECKS:
+        assert run(name)["p_bit"][0] == pytest.approx(320.0, abs=1e-9)
+
+
+def test_telemetry_correction_removes_drill_string_bias_offline():
+    corrected = run("telemetry_bias")
+    raw = run("telemetry_bias_uncorrected")
+    last = corrected["t"] >= 180.0
+    assert np.mean(raw["p_bit"][last] - 340.0) > 1.0  # the uncorrected loop is biased
+    assert np.max(np.abs(corrected["p_bit"][last] - 340.0)) < 0.3

@@ -1,0 +1,131 @@
+"""Starting the rig's node processes from Python (tests, benchmarks), with guaranteed cleanup.
+
+There is no ros2 launch here; this is the small part of it the rig needs: each node is a
+separate process with its own log file, all on one ROS_DOMAIN_ID with discovery kept on
+localhost, and every process is stopped (SIGTERM, then SIGKILL) when the block ends, also
+when it ends by an exception.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from .scenarios import config_dir, scenario_path
+
+
+def executable(name: str) -> str:
+    """A console script of this environment (beside the running python), else from PATH."""
+    path = Path(sys.executable).parent / name
+    return str(path) if path.exists() else name
+
+
+def _ros_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+class RigProcesses:
+    """The plant, estimator and controller (and optional helpers) as child processes."""
+
+    def __init__(self, workdir: str | Path, domain_id: int, scenario: str | None = None,
+                 params: Mapping[str, Mapping[str, object]] | None = None,
+                 wait_for: Sequence[str] = ("estimator", "controller", "monitor")) -> None:
+        self.workdir = Path(workdir)
+        (self.workdir / "logs").mkdir(parents=True, exist_ok=True)
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
+                        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+        self.scenario_file = str(scenario_path(scenario).resolve()) if scenario else ""
+        self.params = {k: dict(v) for k, v in (params or {}).items()}
+        self.wait_for = ",".join(wait_for)
+        self.procs: dict[str, subprocess.Popen] = {}
+
+    def _node_args(self, node: str) -> list[str]:
+        args = ["--ros-args", "--params-file", str(config_dir() / f"{node}.yaml")]
+        values = dict(self.params.get(node, {}))
+        if self.scenario_file:
+            values.setdefault("scenario_file", self.scenario_file)
+        if node == "plant":
+            values.setdefault("wait_for", self.wait_for)
+        for name, value in values.items():
+            args += ["-p", f"{name}:={_ros_value(value)}"]
+        return args
+
+    def start(self, name: str, argv: Sequence[str]) -> subprocess.Popen:
+        """Start a process (its own process group), output to logs/NAME.log."""
+        log = (self.workdir / "logs" / f"{name}.log").open("w")
+        proc = subprocess.Popen(list(argv), cwd=self.workdir, env=self.env, stdout=log,
+                                stderr=subprocess.STDOUT, start_new_session=True)
+        log.close()
+        self.procs[name] = proc
+        return proc
+
+    def start_node(self, node: str) -> subprocess.Popen:
+        """Start one of plant, estimator, controller with its config and parameters."""
+        return self.start(node, [executable(f"{node}_node"), *self._node_args(node)])
+
+    def start_rig(self, monitor_csv: str | None = "timeseries.csv") -> None:
+        """Estimator, controller, the monitor (writing monitor_csv), then the plant."""
+        self.start_node("estimator")
+        self.start_node("controller")
+        if monitor_csv:
+            self.start("monitor", [executable("mpd-monitor"), "--quiet", "--csv", monitor_csv])
+        self.start_node("plant")
+
+    def log(self, name: str) -> str:
+        """The log of a process so far."""
+        path = self.workdir / "logs" / f"{name}.log"
+        return path.read_text(errors="replace") if path.exists() else ""
+
+    def wait(self, name: str, timeout: float) -> int:
+        """Wait for a process to exit; raise TimeoutError (with its log tail) if it does not."""
+        try:
+            return self.procs[name].wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            raise TimeoutError(f"{name} still running after {timeout} s; log tail:\n"
+                               f"{self.log(name)[-2000:]}") from None
+
+    def alive(self, name: str) -> bool:
+        """True while the process runs."""
+        return self.procs[name].poll() is None
+
+    def stop(self, name: str, sig: int = signal.SIGTERM, timeout: float = 10.0) -> int:
+        """Signal a process group and wait; SIGKILL if it does not exit in time."""
+        proc = self.procs[name]
+        if proc.poll() is None:
+            try:
+                os.killpg(proc.pid, sig)
+                return proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        return proc.wait()
+
+    def stop_all(self) -> None:
+        """Stop every process still running."""
+        for name in list(self.procs):
+            self.stop(name)
+
+    def __enter__(self) -> RigProcesses:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop_all()
+
+
+def wait_until(predicate, timeout: float, what: str, period: float = 0.05) -> None:
+    """Poll ``predicate`` until true; raise TimeoutError naming ``what``."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(period)

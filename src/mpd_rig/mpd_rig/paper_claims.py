@@ -1,0 +1,113 @@
+"""The paper's Section 5 claims as checks on a run's time series (offline or ROS).
+
+Each check returns :class:`Claim` records: what is claimed, what was measured, and whether
+it holds. The same checks run on the offline simulation and on recorded ROS runs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from mpd_common.units import m3s_to_lpm
+
+Data = Mapping[str, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One checked statement."""
+
+    text: str
+    measured: float
+    limit: float
+    holds: bool
+
+    def __str__(self) -> str:
+        return f"[{'ok' if self.holds else 'FAIL'}] {self.text}: {self.measured:.4g} " \
+               f"(limit {self.limit:g})"
+
+
+def _max_abs(x: np.ndarray) -> float:
+    return float(np.max(np.abs(x))) if len(x) else 0.0
+
+
+def settle_time(t: np.ndarray, p: np.ndarray, r: float, band: float) -> float:
+    """First time after which |p − r| stays within band (s)."""
+    outside = np.abs(p - r) > band
+    if not outside.any():
+        return float(t[0])
+    last = int(np.nonzero(outside)[0][-1])
+    return float(t[min(last + 1, len(t) - 1)])
+
+
+def estimation(d: Data, after: float = 5.0) -> list[Claim]:
+    """|p̄_bit − p_bit| < 1 bar and |q̄_bit − q_bit| < 15 l/min after the first 5 s."""
+    late = d["t"] >= after
+    ep = _max_abs((d["p_bit_est"] - d["p_bit"])[late])
+    eq = _max_abs(m3s_to_lpm(d["q_bit_est"] - d["q_bit"])[late])
+    return [Claim(f"max |p_est - p_bit| after {after:g} s (bar)", ep, 1.0, ep < 1.0),
+            Claim(f"max |q_est - q_bit| after {after:g} s (l/min)", eq, 15.0, eq < 15.0)]
+
+
+def set_point_340(d: Data) -> list[Claim]:
+    """Within ±1 bar of 340 by 25 s, ±0.1 bar from 60 s, overshoot at most 1 bar."""
+    t, p = d["t"], d["p_bit"]
+    e25 = _max_abs(p[t >= 25.0] - 340.0)
+    e60 = _max_abs(p[t >= 60.0] - 340.0)
+    over = float(p.max() - 340.0)
+    return [Claim("max |p_bit - 340| from 25 s (bar)", e25, 1.0, e25 <= 1.0),
+            Claim("max |p_bit - 340| from 60 s (bar)", e60, 0.1, e60 <= 0.1),
+            Claim("overshoot (bar)", over, 1.0, over <= 1.0),
+            Claim("settling to +/-1 bar (s), paper about 15 s",
+                  settle_time(t, p, 340.0, 1.0), 25.0, settle_time(t, p, 340.0, 1.0) <= 25.0)]
+
+
+def delay_unmodified(d: Data) -> list[Claim]:
+    """Does not settle: peak-to-peak > 1 bar over the last 20 s."""
+    last = d["t"] >= d["t"][-1] - 20.0
+    ptp = float(np.ptp(d["p_bit"][last]))
+    return [Claim("p_bit peak-to-peak over the last 20 s (bar), must exceed", ptp, 1.0,
+                  ptp > 1.0)]
+
+
+def delay_compensated(d: Data) -> list[Claim]:
+    """Within ±1 bar of 340 from 40 s on."""
+    e = _max_abs(d["p_bit"][d["t"] >= 40.0] - 340.0)
+    return [Claim("max |p_bit - 340| from 40 s (bar)", e, 1.0, e <= 1.0)]
+
+
+def steps(d: Data) -> list[Claim]:
+    """The three +20 bar step responses, normalised, differ by less than 0.05."""
+    t, p = d["t"], d["p_bit"]
+    segs = [(p[(t >= s) & (t < s + 50.0)] - before) / 20.0
+            for s, before in ((0.0, 320.0), (50.0, 340.0), (100.0, 360.0))]
+    n = min(len(s) for s in segs)
+    worst = max(_max_abs(a[:n] - b[:n]) for a in segs for b in segs)
+    return [Claim("max difference of the normalised step responses", worst, 0.05,
+                  worst < 0.05)]
+
+
+def pump_drop(d: Data) -> list[Claim]:
+    """|p_bit − 340| at most 5 bar after the drop at 40 s, within ±1 bar within 25 s of it."""
+    t, p = d["t"], d["p_bit"]
+    dev = _max_abs(p[t >= 40.0] - 340.0)
+    back = _max_abs(p[t >= 65.0] - 340.0)
+    return [Claim("max |p_bit - 340| after the drop (bar)", dev, 5.0, dev <= 5.0),
+            Claim("max |p_bit - 340| from 65 s (bar)", back, 1.0, back <= 1.0)]
+
+
+CHECKS: dict[str, list[Callable[[Data], list[Claim]]]] = {
+    "paper_decoupled": [set_point_340, estimation],
+    "paper_integrated": [set_point_340, estimation],
+    "paper_delay_unmodified": [delay_unmodified, estimation],
+    "paper_delay_compensated": [delay_compensated, estimation],
+    "paper_steps": [steps, estimation],
+    "paper_pump_drop": [pump_drop, estimation],
+}
+
+
+def check(name: str, data: Data) -> list[Claim]:
+    """All claims of a paper scenario on a run's data (empty for other scenarios)."""
+    return [c for f in CHECKS.get(name, []) for c in f(data)]

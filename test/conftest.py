@@ -1,0 +1,31 @@
+"""Fixtures of the repository-level tests: a distinct ROS_DOMAIN_ID per test, rig processes."""
+
+import itertools
+import os
+
+import pytest
+from mpd_rig.launcher import RigProcesses
+
+_BASE = int(os.environ.get("ROS_DOMAIN_ID", str(os.getpid() % 100))) % 100
+_COUNTER = itertools.count(1)
+
+
+@pytest.fixture
+def domain_id() -> int:
+    """A ROS domain of this test alone (the run's base domain plus a counter, in 101..200)."""
+    return 101 + (_BASE + next(_COUNTER)) % 100
+
+
+@pytest.fixture
+def rig(tmp_path, domain_id):
+    """A factory of RigProcesses in this test's folder and domain; all stopped at the end."""
+    made = []
+
+    def make(**kwargs) -> RigProcesses:
+        r = RigProcesses(tmp_path, domain_id, **kwargs)
+        made.append(r)
+        return r
+
+    yield make
+    for r in made:
+        r.stop_all()

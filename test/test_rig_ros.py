@@ -1,0 +1,61 @@
+"""End-to-end: the three real node processes on a time-scaled clock, against the offline core."""
+
+import numpy as np
+import pytest
+from mpd_rig.paper_claims import CHECKS, check
+from mpd_rig.scenarios import get_scenario
+from mpd_rig.simulation import simulate
+from mpd_rig.timeseries import read_csv
+
+# wall-clock allowance for one run on a loaded 2-core machine (lock-step runs at ~10-20x)
+RUN_TIMEOUT = 240.0
+
+
+def ros_run(rig, scenario, mode="lockstep", scale=1.0, params=None):
+    params = {k: dict(v) for k, v in (params or {}).items()}
+    plant = params.setdefault("plant", {})
+    plant.update(time_mode=mode, time_scale=float(scale),
+                 duration=float(get_scenario(scenario).duration))
+    r = rig(scenario=scenario, params=params)
+    r.start_rig()
+    code = r.wait("plant", RUN_TIMEOUT)
+    assert code == 0, r.log("plant")[-3000:]
+    assert r.wait("monitor", 60.0) == 0, r.log("monitor")[-3000:]
+    for node in ("estimator", "controller"):
+        assert r.alive(node), f"{node} died:\n{r.log(node)[-3000:]}"
+    return read_csv(r.workdir / "timeseries.csv"), r
+
+
+def compare(ros, offline):
+    assert len(ros["t"]) == len(offline["t"])
+    np.testing.assert_allclose(ros["t"], offline["t"], atol=1e-9)
+    return float(np.max(np.abs(ros["p_bit"] - offline["p_bit"])))
+
+
+@pytest.mark.parametrize("name", sorted(CHECKS))
+def test_lockstep_run_reproduces_paper_and_matches_offline(rig, name):
+    ros, _ = ros_run(rig, name)
+    offline = simulate(get_scenario(name)).data
+    assert compare(ros, offline) < 0.05
+    for column in ("p_bit_est", "u_c", "q_bit"):
+        assert not np.isnan(ros[column]).any(), f"{column} has gaps: samples were lost"
+    claims = check(name, ros)
+    assert all(c.holds for c in claims), "\n".join(map(str, claims))
+
+
+def test_free_running_at_10x_tracks_offline(rig):
+    ros, r = ros_run(rig, "paper_integrated", mode="free", scale=10.0)
+    offline = simulate(get_scenario("paper_integrated")).data
+    assert compare(ros, offline) < 0.5
+    assert "cannot keep time_scale" not in r.log("plant")
+
+
+def test_telemetry_correction_removes_bias_end_to_end(rig):
+    raw, _ = ros_run(rig, "telemetry_bias_uncorrected")
+    last = raw["t"] >= 180.0
+    assert np.mean(raw["p_bit"][last] - 340.0) > 1.0
+    corrected, _ = ros_run(rig, "telemetry_bias")
+    last = corrected["t"] >= 180.0
+    assert np.max(np.abs(corrected["p_bit"][last] - 340.0)) < 0.3
+    offline = simulate(get_scenario("telemetry_bias")).data
+    assert compare(corrected, offline) < 0.05
