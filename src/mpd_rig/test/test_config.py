@@ -1,0 +1,23 @@
+"""The shipped parameter files and scenarios are valid and agree with the cores' defaults."""
+
+import pytest
+from mpd_rig.scenarios import NODE_SPECS, config_dir, get_scenario, node_parameters, scenario_names
+
+
+@pytest.mark.parametrize("node", sorted(NODE_SPECS))
+def test_parameter_file_covers_every_parameter_with_its_default(node):
+    values = node_parameters(node)
+    specs = NODE_SPECS[node]
+    assert set(values) == set(specs)
+    for name, spec in specs.items():
+        assert values[name] == spec.default, name
+    assert "use_sim_time: true" in (config_dir() / f"{node}.yaml").read_text()
+
+
+def test_every_shipped_scenario_is_valid():
+    names = scenario_names()
+    assert len(names) >= 8
+    for name in names:
+        scenario = get_scenario(name)
+        assert scenario.name == name
+        assert scenario.description

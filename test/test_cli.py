@@ -1,0 +1,70 @@
+"""The offline command-line tools as a user runs them."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mpd_rig.launcher import executable
+from mpd_rig.simulation import COLUMNS
+from mpd_rig.timeseries import read_csv
+
+REQUIRED = ("t", "r", "p_bit", "p_bit_est", "q_bit", "q_bit_est", "u_c", "z_c", "q_pump",
+            "p_choke", "p_pump")
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([executable(args[0]), *args[1:]], capture_output=True, text=True,
+                          cwd=cwd, timeout=120)
+
+
+def test_mpd_sim_lists_the_paper_scenarios():
+    out = cli("mpd-sim", "--list")
+    assert out.returncode == 0, out.stderr
+    for name in ("paper_decoupled", "paper_integrated", "paper_delay_unmodified",
+                 "paper_delay_compensated", "paper_steps", "paper_pump_drop"):
+        assert name in out.stdout
+
+
+def test_mpd_sim_writes_timeseries_and_figure(tmp_path):
+    out = cli("mpd-sim", "paper_steps", "--out", str(tmp_path / "run"))
+    assert out.returncode == 0, out.stderr
+    data = read_csv(tmp_path / "run" / "timeseries.csv")
+    assert set(REQUIRED) <= set(data) and tuple(data) == COLUMNS
+    assert len(data["t"]) == 15001 and data["t"][-1] == pytest.approx(150.0)
+    assert data["r"][-1] == 380.0
+    png = (tmp_path / "run" / "figures.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
+    assert "controller.r: 340.0 -> 360.0" in out.stdout
+
+
+@pytest.mark.parametrize("args, message", [
+    (("no_such_scenario",), "unknown scenario"),
+    (("paper_integrated", "--set", "plant.q_pump=0.5"), "above its maximum"),
+    (("paper_integrated", "--set", "plant.q_pmp=0.01"), "unknown parameter"),
+    (("paper_integrated", "--set", "controller.a_m=0.2"), "a_m"),
+])
+def test_mpd_sim_rejects_bad_input_with_reason(tmp_path, args, message):
+    out = cli("mpd-sim", *args, "--out", str(tmp_path / "x"))
+    assert out.returncode == 2
+    assert message in out.stderr
+
+
+def test_mpd_scenario_check_reports_file_line_and_key(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nduration: 10\nevents:\n"
+                   "  - {t: 1, node: plant, parameter: q_pump, value: -1}\n")
+    out = cli("mpd-scenario", "check", str(bad))
+    assert out.returncode == 2
+    assert f"{bad}:4: events[0].value: q_pump = -1.0 is below its minimum" in out.stderr
+    assert cli("mpd-scenario", "check", "paper_pump_drop").returncode == 0
+
+
+def test_mpd_l1_check_reports_condition_9():
+    out = cli("mpd-l1-check")
+    assert out.returncode == 0, out.stderr
+    assert "L1-norm condition (9)" in out.stdout and "Plant envelope" in out.stdout
+
+
+def test_python_is_the_venv_python():
+    assert Path(sys.executable).parent.joinpath("plant_node").exists()

@@ -1,0 +1,100 @@
+"""Node parameters through the standard parameter services, as `ros2 param` uses them."""
+
+import pytest
+import rclpy
+from mpd_estimator.parameters import SPECS as ESTIMATOR_SPECS
+from mpd_l1_controller.parameters import SPECS as CONTROLLER_SPECS
+from mpd_plant_sim.parameters import SPECS as PLANT_SPECS
+from rcl_interfaces.msg import ParameterType
+from rclpy.experimental import EventsExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+
+TIMEOUT = 30.0
+
+
+@pytest.fixture
+def ros(domain_id):
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = rclpy.create_node("param_tester", context=context)
+    executor = EventsExecutor(context=context)
+    executor.add_node(node)
+    yield node, executor
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+
+def call(executor, future):
+    executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
+    assert future.done(), "parameter service did not answer"
+    return future.result()
+
+
+@pytest.fixture
+def idle_rig(rig):
+    # a rig whose time never starts: the plant waits for a node that does not exist
+    r = rig(params={"plant": {"wait_for": "estimator,controller,nobody",
+                              "start_timeout": 600.0}})
+    for node in ("estimator", "controller", "plant"):
+        r.start_node(node)
+    return r
+
+
+def clients(ros, names):
+    node, executor = ros
+    out = {}
+    for name in names:
+        c = AsyncParameterClient(node, name)
+        assert c.wait_for_services(timeout_sec=TIMEOUT), f"/{name} parameter services"
+        out[name] = c
+    return out
+
+
+def test_parameters_are_declared_with_descriptors(ros, idle_rig):
+    node, executor = ros
+    cs = clients(ros, ("plant", "estimator", "controller"))
+    for name, specs in (("plant", PLANT_SPECS), ("estimator", ESTIMATOR_SPECS),
+                        ("controller", CONTROLLER_SPECS)):
+        listed = set(call(executor, cs[name].list_parameters()).result.names)
+        assert set(specs) | {"use_sim_time"} <= listed, name
+    (d,) = call(executor, cs["plant"].describe_parameters(["q_pump"])).descriptors
+    assert d.type == ParameterType.PARAMETER_DOUBLE and "[m^3/s]" in d.description
+    assert (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value) == (0.0,
+                                                                                        0.1)
+    (d,) = call(executor, cs["plant"].describe_parameters(["dt"])).descriptors
+    assert d.read_only
+    (d,) = call(executor, cs["controller"].describe_parameters(["law"])).descriptors
+    assert "piecewise_constant" in d.description
+    (v,) = call(executor, cs["plant"].get_parameters(["use_sim_time"])).values
+    assert v.bool_value is True
+
+
+def test_sets_are_validated_with_reasons(ros, idle_rig):
+    node, executor = ros
+    cs = clients(ros, ("plant", "estimator", "controller"))
+
+    def set_one(name, param, value):
+        (res,) = call(executor, cs[name].set_parameters([Parameter(param, value=value)])).results
+        return res
+
+    res = set_one("plant", "q_pump", 0.5)
+    assert not res.successful and "out of range" in res.reason
+    res = set_one("plant", "dt", 0.02)
+    assert not res.successful and "read-only" in res.reason
+    res = set_one("estimator", "gamma_1", 900.0)
+    assert not res.successful and "unstable" in res.reason
+    res = set_one("controller", "omega_max", -10.0)  # below omega_min: inconsistent bounds
+    assert not res.successful and "omega bounds" in res.reason
+    res = set_one("controller", "law", "euler")
+    assert not res.successful and "must be one of" in res.reason
+    for name, param, value in (("plant", "q_pump", 0.004), ("controller", "r", 350.0),
+                               ("estimator", "telemetry_correction", False)):
+        assert set_one(name, param, value).successful
+        (v,) = call(executor, cs[name].get_parameters([param])).values
+        got = {ParameterType.PARAMETER_DOUBLE: v.double_value,
+               ParameterType.PARAMETER_BOOL: v.bool_value}[v.type]
+        assert got == value
+    assert "applied t=0.000s plant.q_pump: 0.01 -> 0.004 (parameter)" in idle_rig.log("plant")
+    assert "refused" in idle_rig.log("estimator")
