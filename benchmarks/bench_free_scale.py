@@ -1,0 +1,124 @@
+"""Figure 3: the highest free-running time_scale at which the rig still matches offline.
+
+For each scale, paper_integrated (100 s, 100 Hz plant, 20 Hz controller) runs free-running
+with the monitor (``RigProcesses.start_rig()``, which writes timeseries.csv); its p_bit is
+compared sample by sample (matched by sim time) with the offline ``simulate``. A scale
+passes when every one of the 10001 samples is present and within 0.5 bar. Also reported per
+scale: the real-time factor achieved (100.01 s over the plant's logged wall window), lost
+samples, and whether the plant logged "cannot keep time_scale".
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from benchlib import (
+    check_alive,
+    check_exit,
+    emit,
+    figure,
+    issues_note,
+    log,
+    log_issues,
+    next_domain,
+    parser,
+    run_dir,
+    run_window,
+)
+
+SCENARIO = "paper_integrated"
+TOLERANCE = 0.5  # bar
+TARGET = 50.0
+SCALES = (10.0, 20.0, 30.0, 50.0, 75.0, 100.0)
+DT = 0.01
+
+
+def offline_p_bit() -> np.ndarray:
+    from mpd_rig.scenarios import get_scenario
+    from mpd_rig.simulation import simulate
+
+    return simulate(get_scenario(SCENARIO)).data["p_bit"]
+
+
+def one_scale(scale: float, offline: np.ndarray) -> dict:
+    from mpd_rig.launcher import RigProcesses
+    from mpd_rig.scenarios import get_scenario
+    from mpd_rig.timeseries import read_csv
+
+    duration = float(get_scenario(SCENARIO).duration)
+    rig = RigProcesses(run_dir(f"free_x{scale:g}"), next_domain(), scenario=SCENARIO,
+                       params={"plant": {"time_mode": "free", "time_scale": scale,
+                                         "duration": duration}})
+    with rig:
+        rig.start_rig()
+        check_exit(rig, "plant", rig.wait("plant", 3 * duration / scale + 120.0))
+        check_exit(rig, "monitor", rig.wait("monitor", 60.0))
+        check_alive(rig, ("estimator", "controller"))
+        rig.stop_all()
+        plant_log = rig.log("plant")
+        issues = log_issues(rig)
+    wall = run_window(plant_log)
+    ros = read_csv(rig.workdir / "timeseries.csv")
+    idx = np.rint(ros["t"] / DT).astype(int)
+    ok = (idx >= 0) & (idx < len(offline)) & np.isfinite(ros["p_bit"])
+    dev = np.full(len(offline), np.nan)
+    dev[idx[ok]] = np.abs(ros["p_bit"][ok] - offline[idx[ok]])
+    lost = int(np.isnan(dev).sum())
+    max_dev = float(np.nanmax(dev)) if lost < len(dev) else math.nan
+    worst_t = float(np.nanargmax(dev) * DT) if lost < len(dev) else math.nan
+    # gaps in the columns the loop itself produces (lost estimates or commands)
+    gaps = {c: int(np.isnan(ros[c]).sum()) for c in ("p_bit_est", "u_c")}
+    return {"scale": scale, "max_dev": max_dev, "worst_t": worst_t, "lost": lost,
+            "rows": len(ros["t"]), "rtf": (len(offline)) * DT / wall, "gaps": gaps,
+            "cannot_keep": "cannot keep time_scale" in plant_log, "issues": issues,
+            "passed": lost == 0 and max_dev <= TOLERANCE}
+
+
+def measure(scales: tuple[float, ...] = SCALES) -> dict:
+    figs: dict = {}
+    log("free-running: offline reference ...")
+    offline = offline_p_bit()
+    results = []
+    for scale in scales:
+        log(f"free-running x{scale:g}: ~{100.0 / scale + 4:.0f} s ...")
+        r = one_scale(scale, offline)
+        log(f"free-running x{scale:g}: max |dp_bit| {r['max_dev']:.3f} bar at t = "
+            f"{r['worst_t']:.2f} s, lost {r['lost']}, achieved x{r['rtf']:.1f}, "
+            f"{'pass' if r['passed'] else 'FAIL'}")
+        results.append(r)
+    passing = [r["scale"] for r in results if r["passed"]]
+    best = max(passing) if passing else None
+    nonmono = bool(passing) and any(not r["passed"] and r["scale"] < best for r in results)
+    met = best is not None and best >= TARGET
+    tried = ", ".join(f"x{r['scale']:g} {'pass' if r['passed'] else 'fail'}" for r in results)
+    figure(figs, "free.highest_passing_scale", best, "x",
+           f"p_bit within {TOLERANCE} bar of offline at every sample, no sample lost; tried "
+           f"{tried}; target >= {TARGET:g}x: {'met' if met else 'TARGET MISSED'}"
+           + ("; NOT MONOTONIC: a lower scale failed" if nonmono else ""))
+    for r in results:
+        notes = [f"worst at t = {r['worst_t']:.2f} s", f"achieved x{r['rtf']:.1f}"]
+        if r["lost"]:
+            notes.append(f"LOST {r['lost']} of {len(offline)} samples ({r['rows']} rows)")
+        if any(r["gaps"].values()):
+            notes.append("GAPS " + ", ".join(f"{c} {n}" for c, n in r["gaps"].items() if n))
+        if r["cannot_keep"]:
+            notes.append("plant logged 'cannot keep time_scale'")
+        notes.append("pass" if r["passed"] else "FAIL")
+        figure(figs, f"free.max_dev_p_bit.x{r['scale']:g}", r["max_dev"], "bar",
+               "; ".join(notes) + issues_note(
+                   [i for i in r["issues"] if "cannot keep time_scale" not in i]))
+    return figs
+
+
+def main() -> int:
+    p = parser(__doc__.splitlines()[0])
+    p.add_argument("--scales", type=lambda s: tuple(float(x) for x in s.split(",")),
+                   default=SCALES, help="comma-separated, e.g. 10,20,50")
+    args = p.parse_args()
+    emit(measure(args.scales), args.json)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,83 @@
+"""Figure 1: the offline core (no ROS). Wall time of the 100 s paper_integrated scenario.
+
+Times :func:`mpd_rig.simulation.simulate` (plant + estimator + controller in one process, the
+rig's step order), best of N and median, and its real-time factor; as references, the cost
+per step of the plant runtime alone and of the whole offline step.
+"""
+
+from __future__ import annotations
+
+import time
+
+from benchlib import emit, figure, log, median, parser
+
+SCENARIO = "paper_integrated"
+TARGET_S = 0.2
+
+
+def time_simulate(repeats: int) -> tuple[list[float], int, float]:
+    from mpd_rig.scenarios import get_scenario
+    from mpd_rig.simulation import simulate
+
+    scenario = get_scenario(SCENARIO)  # loading and validating the YAML is not timed
+    simulate(scenario)  # warm-up: imports, first-call caches
+    times = []
+    n = 0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        result = simulate(scenario)
+        times.append(time.perf_counter() - t0)
+        n = len(result["t"])
+    return times, n, float(scenario.duration)
+
+
+def time_plant(repeats: int, steps: int) -> list[float]:
+    """Seconds per step of PlantRuntime.begin_step + end_step (config parameters, no events)."""
+    from mpd_plant_sim.runtime import PlantRuntime
+    from mpd_rig.scenarios import node_parameters
+
+    params = node_parameters("plant")
+    per_step = []
+    for _ in range(repeats + 1):  # the first is a warm-up
+        rt = PlantRuntime(params)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            rt.begin_step()
+            rt.end_step()
+        per_step.append((time.perf_counter() - t0) / steps)
+    return per_step[1:]
+
+
+def measure(repeats: int = 5) -> dict:
+    figs: dict = {}
+    log(f"offline: simulate({SCENARIO}) x {repeats} ...")
+    times, n, duration = time_simulate(repeats)
+    best, med = min(times), median(times)
+    verdict = "target met" if best < TARGET_S else "TARGET MISSED"
+    figure(figs, "offline.paper_integrated.wall_best", best, "s",
+           f"best of {repeats}, {n} samples of {duration:g} s sim; target < {TARGET_S} s: "
+           f"{verdict}")
+    figure(figs, "offline.paper_integrated.wall_median", med, "s",
+           f"median of {repeats} (all: {', '.join(f'{t:.3f}' for t in times)})")
+    figure(figs, "offline.paper_integrated.rtf", duration / best, "x",
+           "sim seconds per wall second, from the best run")
+    figure(figs, "offline.step_cost", best / n * 1e6, "us/step",
+           "whole offline step (plant + estimator + controller + row), best run")
+    log("offline: plant-only steps ...")
+    plant = time_plant(repeats, n)
+    figure(figs, "offline.plant_step_cost", min(plant) * 1e6, "us/step",
+           f"PlantRuntime.begin_step + end_step (RK4, 1 substep), best of {repeats} x {n}; "
+           f"median {median(plant) * 1e6:.1f} us")
+    return figs
+
+
+def main() -> int:
+    p = parser(__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=5)
+    args = p.parse_args()
+    emit(measure(args.repeats), args.json)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
