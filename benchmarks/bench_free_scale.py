@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 from benchlib import (
+    CpuPoller,
     check_alive,
     check_exit,
     emit,
@@ -25,12 +26,13 @@ from benchlib import (
     parser,
     run_dir,
     run_window,
+    wait_or_dump,
 )
 
 SCENARIO = "paper_integrated"
 TOLERANCE = 0.5  # bar
 TARGET = 50.0
-SCALES = (10.0, 20.0, 30.0, 50.0, 75.0, 100.0)
+SCALES = (10.0, 15.0, 20.0, 30.0, 50.0, 75.0, 100.0)
 DT = 0.01
 
 
@@ -52,9 +54,16 @@ def one_scale(scale: float, offline: np.ndarray) -> dict:
                                          "duration": duration}})
     with rig:
         rig.start_rig()
-        check_exit(rig, "plant", rig.wait("plant", 3 * duration / scale + 120.0))
-        check_exit(rig, "monitor", rig.wait("monitor", 60.0))
+        poller = CpuPoller(rig, ("estimator", "controller", "monitor", "plant"))
+        check_exit(rig, "plant", poller.wait("plant", 3 * duration / scale + 120.0))
+        code = wait_or_dump(rig, "monitor", 30.0)
         check_alive(rig, ("estimator", "controller"))
+        hung = code is None
+        if hung and "wrote" not in rig.log("monitor"):
+            raise RuntimeError("monitor hung without writing its CSV; log tail:\n"
+                               + rig.log("monitor")[-2000:])
+        if not hung:
+            check_exit(rig, "monitor", code)
         rig.stop_all()
         plant_log = rig.log("plant")
         issues = log_issues(rig)
@@ -72,6 +81,7 @@ def one_scale(scale: float, offline: np.ndarray) -> dict:
     return {"scale": scale, "max_dev": max_dev, "worst_t": worst_t, "lost": lost,
             "rows": len(ros["t"]), "rtf": (len(offline)) * DT / wall, "gaps": gaps,
             "cannot_keep": "cannot keep time_scale" in plant_log, "issues": issues,
+            "monitor_hung": hung, "cpu": poller.shares()[0], "other": poller.other_load(),
             "passed": lost == 0 and max_dev <= TOLERANCE}
 
 
@@ -97,11 +107,16 @@ def measure(scales: tuple[float, ...] = SCALES) -> dict:
            f"{tried}; target >= {TARGET:g}x: {'met' if met else 'TARGET MISSED'}"
            + ("; NOT MONOTONIC: a lower scale failed" if nonmono else ""))
     for r in results:
-        notes = [f"worst at t = {r['worst_t']:.2f} s", f"achieved x{r['rtf']:.1f}"]
+        cpu = ", ".join(f"{n} {100 * v:.0f}%" for n, v in r["cpu"].items())
+        notes = [f"worst at t = {r['worst_t']:.2f} s", f"achieved x{r['rtf']:.1f}",
+                 f"CPU {cpu}, other load {r['other']:.2f} cores"]
         if r["lost"]:
             notes.append(f"LOST {r['lost']} of {len(offline)} samples ({r['rows']} rows)")
         if any(r["gaps"].values()):
             notes.append("GAPS " + ", ".join(f"{c} {n}" for c, n in r["gaps"].items() if n))
+        if r["monitor_hung"]:
+            notes.append("MONITOR HUNG after writing its CSV (killed; gdb stacks in "
+                         f"results/runs/free_x{r['scale']:g}/monitor_hang_gdb.txt)")
         if r["cannot_keep"]:
             notes.append("plant logged 'cannot keep time_scale'")
         notes.append("pass" if r["passed"] else "FAIL")

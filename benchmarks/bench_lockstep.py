@@ -57,7 +57,8 @@ def one_run(tag: str, executor: str) -> dict:
     steps = int(round(DURATION / 0.01)) + 1  # samples 0..10000, each integrated once
     shares, cpu_wall = poller.shares()
     return {"wall": wall, "steps_per_s": steps / wall, "rtf": steps * 0.01 / wall,
-            "cpu": shares, "cpu_wall": cpu_wall, "issues": issues, "steps": steps}
+            "cpu": shares, "cpu_wall": cpu_wall, "issues": issues, "steps": steps,
+            "other": poller.other_load()}
 
 
 def series(executor: str, repeats: int) -> list[dict]:
@@ -66,7 +67,8 @@ def series(executor: str, repeats: int) -> list[dict]:
         r = one_run(f"lockstep_{executor}_{i + 1}", executor)
         log(f"lock-step ({executor}) run {i + 1}/{repeats}: {r['wall']:.2f} s wall, "
             f"{r['steps_per_s']:.0f} steps/s, x{r['rtf']:.1f}, CPU "
-            + ", ".join(f"{n} {100 * v:.0f}%" for n, v in r["cpu"].items()))
+            + ", ".join(f"{n} {100 * v:.0f}%" for n, v in r["cpu"].items())
+            + f"; other load {r['other']:.2f} cores")
         runs.append(r)
     return runs
 
@@ -81,7 +83,8 @@ def measure(repeats: int = 3, compare: bool | None = None) -> dict:
     each = ", ".join(f"{r['steps_per_s']:.0f}" for r in runs)
     figure(figs, "lockstep.steps_per_s", steps, "steps/s",
            f"median of {repeats} ({each}); 100 Hz plant, 20 Hz control, EventsExecutor, no "
-           f"monitor; target >= {TARGET_STEPS:g}: {'met' if met else 'TARGET MISSED'}"
+           f"monitor; target >= {TARGET_STEPS:g}: {'met' if met else 'TARGET MISSED'}; "
+           f"other load on the machine {median([r['other'] for r in runs]):.2f} cores"
            + issues_note(issues))
     figure(figs, "lockstep.rtf", rtf, "x",
            f"sim s per wall s (100.01 s sim / wall from 'starting time' to 'duration ... "
@@ -108,7 +111,8 @@ def measure(repeats: int = 3, compare: bool | None = None) -> dict:
                f"same runs with SingleThreadedExecutor in all three nodes (st_node.py "
                f"wrapper, src/ untouched), median of {repeats} "
                f"({st_each}); "
-               f"{st_steps / steps:.2f}x the EventsExecutor figure"
+               f"{st_steps / steps:.2f}x the EventsExecutor figure; other load "
+               f"{median([r['other'] for r in st]):.2f} cores"
                + issues_note([i for r in st for i in r["issues"]]))
         for node in NODES:
             figure(figs, f"cpu.lockstep.single_threaded.{node}",

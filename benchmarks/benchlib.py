@@ -202,6 +202,31 @@ def check_exit(rig, name: str, code: int) -> None:
         raise RuntimeError(f"{name} exited with {code}; log tail:\n{rig.log(name)[-3000:]}")
 
 
+def wait_or_dump(rig, name: str, timeout: float) -> int | None:
+    """Wait for a process; if it hangs, save its threads' C stacks (gdb) and return None.
+
+    The stacks go to ``<workdir>/<name>_hang_gdb.txt`` (when gdb is installed); the caller
+    decides whether the run is still usable. The process is left for ``stop_all``.
+    """
+    import shutil
+    import subprocess
+
+    try:
+        return rig.wait(name, timeout)
+    except TimeoutError:
+        pid = rig.procs[name].pid
+        gdb = shutil.which("gdb")
+        if gdb:
+            try:
+                out = subprocess.run([gdb, "-p", str(pid), "-batch", "-ex",
+                                      "thread apply all bt"], capture_output=True, text=True,
+                                     timeout=60)
+                (rig.workdir / f"{name}_hang_gdb.txt").write_text(out.stdout + out.stderr)
+            except (OSError, subprocess.TimeoutExpired):
+                pass
+        return None
+
+
 def check_alive(rig, names: Iterable[str]) -> None:
     for name in names:
         if not rig.alive(name):
@@ -226,11 +251,22 @@ def cpu_seconds(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / _TICK  # fields 14, 15 of proc(5)
 
 
+def machine_busy_seconds() -> float:
+    """CPU seconds the whole machine has been busy (all cores; /proc/stat, not idle/iowait)."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    except OSError:
+        return math.nan
+    ticks = [int(x) for x in fields[:8]]  # user nice system idle iowait irq softirq steal
+    return (sum(ticks) - ticks[3] - ticks[4]) / _TICK
+
+
 @dataclass
 class CpuSample:
     t: float
     cpu: dict[str, float | None]
     running: bool  # the plant had logged 'starting time' at this sample
+    busy: float  # machine_busy_seconds()
 
 
 @dataclass
@@ -245,7 +281,7 @@ class CpuPoller:
     def sample(self) -> CpuSample:
         started = "starting time" in self.rig.log("plant")
         s = CpuSample(time.monotonic(), {n: cpu_seconds(self.rig.procs[n].pid)
-                                         for n in self.names}, started)
+                                         for n in self.names}, started, machine_busy_seconds())
         self.samples.append(s)
         return s
 
@@ -261,6 +297,11 @@ class CpuPoller:
             time.sleep(self.period)
         return proc.wait()
 
+    def _window(self) -> tuple[CpuSample, CpuSample] | None:
+        run = [s for s in self.samples if s.running and all(v is not None
+                                                           for v in s.cpu.values())]
+        return (run[0], run[-1]) if len(run) >= 2 else None
+
     def shares(self) -> tuple[dict[str, float], float]:
         """CPU share of each process (fraction of one core) over the running window.
 
@@ -268,13 +309,24 @@ class CpuPoller:
         last sample at which every process was still alive (so start-up imports and
         discovery are not counted). Also returns the window's wall length.
         """
-        run = [s for s in self.samples if s.running and all(v is not None
-                                                           for v in s.cpu.values())]
-        if len(run) < 2:
+        w = self._window()
+        if w is None:
             return {n: math.nan for n in self.names}, 0.0
-        a, b = run[0], run[-1]
+        a, b = w
         wall = b.t - a.t
         return {n: (b.cpu[n] - a.cpu[n]) / wall for n in self.names}, wall
+
+    def other_load(self) -> float:
+        """Cores busy with everything but these processes over the running window.
+
+        Other users of the machine, this benchmark's parent, the kernel: the noise indicator.
+        """
+        w = self._window()
+        if w is None:
+            return math.nan
+        a, b = w
+        ours = sum(b.cpu[n] - a.cpu[n] for n in self.names)
+        return max(0.0, (b.busy - a.busy - ours) / (b.t - a.t))
 
 
 # ----- executables -----------------------------------------------------------------------------

@@ -48,5 +48,7 @@ estimator:
     telemetry_correction: true
     # time constant over which a new telemetry bias correction is blended in [s]
     telemetry_blend_time: 20.0
+    # set true to re-initialise the estimator from the next measurement (reads false again once done)
+    reset: false
     # how far back estimates are kept to compare with a telemetry sample at its downhole time [s] (read-only)
     telemetry_history: 120.0

@@ -5,10 +5,8 @@ from __future__ import annotations
 import bisect
 import itertools
 import math
-from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
-from .changes import AppliedChange
 from .parameters import Value
 
 #: tolerance (s) when comparing an event time with a sample time.
@@ -62,16 +60,3 @@ class EventSchedule:
         """Events not yet due, in time order."""
         return list(self._events)
 
-
-def apply_due(schedule: EventSchedule, t: float, node: str,
-              setter: Callable[[Event], AppliedChange],
-              values: Mapping[str, Value]) -> list[AppliedChange]:
-    """Apply the events due at t with ``setter``; a refused one is recorded as rejected."""
-    applied = []
-    for event in schedule.due(t):
-        try:
-            applied.append(setter(event))
-        except (KeyError, ValueError) as exc:
-            applied.append(AppliedChange(t, node, event.parameter, values.get(event.parameter),
-                                         None, event.ramp_time, f"rejected: {exc}"))
-    return applied

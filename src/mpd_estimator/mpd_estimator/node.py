@@ -13,6 +13,7 @@ from collections import deque
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
 from mpd_common.ros.changes import ChangeReporter
+from mpd_common.ros.events import EventListener
 from mpd_common.ros.main import run
 from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
 from mpd_common.ros.time import from_time_msg
@@ -49,15 +50,14 @@ class EstimatorNode(Node):
             self.runtime.schedule.add(e.t, "estimator", e.parameter, e.value, e.ramp_time,
                                       "scenario")
         self.report = ChangeReporter(self)
-        RuntimeBridge(self, self.runtime, lambda rt, n, v: rt.set_parameter(
-            n, v, self.t_last, source="parameter"), self.report, SPECS)
+        self.bridge = RuntimeBridge(self, self.runtime, self.report)
+        EventListener(self, self.bridge)
         self.pub = self.create_publisher(BottomholeEstimate, topics.ESTIMATE.name,
                                          topics.ESTIMATE.qos)
         self.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside,
                                  topics.TOPSIDE.qos)
         self.create_subscription(BottomholeTelemetry, topics.TELEMETRY.name,
                                  self._on_telemetry, topics.TELEMETRY.qos)
-        self.t_last = 0.0
         self.last_step: int | None = None
         self._last_msg: BottomholeEstimate | None = None
         self._waiting: deque[TopsideMeasurement] = deque()
@@ -103,12 +103,11 @@ class EstimatorNode(Node):
 
     def _process(self, msg: TopsideMeasurement, words: list[BottomholeTelemetry]) -> None:
         t = from_time_msg(msg.header.stamp)
-        self.t_last = t
         self.last_step = msg.step
         result = self.runtime.process(t, msg.p_pump, msg.q_pump,
                                       [(from_time_msg(w.sample_stamp), w.p_bit) for w in words])
-        for change in result.applied:
-            self.report(change)
+        self.bridge.record(result.applied)
+        self.bridge.flush()
         e = result.estimate
         out = BottomholeEstimate()
         out.header.stamp = msg.header.stamp

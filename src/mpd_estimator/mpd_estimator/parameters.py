@@ -45,6 +45,8 @@ OTHER = (
               "bottomhole telemetry (beyond the paper; false reproduces the paper)"),
     ParamSpec("telemetry_blend_time", 20.0, "time constant over which a new telemetry bias "
               "correction is blended in", "s", 0.1, 600.0),
+    ParamSpec("reset", False, "set true to re-initialise the estimator from the next "
+              "measurement (reads false again once done)"),
     ParamSpec("telemetry_history", 120.0, "how far back estimates are kept to compare with a "
               "telemetry sample at its downhole time", "s", 1.0, 3600.0, read_only=True),
 )

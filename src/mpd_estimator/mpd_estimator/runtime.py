@@ -12,8 +12,7 @@ from collections.abc import Iterable, Mapping
 from typing import NamedTuple
 
 from mpd_common.changes import AppliedChange
-from mpd_common.parameters import ParamTable
-from mpd_common.schedule import EventSchedule, apply_due
+from mpd_common.runtime import RuntimeBase
 
 from .estimator import BottomholeEstimator, Estimate, check_stable
 from .parameters import CORE_NAMES, SPECS
@@ -40,31 +39,38 @@ class EstimatorStep(NamedTuple):
     telemetry_used: tuple[bool, ...]
 
 
-class EstimatorRuntime:
+class EstimatorRuntime(RuntimeBase):
     """A :class:`BottomholeEstimator` with validated live parameters and telemetry correction."""
 
     node = "estimator"
 
     def __init__(self, overrides: Mapping[str, object] = ()) -> None:
-        self.params = ParamTable(SPECS.values(), overrides)
+        super().__init__(SPECS.values(), overrides)
+        self._t = 0.0
+        self._reset_pending = False
         self.T = float(self.params["sample_time"])
         self.estimator = BottomholeEstimator(self._core_params(self.params.values), self.T)
         self.corrector = TelemetryBiasCorrector(self.T, float(self.params["telemetry_blend_time"]),
                                                 float(self.params["telemetry_history"]))
-        self.schedule = EventSchedule()
+
+    @property
+    def t(self) -> float:
+        """Sim time of the last processed sample (s)."""
+        return self._t
 
     @staticmethod
     def _core_params(values: Mapping[str, object]) -> EstimatorParams:
         return EstimatorParams(**{n: float(values[n]) for n in CORE_NAMES})
 
-    def set_parameter(self, name: str, value: object, t: float, ramp_time: float = 0.0,
+    def set_parameter(self, name: str, value: object, ramp_time: float | None = None,
                       source: str = "") -> AppliedChange:
-        """Validate and apply a change at sim time t; raise (nothing changed) if refused.
+        """Validate and apply a change now; raise (nothing changed) if refused.
 
         Gain, filter and bound changes keep the estimator's state (no transient); a set that
-        would make the sampled estimator unstable is refused with the reason.
+        would make the sampled estimator unstable is refused with the reason. ``reset``
+        re-initialises the estimator from the next measurement.
         """
-        if ramp_time > 0.0:
+        if ramp_time:
             raise ValueError(f"estimator parameter {name} cannot be ramped")
         new = self.params.validated(name, value)
         old = self.params[name]
@@ -78,13 +84,12 @@ class EstimatorRuntime:
             self.corrector.set_blend_time(float(new))
         elif name == "telemetry_correction" and not new:
             self.corrector.target = self.corrector.correction = 0.0
+        elif name == "reset" and new:
+            self._reset_pending = True
+            new = False  # a trigger: it reads false again once taken
         self.params.values[name] = new
-        return AppliedChange(t, self.node, name, old, new, 0.0, source)
-
-    def apply_due(self, t: float) -> list[AppliedChange]:
-        """Apply the scheduled changes due at t (refused ones are recorded as rejected)."""
-        return apply_due(self.schedule, t, self.node, lambda e: self.set_parameter(
-            e.parameter, e.value, t, e.ramp_time, e.source or "event"), self.params.values)
+        return AppliedChange(self.t, self.node, name, old, True if name == "reset" else new,
+                             0.0, source)
 
     def reset(self, p_pump: float, q_pump: float) -> None:
         """Re-initialise from a measurement (bar, m³/s) and forget the telemetry correction."""
@@ -94,7 +99,11 @@ class EstimatorRuntime:
     def process(self, t: float, p_pump: float, q_pump: float,
                 telemetry: Iterable[tuple[float, float]] = ()) -> EstimatorStep:
         """One sample at t (s): due changes, arrived telemetry (downhole time, p_bit), estimate."""
+        self._t = t
         applied = self.apply_due(t)
+        if self._reset_pending:
+            self._reset_pending = False
+            self.reset(p_pump, q_pump)
         used = tuple(self.telemetry(sample_time, p_bit) for sample_time, p_bit in telemetry)
         raw = self.estimator.step(p_pump, q_pump)
         correction = self.corrector.record(t, raw.p_bit)

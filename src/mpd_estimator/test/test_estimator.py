@@ -96,9 +96,9 @@ def test_runtime_refuses_unstable_live_gain_and_keeps_state():
     rt.process(0.0, 91.5, 0.01)
     before = rt.estimator.params
     with pytest.raises(ValueError, match="unstable"):
-        rt.set_parameter("gamma_1", 900.0, 0.01)
+        rt.set_parameter("gamma_1", 900.0)
     assert rt.estimator.params == before and rt.params["gamma_1"] == before.gamma_1
-    change = rt.set_parameter("c1", 5.0, 0.02, source="test")
+    change = rt.set_parameter("c1", 5.0, source="test")
     assert change.old == 20.0 and change.new == 5.0 and rt.estimator.params.c1 == 5.0
 
 

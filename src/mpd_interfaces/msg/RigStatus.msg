@@ -16,3 +16,5 @@ float64 time_scale
 string time_mode
 # True while the simulation is running (false when paused or finished).
 bool running
+# True while simulated time is held (plant parameter `paused`, or `pause_at` reached).
+bool paused

@@ -12,6 +12,7 @@ from __future__ import annotations
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
 from mpd_common.ros.changes import ChangeReporter
+from mpd_common.ros.events import EventListener
 from mpd_common.ros.main import run
 from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
 from mpd_common.ros.time import from_time_msg, to_time_msg
@@ -54,8 +55,8 @@ class ControllerNode(Node):
             self.runtime.schedule.add(e.t, "controller", e.parameter, e.value, e.ramp_time,
                                       "scenario")
         self.report = ChangeReporter(self)
-        RuntimeBridge(self, self.runtime, lambda rt, n, v: rt.set_parameter(
-            n, v, self.t_last, source="parameter"), self.report, SPECS)
+        self.bridge = RuntimeBridge(self, self.runtime, self.report)
+        EventListener(self, self.bridge)
         self.pub_command = self.create_publisher(ChokeCommand, topics.COMMAND.name,
                                                  topics.COMMAND.qos)
         self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE.name,
@@ -66,7 +67,6 @@ class ControllerNode(Node):
                                  topics.TRUTH.qos)
         self.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside,
                                  topics.TOPSIDE.qos)
-        self.t_last = 0.0
         self.last_step: int | None = None
         self._last_command: ChokeCommand | None = None
         self._estimates: dict[int, BottomholeEstimate] = {}
@@ -118,11 +118,10 @@ class ControllerNode(Node):
 
     def _process(self, est: BottomholeEstimate, p_true: float | None, z_c: float) -> None:
         t = from_time_msg(est.header.stamp)
-        self.t_last = t
         self.last_step = est.step
         result = self.runtime.process(t, est.p_bit_est, p_true, z_c)
-        for change in result.applied:
-            self.report(change)
+        self.bridge.record(result.applied)
+        self.bridge.flush()
         if result.command is not None:
             self._publish(est, result.command)
 

@@ -11,8 +11,8 @@ from collections.abc import Mapping
 from typing import NamedTuple
 
 from mpd_common.changes import AppliedChange
-from mpd_common.parameters import ParamTable
-from mpd_common.schedule import TIME_EPS, EventSchedule, apply_due
+from mpd_common.runtime import RuntimeBase
+from mpd_common.schedule import TIME_EPS
 
 from .controller import ControlOutput, L1Controller
 from .design_check import DesignPoint, condition_9
@@ -40,21 +40,26 @@ class ControllerStep(NamedTuple):
     command: Command | None
 
 
-class ControllerRuntime:
+class ControllerRuntime(RuntimeBase):
     """An :class:`L1Controller` with validated live parameters, set-point handling and modes."""
 
     node = "controller"
 
     def __init__(self, overrides: Mapping[str, object] = ()) -> None:
-        self.params = ParamTable(SPECS.values(), overrides)
+        super().__init__(SPECS.values(), overrides)
+        self._t = 0.0
         self.T = float(self.params["control_period"])
         self.controller = L1Controller(self._core_params(self.params.values), self.T)
-        self.schedule = EventSchedule()
         self.r_eff = float(self.params["r"])
         self.u_c: float | None = None
         self.p_fb = float("nan")
         self._t_first: float | None = None
         self._n = 0
+
+    @property
+    def t(self) -> float:
+        """Sim time of the last processed sample (s)."""
+        return self._t
 
     @staticmethod
     def _core_params(values: Mapping[str, object]) -> L1Params:
@@ -67,14 +72,14 @@ class ControllerRuntime:
                            actuator_wn=float(self.params["design_actuator_wn"]),
                            actuator_zeta=float(self.params["design_actuator_zeta"]))
 
-    def set_parameter(self, name: str, value: object, t: float, ramp_time: float = 0.0,
+    def set_parameter(self, name: str, value: object, ramp_time: float | None = None,
                       source: str = "") -> AppliedChange:
-        """Validate and apply a change at sim time t; raise (nothing changed) if refused.
+        """Validate and apply a change now; raise (nothing changed) if refused.
 
         Retuning an L1 parameter re-initialises the adaptive estimates bumplessly at the
         current pressure and opening. Re-enabling does the same.
         """
-        if ramp_time > 0.0:
+        if ramp_time:
             raise ValueError(f"controller parameter {name} cannot be ramped; use r_rate_limit")
         new = self.params.validated(name, value)
         old = self.params[name]
@@ -88,12 +93,7 @@ class ControllerRuntime:
         elif name == "enabled" and new and not old and self.u_c is not None:
             self.controller.reset(self.p_fb, self.u_c, self.r_eff)
         self.params.values[name] = new
-        return AppliedChange(t, self.node, name, old, new, 0.0, source)
-
-    def apply_due(self, t: float) -> list[AppliedChange]:
-        """Apply the scheduled changes due at t (refused ones are recorded as rejected)."""
-        return apply_due(self.schedule, t, self.node, lambda e: self.set_parameter(
-            e.parameter, e.value, t, e.ramp_time, e.source or "event"), self.params.values)
+        return AppliedChange(self.t, self.node, name, old, new, 0.0, source)
 
     def is_control_instant(self, t: float) -> bool:
         """True if a command is due at sample time t (s)."""
@@ -112,6 +112,7 @@ class ControllerRuntime:
         p_est is the estimator's p̄_bit, p_true the plant's p_bit (needed only with
         feedback = truth), z_c the measured opening (used to start bumplessly).
         """
+        self._t = t
         applied = tuple(self.apply_due(t))
         if not self.is_control_instant(t):
             return ControllerStep(applied, None)

@@ -17,6 +17,7 @@ import time
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
 from mpd_common.ros.changes import ChangeReporter
+from mpd_common.ros.events import EventListener
 from mpd_common.ros.main import NodeExit, run, shutdown_requested
 from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
 from mpd_common.ros.time import from_time_msg, to_time_msg
@@ -53,6 +54,9 @@ NODE_SPECS = {s.name: s for s in (
               read_only=True),
     ParamSpec("scenario_file", "", "scenario YAML whose plant section and events this node "
               "applies", read_only=True),
+    ParamSpec("paused", False, "hold simulated time; set false to go on"),
+    ParamSpec("pause_at", 0.0, "sim time at which the plant pauses itself (0: never)", "s",
+              0.0, 1e7),
 )}
 
 _RESEND_PERIOD = 0.5  # s wall: lock-step re-sends the waiting sample this often
@@ -74,8 +78,8 @@ class PlantNode(Node):
         for e in events:
             self.runtime.schedule.add(e.t, "plant", e.parameter, e.value, e.ramp_time, "scenario")
         self.report = ChangeReporter(self)
-        RuntimeBridge(self, self.runtime, lambda rt, n, v: rt.set_parameter(n, v,
-                      source="parameter"), self.report, SPECS)
+        self.bridge = RuntimeBridge(self, self.runtime, self.report)
+        EventListener(self, self.bridge, check_nodes=True)
         self.add_post_set_parameters_callback(self._node_params)
         self.pub_topside = self.create_publisher(TopsideMeasurement, topics.TOPSIDE.name,
                                                  topics.TOPSIDE.qos)
@@ -111,7 +115,7 @@ class PlantNode(Node):
         for p in params:
             if p.name in NODE_SPECS:
                 self.cfg[p.name] = p.value
-                if p.name == "time_scale":  # re-anchor the free-running clock
+                if p.name in ("time_scale", "paused"):  # re-anchor the free-running clock
                     self._wall0, self._sim0 = time.monotonic(), self.runtime.t
                 self.get_logger().info(f"{p.name} set to {p.value!r}")
 
@@ -140,8 +144,7 @@ class PlantNode(Node):
 
     # ----- one step
     def _publish_sample(self, s: PlantSample) -> None:
-        for change in s.applied:
-            self.report(change)
+        self.bridge.record(s.applied)
         stamp = to_time_msg(s.t)
         if s.t + TIME_EPS >= self._next_clock:
             self.pub_clock.publish(Clock(clock=stamp))
@@ -195,6 +198,7 @@ class PlantNode(Node):
         msg.time_scale = 0.0 if self.lockstep else float(self.cfg["time_scale"])
         msg.time_mode = str(self.cfg["time_mode"])
         msg.running = self.running
+        msg.paused = bool(self.cfg["paused"])
         self.pub_status.publish(msg)
         if not self.lockstep and self.running and self._rtf < 0.9 * msg.time_scale:
             self.get_logger().warning(
@@ -215,10 +219,18 @@ class PlantNode(Node):
                                   f"{self.cfg['start_timeout']} s")
             self._publish_status()
             return
-        if self.lockstep:
+        pause_at = float(self.cfg["pause_at"])
+        if pause_at > 0.0 and self.runtime.t + TIME_EPS >= pause_at:
+            self.get_logger().info(f"pausing at t = {self.runtime.t:.3f} s (pause_at)")
+            self.set_parameters(as_parameters({"paused": True, "pause_at": 0.0}))
+            self._publish_status(force=True)
+        if self.cfg["paused"]:
+            executor.spin_once(timeout_sec=0.05)
+        elif self.lockstep:
             self._lockstep_step(executor)
         else:
             self._free_steps(executor)
+        self.bridge.flush()
         self._publish_status()
 
     def _lockstep_step(self, executor) -> None:

@@ -12,9 +12,9 @@ from typing import NamedTuple
 
 import numpy as np
 from mpd_common.changes import AppliedChange
-from mpd_common.parameters import ParamTable, Value
+from mpd_common.parameters import Value
 from mpd_common.ramps import Ramp
-from mpd_common.schedule import EventSchedule, apply_due
+from mpd_common.runtime import RuntimeBase
 
 from .parameters import INPUTS, PHYSICS, SPECS
 from .params import Inputs, PlantParams
@@ -40,13 +40,13 @@ class PlantSample(NamedTuple):
     applied: tuple[AppliedChange, ...]
 
 
-class PlantRuntime:
+class PlantRuntime(RuntimeBase):
     """A :class:`Plant` with validated live parameters, events, ramps, noise and telemetry."""
 
     node = "plant"
 
     def __init__(self, overrides: Mapping[str, object] = (), t0: float = 0.0) -> None:
-        self.params = ParamTable(SPECS.values(), overrides)
+        super().__init__(SPECS.values(), overrides)
         v = self.params.values
         physics = self._physics()
         inputs = self._inputs()
@@ -56,7 +56,6 @@ class PlantRuntime:
         self.telemetry = MudPulseTelemetry(
             float(v["telemetry_period"]), float(v["telemetry_latency"]),
             float(v["telemetry_min_flow"]), bool(v["telemetry_enabled"]))
-        self.schedule = EventSchedule()
         self.step_index = 0
         self._ramps: dict[str, Ramp] = {}
         self._rng = np.random.default_rng(int(v["noise_seed"]))
@@ -118,8 +117,7 @@ class PlantRuntime:
     def begin_step(self) -> PlantSample:
         """Apply due events and ramps at the current time, then measure."""
         t = self.t
-        applied = apply_due(self.schedule, t, self.node, lambda e: self.set_parameter(
-            e.parameter, e.value, e.ramp_time, e.source or "event"), self.params.values)
+        applied = self.apply_due(t)
         for name, ramp in list(self._ramps.items()):
             self._apply(name, ramp.value(t))
             if ramp.done(t):

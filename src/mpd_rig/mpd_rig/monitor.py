@@ -41,6 +41,8 @@ class Monitor(Node):
         self.quiet = quiet
         self.csv = csv
         self._drain_until: float | None = None
+        self._quiet_since = 0.0
+        self._seen = 0
         self.rows: dict[int, dict[str, float]] = {}
         self.commands: dict[int, tuple[float, float]] = {}
         self.states: dict[int, ControllerState] = {}
@@ -117,13 +119,23 @@ class Monitor(Node):
               flush=True)
 
     def spin_once(self, executor) -> None:
-        """Main-loop body: collect, print progress, and end a second after the run ends."""
+        """Main-loop body: collect, print progress; once the run ended, drain what is queued.
+
+        A fast lock-step run can leave thousands of samples queued for this process: it stops
+        after 0.5 s without a new sample (at most 60 s after the end of the run).
+        """
         executor.spin_once(timeout_sec=0.1)
         self.progress()
+        now = time.monotonic()
         if self._drain_until is None and self.finished():
-            self._drain_until = time.monotonic() + 1.0  # what is still in flight
-        if self._drain_until is not None and time.monotonic() > self._drain_until:
-            raise NodeExit(0, "run finished")
+            self._drain_until = now + 60.0
+            self._quiet_since = now
+        if self._drain_until is not None:
+            n = len(self.rows) + len(self.commands)
+            if n != self._seen:
+                self._seen, self._quiet_since = n, now
+            if now - self._quiet_since > 0.5 or now > self._drain_until:
+                raise NodeExit(0, "run finished")
 
     def close(self) -> None:
         """Write the CSV, if asked for."""

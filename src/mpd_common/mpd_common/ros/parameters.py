@@ -1,9 +1,8 @@
 """ROS parameters from :class:`mpd_common.parameters.ParamSpec`, bridged to a runtime core.
 
 Every spec becomes a declared parameter with a descriptor (type, description with unit,
-range, read-only). Changes through the parameter services (``ros2 param set``) are validated
-in the on-set callback by applying them to a copy of the runtime, so a refusal carries the
-core's own reason and changes nothing; accepted changes are applied in the post-set callback.
+range, read-only), and :class:`RuntimeBridge` keeps the declared parameters and the runtime's
+values the same whichever way a change comes in.
 """
 
 from __future__ import annotations
@@ -23,6 +22,7 @@ from rclpy.parameter import Parameter
 
 from ..changes import AppliedChange
 from ..parameters import ParamSpec
+from ..runtime import RuntimeBase
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
@@ -58,40 +58,88 @@ def as_parameters(values: Mapping[str, object]) -> list[Parameter]:
 
 
 class RuntimeBridge:
-    """Routes parameter-service changes of the runtime's specs into the runtime.
+    """Keeps a runtime and the node's ROS parameters one and the same.
 
-    ``apply(runtime, name, value)`` must return an AppliedChange or raise ValueError/KeyError;
-    it is first called on a deep copy (validation), then on the runtime itself.
-    ``extra`` names parameters the node handles itself (they are accepted here unchecked).
+    * ``ros2 param set`` (parameter services): the on-set callback validates the change on a
+      copy of the runtime, so a refusal carries the core's reason and changes nothing; the
+      post-set callback applies it to the runtime.
+    * Changes applied inside the runtime (scheduled events, scenario events): :meth:`record`
+      publishes them and queues the ROS parameter update, which :meth:`flush` performs outside
+      any parameter callback (the node calls it after each sample).
+    * The event topic: :meth:`receive_event` checks an event against the runtime now and
+      schedules it; a refused event is reported with its reason.
     """
 
-    def __init__(self, node: Node, runtime: object,
-                 apply: Callable[[object, str, object], AppliedChange],
-                 on_applied: Callable[[AppliedChange], None],
-                 specs: Mapping[str, ParamSpec]) -> None:
+    def __init__(self, node: Node, runtime: RuntimeBase,
+                 report: Callable[[AppliedChange], None]) -> None:
         self.node = node
         self.runtime = runtime
-        self._apply = apply
-        self._on_applied = on_applied
-        self._specs = specs
+        self.report = report
+        self._pending: dict[str, object] = {}
+        self._syncing = False
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._applied)
 
+    def _mine(self, params: list[Parameter]) -> list[Parameter]:
+        return [p for p in params if p.name in self.runtime.params.specs]
+
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
-        mine = [p for p in params if p.name in self._specs]
-        if not mine:
+        mine = self._mine(params)
+        if self._syncing or not mine:
             return SetParametersResult(successful=True)
         trial = copy.deepcopy(self.runtime)
         for p in mine:
             try:
-                self._apply(trial, p.name, p.value)
+                trial.set_parameter(p.name, p.value, source="parameter")
             except (KeyError, ValueError) as exc:
                 reason = f"{p.name} = {p.value!r} refused: {exc}"
-                self.node.get_logger().warning(reason)
+                self.report(AppliedChange(self.runtime.t, self.runtime.node, p.name,
+                                          self.runtime.params.values.get(p.name), None, 0.0,
+                                          f"rejected: {exc}"))
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
     def _applied(self, params: list[Parameter]) -> None:
-        for p in params:
-            if p.name in self._specs:
-                self._on_applied(self._apply(self.runtime, p.name, p.value))
+        if self._syncing:
+            return
+        for p in self._mine(params):
+            change = self.runtime.set_parameter(p.name, p.value, source="parameter")
+            self.report(change)
+            if self.runtime.params[p.name] != p.value:  # e.g. a trigger that reads false again
+                self._pending[p.name] = self.runtime.params[p.name]
+
+    def record(self, changes: Iterable[AppliedChange]) -> None:
+        """Report changes applied inside the runtime and queue their ROS parameter update."""
+        for change in changes:
+            self.report(change)
+            if change.new is not None and change.parameter in self.runtime.params.specs:
+                value = change.new if change.ramp_time > 0.0 else \
+                    self.runtime.params[change.parameter]
+                self._pending[change.parameter] = value
+
+    def flush(self) -> None:
+        """Bring the ROS parameters up to date with the runtime (outside callbacks)."""
+        if not self._pending:
+            return
+        pending, self._pending = self._pending, {}
+        self._syncing = True
+        try:
+            self.node.set_parameters(as_parameters(pending))
+        finally:
+            self._syncing = False
+
+    def receive_event(self, t_apply: float | None, name: str, value: object,
+                      ramp_time: float, source: str = "event") -> bool:
+        """Check and schedule an event for this node; report and return False if refused."""
+        try:
+            event = self.runtime.schedule_change(t_apply, name, value, ramp_time, source)
+        except (KeyError, ValueError) as exc:
+            reason = str(exc).strip("'\"")
+            self.report(AppliedChange(self.runtime.t, self.runtime.node, name,
+                                      self.runtime.params.values.get(name), None, ramp_time,
+                                      f"rejected: {reason}"))
+            return False
+        self.node.get_logger().info(
+            f"scheduled {name} = {event.value!r} at t={event.t:.3f}s"
+            + (f" over {ramp_time:g} s" if ramp_time > 0.0 else "") + f" ({source})")
+        return True

@@ -3,10 +3,12 @@
 Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choices:
 
 * Data streams the next node must process sample by sample (topside, estimate, truth,
-  telemetry, controller state): RELIABLE, VOLATILE, KEEP_LAST with a deep queue, so that no
-  sample is dropped when a consumer lags (lock-step relies on it).
-* The choke command: RELIABLE, TRANSIENT_LOCAL, depth 10: a restarted plant or controller
-  sees the last command at once.
+  telemetry, controller state): RELIABLE, VOLATILE, KEEP_LAST with a deep queue (10 000
+  samples, 100 s of sim time), so that no sample is dropped when a consumer lags (lock-step
+  relies on it; a monitor or recorder may fall far behind a fast lock-step run and catch up).
+* The choke command: RELIABLE, TRANSIENT_LOCAL, depth 2000 (100 s at 20 Hz): a restarted
+  plant or controller sees the last command at once, and an observer that lags (monitor,
+  recorder) loses none.
 * Status and applied changes: RELIABLE, TRANSIENT_LOCAL, so a late subscriber (a monitor, the
   recorder) gets the latest status and the recent history of changes.
 * Events: RELIABLE, TRANSIENT_LOCAL, depth 100, so scheduled events published before a node
@@ -41,17 +43,17 @@ class Topic:
                         else DurabilityPolicy.VOLATILE))
 
 
-TOPSIDE = Topic("mpd/topside", "mpd_interfaces/msg/TopsideMeasurement", 1000, False,
+TOPSIDE = Topic("mpd/topside", "mpd_interfaces/msg/TopsideMeasurement", 10000, False,
                 "fast top-side measurements, one per plant sample")
 TELEMETRY = Topic("mpd/telemetry", "mpd_interfaces/msg/BottomholeTelemetry", 100, False,
                   "slow, delayed mud-pulse telemetry of p_bit and q_bit")
-TRUTH = Topic("mpd/truth", "mpd_interfaces/msg/BottomholeTruth", 1000, False,
+TRUTH = Topic("mpd/truth", "mpd_interfaces/msg/BottomholeTruth", 10000, False,
               "the plant's true p_bit, q_bit (debug and decoupled mode), one per sample")
-ESTIMATE = Topic("mpd/estimate", "mpd_interfaces/msg/BottomholeEstimate", 1000, False,
+ESTIMATE = Topic("mpd/estimate", "mpd_interfaces/msg/BottomholeEstimate", 10000, False,
                  "p_bar_bit, q_bar_bit, one per processed top-side sample")
-COMMAND = Topic("mpd/choke_command", "mpd_interfaces/msg/ChokeCommand", 10, True,
+COMMAND = Topic("mpd/choke_command", "mpd_interfaces/msg/ChokeCommand", 2000, True,
                 "choke opening command u_c, one per control instant")
-CONTROLLER_STATE = Topic("mpd/controller_state", "mpd_interfaces/msg/ControllerState", 1000,
+CONTROLLER_STATE = Topic("mpd/controller_state", "mpd_interfaces/msg/ControllerState", 2000,
                          False, "L1 controller internals at each control instant")
 RIG_STATUS = Topic("mpd/rig_status", "mpd_interfaces/msg/RigStatus", 1, True,
                    "plant time mode, sim time and achieved real-time factor (1 Hz wall)")
