@@ -2,8 +2,10 @@
 
 For each scale, paper_integrated (100 s, 100 Hz plant, 20 Hz controller) runs free-running
 with the monitor (``RigProcesses.start_rig()``, which writes timeseries.csv); its p_bit is
-compared sample by sample (matched by sim time) with the offline ``simulate``. A scale
-passes when every one of the 10001 samples is present and within 0.5 bar. Also reported per
+compared sample by sample (matched by sim time) with the offline ``simulate``. A run passes
+when every one of the 10001 samples is present and within 0.5 bar; a scale passes when each
+of its ``--repeats`` runs (default 2; a failed run ends the repeats) passes, because one run
+is not enough on a shared machine (x10 gave anything from 0.03 to 3.9 bar). Also reported per
 scale: the real-time factor achieved (100.01 s over the plant's logged wall window), lost
 samples, and whether the plant logged "cannot keep time_scale".
 """
@@ -43,13 +45,13 @@ def offline_p_bit() -> np.ndarray:
     return simulate(get_scenario(SCENARIO)).data["p_bit"]
 
 
-def one_scale(scale: float, offline: np.ndarray) -> dict:
+def one_scale(scale: float, offline: np.ndarray, run: int) -> dict:
     from mpd_rig.launcher import RigProcesses
     from mpd_rig.scenarios import get_scenario
     from mpd_rig.timeseries import read_csv
 
     duration = float(get_scenario(SCENARIO).duration)
-    rig = RigProcesses(run_dir(f"free_x{scale:g}"), next_domain(), scenario=SCENARIO,
+    rig = RigProcesses(run_dir(f"free_x{scale:g}_{run}"), next_domain(), scenario=SCENARIO,
                        params={"plant": {"time_mode": "free", "time_scale": scale,
                                          "duration": duration}})
     with rig:
@@ -78,51 +80,76 @@ def one_scale(scale: float, offline: np.ndarray) -> dict:
     worst_t = float(np.nanargmax(dev) * DT) if lost < len(dev) else math.nan
     # gaps in the columns the loop itself produces (lost estimates or commands)
     gaps = {c: int(np.isnan(ros[c]).sum()) for c in ("p_bit_est", "u_c")}
-    return {"scale": scale, "max_dev": max_dev, "worst_t": worst_t, "lost": lost,
+    # a loop that starts late: no estimate or command for the first samples
+    first = {c: float(ros["t"][np.argmax(np.isfinite(ros[c]))]) if np.isfinite(ros[c]).any()
+             else math.nan for c in ("p_bit_est", "u_c")}
+    return {"scale": scale, "run": run, "first": first, "dir": rig.workdir.name,
+            "max_dev": max_dev, "worst_t": worst_t, "lost": lost,
             "rows": len(ros["t"]), "rtf": (len(offline)) * DT / wall, "gaps": gaps,
             "cannot_keep": "cannot keep time_scale" in plant_log, "issues": issues,
             "monitor_hung": hung, "cpu": poller.shares()[0], "other": poller.other_load(),
             "passed": lost == 0 and max_dev <= TOLERANCE}
 
 
-def measure(scales: tuple[float, ...] = SCALES) -> dict:
+def run_notes(r: dict, n_offline: int) -> list[str]:
+    cpu = ", ".join(f"{n} {100 * v:.0f}%" for n, v in r["cpu"].items())
+    notes = [f"worst at t = {r['worst_t']:.2f} s", f"achieved x{r['rtf']:.1f}",
+             f"CPU {cpu}, other load {r['other']:.2f} cores"]
+    late = {c: t for c, t in r["first"].items() if t != 0.0}  # NaN: never
+    if late:
+        notes.append("LATE START: first " + ", ".join(f"{c} at t = {t:.2f} s"
+                                                       for c, t in late.items()))
+    if r["lost"]:
+        notes.append(f"LOST {r['lost']} of {n_offline} samples ({r['rows']} rows)")
+    if any(r["gaps"].values()):
+        notes.append("GAPS " + ", ".join(f"{c} {n}" for c, n in r["gaps"].items() if n))
+    if r["monitor_hung"]:
+        notes.append(f"MONITOR HUNG after writing its CSV (killed; gdb stacks in "
+                     f"results/runs/{r['dir']}/monitor_hang_gdb.txt)")
+    if r["cannot_keep"]:
+        notes.append("plant logged 'cannot keep time_scale'")
+    return notes
+
+
+def measure(scales: tuple[float, ...] = SCALES, repeats: int = 2) -> dict:
+    """Each scale up to ``repeats`` times; it passes only if every run passes (a failed run
+    ends that scale's repeats)."""
     figs: dict = {}
     log("free-running: offline reference ...")
     offline = offline_p_bit()
-    results = []
+    per_scale: list[tuple[float, list[dict]]] = []
     for scale in scales:
-        log(f"free-running x{scale:g}: ~{100.0 / scale + 4:.0f} s ...")
-        r = one_scale(scale, offline)
-        log(f"free-running x{scale:g}: max |dp_bit| {r['max_dev']:.3f} bar at t = "
-            f"{r['worst_t']:.2f} s, lost {r['lost']}, achieved x{r['rtf']:.1f}, "
-            f"{'pass' if r['passed'] else 'FAIL'}")
-        results.append(r)
-    passing = [r["scale"] for r in results if r["passed"]]
+        runs = []
+        for i in range(repeats):
+            log(f"free-running x{scale:g} run {i + 1}: ~{100.0 / scale + 4:.0f} s ...")
+            r = one_scale(scale, offline, i + 1)
+            log(f"free-running x{scale:g} run {i + 1}: max |dp_bit| {r['max_dev']:.3f} bar at "
+                f"t = {r['worst_t']:.2f} s, lost {r['lost']}, achieved x{r['rtf']:.1f}, "
+                f"{'pass' if r['passed'] else 'FAIL'}")
+            runs.append(r)
+            if not r["passed"]:
+                break
+        per_scale.append((scale, runs))
+    passed = {scale: all(r["passed"] for r in runs) for scale, runs in per_scale}
+    passing = [scale for scale, ok in passed.items() if ok]
     best = max(passing) if passing else None
-    nonmono = bool(passing) and any(not r["passed"] and r["scale"] < best for r in results)
+    nonmono = best is not None and any(not ok and scale < best for scale, ok in passed.items())
     met = best is not None and best >= TARGET
-    tried = ", ".join(f"x{r['scale']:g} {'pass' if r['passed'] else 'fail'}" for r in results)
+    tried = ", ".join(f"x{scale:g} {'pass' if passed[scale] else 'fail'}"
+                      for scale, _ in per_scale)
     figure(figs, "free.highest_passing_scale", best, "x",
-           f"p_bit within {TOLERANCE} bar of offline at every sample, no sample lost; tried "
-           f"{tried}; target >= {TARGET:g}x: {'met' if met else 'TARGET MISSED'}"
+           f"p_bit within {TOLERANCE} bar of offline at every sample, no sample lost, in each "
+           f"of {repeats} runs; tried {tried}; target >= {TARGET:g}x: "
+           f"{'met' if met else 'TARGET MISSED'}"
            + ("; NOT MONOTONIC: a lower scale failed" if nonmono else ""))
-    for r in results:
-        cpu = ", ".join(f"{n} {100 * v:.0f}%" for n, v in r["cpu"].items())
-        notes = [f"worst at t = {r['worst_t']:.2f} s", f"achieved x{r['rtf']:.1f}",
-                 f"CPU {cpu}, other load {r['other']:.2f} cores"]
-        if r["lost"]:
-            notes.append(f"LOST {r['lost']} of {len(offline)} samples ({r['rows']} rows)")
-        if any(r["gaps"].values()):
-            notes.append("GAPS " + ", ".join(f"{c} {n}" for c, n in r["gaps"].items() if n))
-        if r["monitor_hung"]:
-            notes.append("MONITOR HUNG after writing its CSV (killed; gdb stacks in "
-                         f"results/runs/free_x{r['scale']:g}/monitor_hang_gdb.txt)")
-        if r["cannot_keep"]:
-            notes.append("plant logged 'cannot keep time_scale'")
-        notes.append("pass" if r["passed"] else "FAIL")
-        figure(figs, f"free.max_dev_p_bit.x{r['scale']:g}", r["max_dev"], "bar",
+    for scale, runs in per_scale:
+        worst = max(runs, key=lambda r: r["max_dev"] if math.isfinite(r["max_dev"]) else 1e9)
+        each = ", ".join(f"{r['max_dev']:.3f}" for r in runs)
+        notes = [f"max over {len(runs)} run(s) ({each} bar)", *run_notes(worst, len(offline)),
+                 "pass" if passed[scale] else "FAIL"]
+        figure(figs, f"free.max_dev_p_bit.x{scale:g}", worst["max_dev"], "bar",
                "; ".join(notes) + issues_note(
-                   [i for i in r["issues"] if "cannot keep time_scale" not in i]))
+                   [i for r in runs for i in r["issues"] if "cannot keep time_scale" not in i]))
     return figs
 
 
@@ -130,8 +157,9 @@ def main() -> int:
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--scales", type=lambda s: tuple(float(x) for x in s.split(",")),
                    default=SCALES, help="comma-separated, e.g. 10,20,50")
+    p.add_argument("--repeats", type=int, default=2, help="runs per scale (until one fails)")
     args = p.parse_args()
-    emit(measure(args.scales), args.json)
+    emit(measure(args.scales, args.repeats), args.json)
     return 0
 
 

@@ -4,7 +4,9 @@ import itertools
 import os
 
 import pytest
+import rclpy
 from mpd_rig.launcher import RigProcesses
+from rclpy.experimental import EventsExecutor
 
 _BASE = int(os.environ.get("ROS_DOMAIN_ID", str(os.getpid() % 100))) % 100
 _COUNTER = itertools.count(1)
@@ -21,11 +23,25 @@ def rig(tmp_path, domain_id):
     """A factory of RigProcesses in this test's folder and domain; all stopped at the end."""
     made = []
 
-    def make(**kwargs) -> RigProcesses:
-        r = RigProcesses(tmp_path, domain_id, **kwargs)
+    def make(sub: str = "", **kwargs) -> RigProcesses:
+        r = RigProcesses(tmp_path / sub if sub else tmp_path, domain_id, **kwargs)
         made.append(r)
         return r
 
     yield make
     for r in made:
         r.stop_all()
+
+
+@pytest.fixture
+def ros(domain_id):
+    """An rclpy node of the test itself, in the test's domain, with an executor."""
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = rclpy.create_node("tester", context=context)
+    executor = EventsExecutor(context=context)
+    executor.add_node(node)
+    yield node, executor
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)

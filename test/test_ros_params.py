@@ -1,29 +1,14 @@
 """Node parameters through the standard parameter services, as `ros2 param` uses them."""
 
 import pytest
-import rclpy
 from mpd_estimator.parameters import SPECS as ESTIMATOR_SPECS
 from mpd_l1_controller.parameters import SPECS as CONTROLLER_SPECS
 from mpd_plant_sim.parameters import SPECS as PLANT_SPECS
 from rcl_interfaces.msg import ParameterType
-from rclpy.experimental import EventsExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 TIMEOUT = 30.0
-
-
-@pytest.fixture
-def ros(domain_id):
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    node = rclpy.create_node("param_tester", context=context)
-    executor = EventsExecutor(context=context)
-    executor.add_node(node)
-    yield node, executor
-    executor.shutdown()
-    node.destroy_node()
-    rclpy.try_shutdown(context=context)
 
 
 def call(executor, future):
@@ -98,3 +83,30 @@ def test_sets_are_validated_with_reasons(ros, idle_rig):
         assert got == value
     assert "applied t=0.000s plant.q_pump: 0.01 -> 0.004 (parameter)" in idle_rig.log("plant")
     assert "refused" in idle_rig.log("estimator")
+
+
+def test_mpd_param_and_mpd_event_command_line(idle_rig):
+    import subprocess
+
+    from mpd_rig.launcher import executable
+
+    def cli(*args):
+        return subprocess.run([executable(args[0]), *args[1:]], capture_output=True, text=True,
+                              env=idle_rig.env, timeout=120)
+
+    out = cli("mpd-param", "describe", "/plant", "q_pump")
+    assert out.returncode == 0 and "Range: [0.0, 0.1]" in out.stdout, out.stderr
+    out = cli("mpd-param", "set", "/plant", "q_back", "0")  # an integer for a double: sent as 0.0
+    assert out.returncode == 0, out.stderr
+    out = cli("mpd-param", "get", "/plant", "q_back")
+    assert out.stdout.strip() == "Double value is: 0.0"
+    out = cli("mpd-param", "set", "/plant", "q_pump", "0.5")
+    assert out.returncode == 1 and "out of range" in out.stderr
+    out = cli("mpd-param", "get", "/plant", "no_such")
+    assert out.returncode == 1 and "no parameter" in out.stderr
+    out = cli("mpd-param", "list", "/controller")
+    assert "  gamma_c" in out.stdout.splitlines()
+    out = cli("mpd-event", "plant", "q_pmp", "0.01")
+    assert out.returncode == 1 and "unknown parameter" in out.stderr, out.stdout + out.stderr
+    out = cli("mpd-event", "controller", "r", "350.0", "--at", "30")
+    assert out.returncode == 0 and "at t = 30 s" in out.stdout, out.stderr

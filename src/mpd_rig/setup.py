@@ -58,6 +58,8 @@ setup(
             'mpd-l1-check = mpd_rig.cli.l1_check:main',
             'mpd-monitor = mpd_rig.monitor:main',
             'mpd-scenario = mpd_rig.cli.scenario:main',
+            'mpd-param = mpd_rig.cli.param:main',
+            'mpd-event = mpd_rig.cli.event:main',
         ],
     },
 )

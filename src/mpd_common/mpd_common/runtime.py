@@ -43,9 +43,9 @@ class RuntimeBase:
                 applied.append(self.set_parameter(event.parameter, event.value,
                                                   event.ramp_time, event.source or "event"))
             except (KeyError, ValueError) as exc:
-                applied.append(AppliedChange(t, self.node, event.parameter,
-                                             self.params.values.get(event.parameter), None,
-                                             event.ramp_time, f"rejected: {exc}"))
+                applied.append(AppliedChange.refused(
+                    t, self.node, event.parameter, self.params.values.get(event.parameter),
+                    str(exc).strip("'\""), event.ramp_time, event.source or "event"))
         return applied
 
     def check_change(self, name: str, value: object, ramp_time: float | None = None) -> Value:

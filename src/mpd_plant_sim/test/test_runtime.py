@@ -63,5 +63,5 @@ def test_bad_scheduled_event_is_recorded_as_rejected():
     rt.schedule.add(0.1, "plant", "q_pump", 5.0)
     samples = run_until(rt, 0.2)
     (change,) = [c for s in samples for c in s.applied]
-    assert change.new is None and change.source.startswith("rejected:")
+    assert not change.accepted and change.new is None and "above its maximum" in change.reason
     assert rt.plant.inputs.q_pump == 0.01

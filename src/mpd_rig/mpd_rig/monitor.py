@@ -43,6 +43,7 @@ class Monitor(Node):
         self._drain_until: float | None = None
         self._quiet_since = 0.0
         self._seen = 0
+        self.received = 0
         self.rows: dict[int, dict[str, float]] = {}
         self.commands: dict[int, tuple[float, float]] = {}
         self.states: dict[int, ControllerState] = {}
@@ -50,6 +51,7 @@ class Monitor(Node):
         self.plant_seen = False
         self._last_print = 0.0
         self._last_graph = 0.0
+        self._ended_since = 0.0
         sub = self.create_subscription
         sub(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
         sub(BottomholeTruth, topics.TRUTH.name, self._on_truth, topics.TRUTH.qos)
@@ -60,6 +62,7 @@ class Monitor(Node):
         sub(RigStatus, topics.RIG_STATUS.name, self._on_status, topics.RIG_STATUS.qos)
 
     def _row(self, step: int, stamp) -> dict[str, float]:
+        self.received += 1
         row = self.rows.get(step)
         if row is None:
             row = self.rows[step] = {"t": from_time_msg(stamp)}
@@ -79,27 +82,39 @@ class Monitor(Node):
             p_bit_correction=m.p_bit_correction)
 
     def _on_command(self, m: ChokeCommand) -> None:
+        self.received += 1
         self.commands[m.step] = (m.u_c, float(m.saturated), float(m.mode))
 
     def _on_state(self, m: ControllerState) -> None:
         self.states[m.step] = m
 
     def _on_status(self, m: RigStatus) -> None:
+        if not m.running and m.step > 0 and (self.status is None or self.status.running):
+            self._ended_since = time.monotonic()
         self.status = m
 
-    def finished(self) -> bool:
-        """True once the plant reported a finished run or has left the graph."""
-        status = self.status
-        if status is not None and not status.running and status.step > 0:
-            return True
+    def _plant_present(self) -> bool | None:
+        """Whether the plant is in the graph (checked at most twice a second; None: not now)."""
         now = time.monotonic()
         if now - self._last_graph < 0.5:
-            return False
+            return None
         self._last_graph = now
-        present = "plant" in self.get_node_names()
+        return "plant" in self.get_node_names()
+
+    def finished(self) -> bool:
+        """True once the run is over and the plant has left (after delivering its samples).
+
+        The plant exits only when its subscribers have acknowledged every sample (or after a
+        bounded wait), so by then everything it published is in this node's queues.
+        """
+        present = self._plant_present()
+        if present is None:
+            return False
         gone = self.plant_seen and not present
         self.plant_seen = self.plant_seen or present
-        return gone
+        status = self.status
+        ended = status is not None and not status.running and status.step > 0
+        return gone or (ended and time.monotonic() > self._ended_since + 60.0)
 
     def progress(self) -> None:
         """Print sim time, real-time factor and p_bit against r, once a wall second."""
@@ -121,8 +136,8 @@ class Monitor(Node):
     def spin_once(self, executor) -> None:
         """Main-loop body: collect, print progress; once the run ended, drain what is queued.
 
-        A fast lock-step run can leave thousands of samples queued for this process: it stops
-        after 0.5 s without a new sample (at most 60 s after the end of the run).
+        A fast lock-step run can leave thousands of samples queued for this process: once the
+        run is over it stops after 0.5 s without a new sample (at most 60 s later).
         """
         executor.spin_once(timeout_sec=0.1)
         self.progress()
@@ -131,7 +146,7 @@ class Monitor(Node):
             self._drain_until = now + 60.0
             self._quiet_since = now
         if self._drain_until is not None:
-            n = len(self.rows) + len(self.commands)
+            n = self.received
             if n != self._seen:
                 self._seen, self._quiet_since = n, now
             if now - self._quiet_since > 0.5 or now > self._drain_until:

@@ -18,7 +18,7 @@ def _text(value: object) -> str:
 
 
 def to_msg(change: AppliedChange) -> AppliedChangeMsg:
-    """An AppliedChange message; a refused change has source 'rejected: reason'."""
+    """The AppliedChange message of a change record."""
     msg = AppliedChangeMsg()
     msg.header.stamp = to_time_msg(max(change.t, 0.0))
     msg.node = change.node
@@ -26,10 +26,9 @@ def to_msg(change: AppliedChange) -> AppliedChangeMsg:
     msg.old_value = _text(change.old)
     msg.new_value = _text(change.new)
     msg.ramp_time = float(change.ramp_time)
-    rejected = change.source.startswith("rejected:")
-    msg.accepted = not rejected
-    msg.reason = change.source.removeprefix("rejected:").strip() if rejected else ""
-    msg.source = "" if rejected else change.source
+    msg.accepted = change.accepted
+    msg.reason = change.reason
+    msg.source = change.source
     return msg
 
 

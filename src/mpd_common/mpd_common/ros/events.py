@@ -32,8 +32,8 @@ class EventListener:
 
     def _refuse(self, msg: ScenarioEvent, reason: str) -> None:
         rt = self.bridge.runtime
-        self.bridge.report(AppliedChange(rt.t, msg.node or "?", msg.parameter, None, None,
-                                         msg.ramp_time, f"rejected: {reason}"))
+        self.bridge.report(AppliedChange.refused(rt.t, msg.node or "?", msg.parameter, None,
+                                                 reason, msg.ramp_time, msg.source or "event"))
 
     def _on_event(self, msg: ScenarioEvent) -> None:
         if msg.node != self.bridge.runtime.node:

@@ -17,6 +17,7 @@ import sys
 from collections.abc import Callable
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -41,6 +42,19 @@ def _on_signal(signum, frame) -> None:
 def shutdown_requested() -> bool:
     """True once SIGINT or SIGTERM has arrived."""
     return bool(_signals)
+
+
+def flush(node: Node, timeout: float = 5.0) -> None:
+    """Wait until every subscriber has acknowledged what the node published (reliable QoS).
+
+    A process that exits with samples still unacknowledged in its writers' queues takes them
+    with it; a lagging monitor or recorder would lose the end of the run.
+    """
+    deadline = Duration(seconds=timeout)
+    for publisher in list(node.publishers):
+        if not publisher.wait_for_all_acked(deadline):
+            node.get_logger().warning(f"{publisher.topic_name}: subscribers did not acknowledge "
+                                      f"everything within {timeout} s")
 
 
 def run(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
@@ -85,6 +99,7 @@ def run(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
             close = getattr(node, "close", None)
             if close is not None:
                 close()
+            flush(node)
         executor.shutdown()
         if node is not None:
             node.destroy_node()

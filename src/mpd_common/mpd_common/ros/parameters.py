@@ -93,9 +93,10 @@ class RuntimeBridge:
                 trial.set_parameter(p.name, p.value, source="parameter")
             except (KeyError, ValueError) as exc:
                 reason = f"{p.name} = {p.value!r} refused: {exc}"
-                self.report(AppliedChange(self.runtime.t, self.runtime.node, p.name,
-                                          self.runtime.params.values.get(p.name), None, 0.0,
-                                          f"rejected: {exc}"))
+                self.report(AppliedChange.refused(
+                    self.runtime.t, self.runtime.node, p.name,
+                    self.runtime.params.values.get(p.name), str(exc).strip("'\""),
+                    source="parameter"))
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
@@ -112,7 +113,7 @@ class RuntimeBridge:
         """Report changes applied inside the runtime and queue their ROS parameter update."""
         for change in changes:
             self.report(change)
-            if change.new is not None and change.parameter in self.runtime.params.specs:
+            if change.accepted and change.parameter in self.runtime.params.specs:
                 value = change.new if change.ramp_time > 0.0 else \
                     self.runtime.params[change.parameter]
                 self._pending[change.parameter] = value
@@ -134,10 +135,9 @@ class RuntimeBridge:
         try:
             event = self.runtime.schedule_change(t_apply, name, value, ramp_time, source)
         except (KeyError, ValueError) as exc:
-            reason = str(exc).strip("'\"")
-            self.report(AppliedChange(self.runtime.t, self.runtime.node, name,
-                                      self.runtime.params.values.get(name), None, ramp_time,
-                                      f"rejected: {reason}"))
+            self.report(AppliedChange.refused(
+                self.runtime.t, self.runtime.node, name, self.runtime.params.values.get(name),
+                str(exc).strip("'\""), ramp_time, source))
             return False
         self.node.get_logger().info(
             f"scheduled {name} = {event.value!r} at t={event.t:.3f}s"

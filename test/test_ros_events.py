@@ -1,0 +1,175 @@
+"""Scenario events on every path into a running multi-process rig: parameters, the event
+topic and scenario files, and the refusals of bad ones."""
+
+import time
+
+import numpy as np
+import yaml
+from mpd_common.ros import topics
+from mpd_common.ros.time import to_time_msg
+from mpd_interfaces.msg import AppliedChange, RigStatus, ScenarioEvent, TopsideMeasurement
+from mpd_rig.launcher import executable
+from mpd_rig.scenarios import get_scenario, scenario_path
+from mpd_rig.simulation import simulate
+from mpd_rig.timeseries import read_csv
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+
+TIMEOUT = 60.0
+DROP = 0.0041666667  # 250 l/min
+
+
+def scenario_without_events(tmp_path, name):
+    data = yaml.safe_load(scenario_path(name).read_text())
+    data["events"] = []
+    path = tmp_path / f"{name}_no_events.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+class RigProbe:
+    """The test's own node: rig status, applied changes, the event topic, parameter sets."""
+
+    def __init__(self, ros):
+        self.node, self.executor = ros
+        self.status = None
+        self.changes = []
+        self.node.create_subscription(RigStatus, topics.RIG_STATUS.name, self._status,
+                                      topics.RIG_STATUS.qos)
+        self.node.create_subscription(AppliedChange, topics.APPLIED.name, self.changes.append,
+                                      topics.APPLIED.qos)
+        # subscribing to the top-side stream makes the plant wait for this node
+        self.node.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, lambda m: None,
+                                      topics.TOPSIDE.qos)
+        self.events = self.node.create_publisher(ScenarioEvent, topics.EVENTS.name,
+                                                 topics.EVENTS.qos)
+
+    def _status(self, msg):
+        self.status = msg
+
+    def spin_until(self, predicate, what, timeout=TIMEOUT):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            assert time.monotonic() < deadline, f"timed out waiting for {what}"
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def wait_paused(self):
+        self.spin_until(lambda: self.status is not None and self.status.paused, "the pause")
+        return self.status.sim_time
+
+    def set(self, node, **values):
+        client = AsyncParameterClient(self.node, node)
+        assert client.wait_for_services(timeout_sec=TIMEOUT)
+        future = client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
+        self.executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
+        return future.result().results
+
+    def get(self, node, name):
+        client = AsyncParameterClient(self.node, node)
+        assert client.wait_for_services(timeout_sec=TIMEOUT)
+        future = client.get_parameters([name])
+        self.executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
+        (value,) = future.result().values
+        return value
+
+    def publish(self, node, parameter, value, at=0.0, ramp=0.0, source="test"):
+        self.spin_until(lambda: self.events.get_subscription_count() >= 3, "event subscribers")
+        msg = ScenarioEvent(node=node, parameter=parameter, value=value, ramp_time=ramp,
+                            source=source)
+        msg.stamp_apply = to_time_msg(at)
+        self.events.publish(msg)
+
+    def change(self, source, timeout=TIMEOUT):
+        self.spin_until(lambda: any(c.source == source for c in self.changes),
+                        f"the applied change of {source}", timeout)
+        return next(c for c in self.changes if c.source == source)
+
+
+def finish(r, probe):
+    probe.spin_until(lambda: not r.alive("plant"), "the end of the run", 240.0)
+    assert r.wait("plant", 1.0) == 0, r.log("plant")[-3000:]
+    assert r.wait("monitor", 60.0) == 0, r.log("monitor")[-3000:]
+    return read_csv(r.workdir / "timeseries.csv")
+
+
+def test_pump_drop_by_parameter_and_by_event_equal_the_scenario_file(rig, ros, tmp_path):
+    offline = simulate(get_scenario("paper_pump_drop")).data
+    base = scenario_without_events(tmp_path, "paper_pump_drop")
+    tester = RigProbe(ros)
+    wait_for = ("estimator", "controller", "monitor", "tester")
+
+    # 1. a parameter set (what `ros2 param set /plant q_pump 0.0041666667` does) at t = 40 s
+    r = rig(sub="by_parameter", scenario=str(base), wait_for=wait_for,
+            params={"plant": {"pause_at": 40.0, "duration": 100.0}})
+    r.start_rig()
+    assert abs(tester.wait_paused() - 40.0) < 1e-6
+    (res,) = tester.set("plant", q_pump=DROP)
+    assert res.successful, res.reason
+    assert tester.set("plant", paused=False)[0].successful
+    by_param = finish(r, tester)
+    assert np.max(np.abs(by_param["p_bit"] - offline["p_bit"])) < 0.05
+    assert by_param["q_pump"][4000] == DROP and by_param["q_pump"][3999] > 0.016
+    r.stop_all()
+
+    # 2. an event on the event topic, scheduled for t = 40 s before the run reaches it
+    tester.status = None
+    r = rig(sub="by_event", scenario=str(base), wait_for=wait_for,
+            params={"plant": {"pause_at": 1.0, "duration": 100.0}})
+    r.start_rig()
+    tester.publish("plant", "q_pump", str(DROP), at=40.0, source="test-event")
+    tester.wait_paused()
+    tester.spin_until(lambda: "scheduled q_pump = 0.0041666667 at t=40.000s" in r.log("plant"),
+                      "the plant to schedule the event")
+    assert tester.set("plant", paused=False)[0].successful
+    by_event = finish(r, tester)
+    assert np.max(np.abs(by_event["p_bit"] - offline["p_bit"])) < 0.05
+    applied = tester.change("test-event")
+    assert applied.accepted and applied.new_value == "0.0041666667"
+    assert applied.header.stamp.sec == 40
+
+
+def test_bad_events_are_refused_with_reasons_and_good_ones_applied(rig, ros):
+    tester = RigProbe(ros)
+    r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "tester"),
+            params={"plant": {"pause_at": 5.0, "duration": 8.0}})
+    for node in ("estimator", "controller", "plant"):
+        r.start_node(node)
+    tester.wait_paused()
+    cases = {
+        "unknown-param": ("plant", "q_pmp", "0.01", 0.0, "unknown parameter 'q_pmp'"),
+        "past": ("controller", "r", "350.0", 1.0, "in the past"),
+        "unknown-node": ("pump", "q_pump", "0.01", 0.0, "unknown node 'pump'"),
+        "too-high": ("plant", "q_pump", "0.5", 0.0, "above its maximum"),
+        "not-scalar": ("plant", "q_pump", "[1, 2]", 0.0, "not a scalar"),
+        "read-only": ("plant", "dt", "0.02", 0.0, "read-only"),
+        "ramp-r": ("controller", "r", "350.0", 0.0, "cannot be ramped"),
+        "unstable": ("estimator", "gamma_1", "900.0", 0.0, "unstable"),
+    }
+    for source, (node, param, value, at, _) in cases.items():
+        tester.publish(node, param, value, at=at, ramp=2.0 if source == "ramp-r" else 0.0,
+                       source=source)
+    tester.publish("controller", "r", "345", at=6.0, source="good")
+    for source, (*_, reason) in cases.items():
+        change = tester.change(source)
+        assert not change.accepted and reason in change.reason, (source, change.reason)
+    # nothing refused changed anything
+    assert tester.get("plant", "q_pump").double_value == 0.01
+    assert tester.get("estimator", "gamma_1").double_value == 0.8086
+    assert tester.set("plant", paused=False)[0].successful
+    good = tester.change("good")
+    assert good.accepted and good.new_value == "345.0" and abs(
+        good.header.stamp.sec + good.header.stamp.nanosec * 1e-9 - 6.0) < 1e-6
+    tester.spin_until(lambda: not r.alive("plant"), "the end of the run", 120.0)
+    assert r.wait("plant", 1.0) == 0
+    tester.spin_until(lambda: tester.get("controller", "r").double_value == 345.0,
+                      "the controller's r parameter to follow the event", 10.0)
+
+
+def test_node_refuses_an_invalid_scenario_file(rig, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nduration: 10\ninitial:\n  plant: {q_pump: 0.5}\n")
+    r = rig(scenario=None, params={"plant": {"scenario_file": str(bad)}})
+    r.start("plant", [executable("plant_node"), "--ros-args", "-p",
+                      f"scenario_file:={bad}"])
+    assert r.wait("plant", 60.0) == 2
+    assert f"{bad}:4: initial.plant.q_pump: q_pump = 0.5 is above its maximum" in r.log("plant")

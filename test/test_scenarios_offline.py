@@ -1,0 +1,49 @@
+"""The benchmark-style scenarios run offline with the shipped gains: what a rig team expects."""
+
+import functools
+
+import numpy as np
+import pytest
+from mpd_common.units import m3s_to_lpm
+from mpd_rig.scenarios import get_scenario
+from mpd_rig.simulation import simulate
+
+
+@functools.cache
+def run(name):
+    return simulate(get_scenario(name)).data
+
+
+@pytest.mark.parametrize("name, max_error", [
+    ("flow_ramps", 1.5), ("connection", 1.5), ("pump_shutdown", 2.5), ("kick", 2.5),
+    ("loss", 2.5)])
+def test_disturbances_are_rejected(name, max_error):
+    d = run(name)
+    e = d["p_bit"] - d["r"]
+    assert np.max(np.abs(e)) < max_error
+    assert abs(e[-1]) < 0.05
+    assert np.all((d["u_c"] >= 0.0) & (d["u_c"] <= 1.0))
+
+
+def test_connection_loses_flow_and_telemetry_and_recovers():
+    d = run("connection")
+    off = (d["t"] > 135.0) & (d["t"] < 245.0)
+    assert np.all(d["q_pump"][off] == 0.0)
+    assert np.all(m3s_to_lpm(d["q_bit"][off]) < 50.0)
+    assert d["q_pump"][-1] == pytest.approx(0.01)
+
+
+def test_setpoint_steps_each_settle_within_their_window():
+    d = run("setpoint_steps")
+    t, p, r = d["t"], d["p_bit"], d["r"]
+    for start in range(100, 700, 100):
+        window = (t >= start + 60.0) & (t < start + 100.0)
+        assert np.max(np.abs(p[window] - r[window])) < 0.1, start
+
+
+def test_mud_density_change_is_absorbed_with_telemetry():
+    d = run("mud_density_change")
+    late = d["t"] >= 350.0
+    assert np.max(np.abs(d["p_bit"][late] - 330.0)) < 0.1
+    # the estimator trusts the old rho_d: the telemetry correction carries the +9.8 bar
+    assert d["p_bit_correction"][-1] == pytest.approx(9.8, abs=0.1)
