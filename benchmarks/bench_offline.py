@@ -9,26 +9,31 @@ from __future__ import annotations
 
 import time
 
-from benchlib import emit, figure, log, median, parser
+from benchlib import emit, figure, log, machine_busy_seconds, median, parser
 
 SCENARIO = "paper_integrated"
 TARGET_S = 0.2
 
 
-def time_simulate(repeats: int) -> tuple[list[float], int, float]:
+def time_simulate(repeats: int) -> tuple[list[float], list[float], int, float, float]:
+    """Wall and CPU (process) seconds of each run, samples, sim duration, other load."""
     from mpd_rig.scenarios import get_scenario
     from mpd_rig.simulation import simulate
 
     scenario = get_scenario(SCENARIO)  # loading and validating the YAML is not timed
     simulate(scenario)  # warm-up: imports, first-call caches
-    times = []
+    times, cpu = [], []
     n = 0
+    busy0, own0, wall0 = machine_busy_seconds(), time.process_time(), time.perf_counter()
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = simulate(scenario)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         n = len(result["t"])
-    return times, n, float(scenario.duration)
+    wall = time.perf_counter() - wall0
+    other = (machine_busy_seconds() - busy0 - (time.process_time() - own0)) / wall
+    return times, cpu, n, float(scenario.duration), max(0.0, other)
 
 
 def time_plant(repeats: int, steps: int) -> list[float]:
@@ -51,14 +56,17 @@ def time_plant(repeats: int, steps: int) -> list[float]:
 def measure(repeats: int = 5) -> dict:
     figs: dict = {}
     log(f"offline: simulate({SCENARIO}) x {repeats} ...")
-    times, n, duration = time_simulate(repeats)
+    times, cpu, n, duration, other = time_simulate(repeats)
     best, med = min(times), median(times)
     verdict = "target met" if best < TARGET_S else "TARGET MISSED"
     figure(figs, "offline.paper_integrated.wall_best", best, "s",
            f"best of {repeats}, {n} samples of {duration:g} s sim; target < {TARGET_S} s: "
-           f"{verdict}")
+           f"{verdict}; other load on the machine meanwhile {other:.2f} cores")
     figure(figs, "offline.paper_integrated.wall_median", med, "s",
            f"median of {repeats} (all: {', '.join(f'{t:.3f}' for t in times)})")
+    figure(figs, "offline.paper_integrated.cpu_best", min(cpu), "s",
+           "process CPU time of the best run (less sensitive to other load than wall time; "
+           f"all: {', '.join(f'{t:.3f}' for t in cpu)})")
     figure(figs, "offline.paper_integrated.rtf", duration / best, "x",
            "sim seconds per wall second, from the best run")
     figure(figs, "offline.step_cost", best / n * 1e6, "us/step",

@@ -29,7 +29,9 @@ def test_connection_loses_flow_and_telemetry_and_recovers():
     d = run("connection")
     off = (d["t"] > 135.0) & (d["t"] < 245.0)
     assert np.all(d["q_pump"][off] == 0.0)
-    assert np.all(m3s_to_lpm(d["q_bit"][off]) < 50.0)
+    # no float valve is modelled: the drill string U-tubes back slightly while the pumps are off
+    assert np.all(np.abs(m3s_to_lpm(d["q_bit"][off])) < 150.0)
+    assert abs(m3s_to_lpm(d["q_bit"][off][-1])) < 30.0
     assert d["q_pump"][-1] == pytest.approx(0.01)
 
 
