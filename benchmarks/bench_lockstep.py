@@ -86,6 +86,10 @@ def measure(repeats: int = 3, compare: bool | None = None) -> dict:
            f"monitor; target >= {TARGET_STEPS:g}: {'met' if met else 'TARGET MISSED'}; "
            f"other load on the machine {median([r['other'] for r in runs]):.2f} cores"
            + issues_note(issues))
+    figure(figs, "lockstep.steps_per_s_best", max(r["steps_per_s"] for r in runs), "steps/s",
+           "best of the runs above: a run can lose up to seconds at its start when the first "
+           "command is slow to come back (see the report), which the median absorbs only "
+           "partly")
     figure(figs, "lockstep.rtf", rtf, "x",
            f"sim s per wall s (100.01 s sim / wall from 'starting time' to 'duration ... "
            f"reached'); target >= {TARGET_RTF:g}x: {'met' if met else 'TARGET MISSED'}")

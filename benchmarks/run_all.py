@@ -25,6 +25,7 @@ BENCHMARKS = {
     "free_scale": "bench_free_scale.py",
     "latency": "bench_latency.py",
     "cpu": "bench_cpu.py",
+    "recorder": "bench_recorder.py",
 }
 
 

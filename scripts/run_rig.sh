@@ -12,6 +12,7 @@
 #   --plant-params FILE    parameter files (default config/<node>.yaml)
 #   --estimator-params FILE
 #   --controller-params FILE
+#   --no-record            do not record the run (default: a bag in the run folder)
 #   --quiet                no progress lines
 # Ctrl-C stops every process cleanly. Exit status: 0 when the run completed, 1 when a node
 # died (the message names it; its log is in the run folder), 2 on bad arguments.
@@ -25,6 +26,7 @@ DURATION=""
 DOMAIN="${ROS_DOMAIN_ID:-}"
 OUT=""
 QUIET=""
+RECORD=1
 declare -A PARAMS=([plant]="$ROOT/config/plant.yaml" [estimator]="$ROOT/config/estimator.yaml"
                    [controller]="$ROOT/config/controller.yaml")
 
@@ -42,6 +44,7 @@ while [[ $# -gt 0 ]]; do
         --estimator-params) PARAMS[estimator]="${2:?}"; shift 2 ;;
         --controller-params) PARAMS[controller]="${2:?}"; shift 2 ;;
         --quiet) QUIET=--quiet; shift ;;
+        --no-record) RECORD=0; shift ;;
         -h|--help) usage; exit 0 ;;
         *) usage >&2; die "unknown option $1" ;;
     esac
@@ -104,6 +107,11 @@ start estimator estimator_node "${ROS[@]}" --params-file "${PARAMS[estimator]}"
 start controller controller_node "${ROS[@]}" --params-file "${PARAMS[controller]}"
 start monitor mpd-monitor --csv "$OUT/timeseries.csv" $QUIET
 WAIT_FOR+=,monitor
+if [[ $RECORD -eq 1 ]]; then
+    start recorder mpd-record "$OUT/bag"
+    WAIT_FOR+=,recorder
+    echo "run_rig: recording to $OUT/bag"
+fi
 start plant plant_node "${ROS[@]}" --params-file "${PARAMS[plant]}" \
     -p "time_mode:=$MODE" -p "time_scale:=$SCALE" -p "duration:=$DURATION" \
     -p "wait_for:=$WAIT_FOR"
@@ -131,7 +139,8 @@ while true; do
         fi
         break
     fi
-    for name in estimator controller monitor; do
+    for name in "${!PIDS[@]}"; do
+        [[ $name == plant ]] && continue
         if ! kill -0 "${PIDS[$name]}" 2>/dev/null; then
             wait "${PIDS[$name]}" && rc=0 || rc=$?
             unset "PIDS[$name]"
@@ -153,5 +162,6 @@ if [[ $INTERRUPTED -eq 1 ]]; then
 fi
 if [[ $STATUS -eq 0 && -s "$OUT/timeseries.csv" ]]; then
     echo "run_rig: done; time series in $OUT/timeseries.csv, logs in $OUT/logs"
+    [[ $RECORD -eq 1 ]] && echo "run_rig: bag in $OUT/bag (mpd-bag info $OUT/bag)"
 fi
 exit $STATUS

@@ -60,6 +60,11 @@ setup(
             'mpd-scenario = mpd_rig.cli.scenario:main',
             'mpd-param = mpd_rig.cli.param:main',
             'mpd-event = mpd_rig.cli.event:main',
+            'mpd-kpi = mpd_rig.cli.kpi:main',
+            'mpd-plot = mpd_rig.cli.plot:main',
+            'mpd-record = mpd_rig.recorder:main',
+            'mpd-replay = mpd_rig.replay:main',
+            'mpd-bag = mpd_rig.cli.bag:main',
         ],
     },
 )

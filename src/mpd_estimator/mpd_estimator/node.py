@@ -8,6 +8,7 @@ sample is processed only once every telemetry word the plant published up to it 
 
 from __future__ import annotations
 
+import time
 from collections import deque
 
 from mpd_common.parameters import ParamSpec
@@ -19,6 +20,7 @@ from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
 from mpd_common.ros.time import from_time_msg
 from mpd_common.scenario import node_section
 from mpd_interfaces.msg import BottomholeEstimate, BottomholeTelemetry, TopsideMeasurement
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from .parameters import SPECS
@@ -27,7 +29,9 @@ from .runtime import EstimatorRuntime
 NODE_SPECS = {s.name: s for s in (
     ParamSpec("scenario_file", "", "scenario YAML whose estimator section and events this "
               "node applies", read_only=True),
-    ParamSpec("max_telemetry_wait", 500, "top-side samples to hold back waiting for telemetry "
+    ParamSpec("first_subscriber_wait", 5.0, "wall time to hold the first samples until the "
+              "estimate has a subscriber", "s", 0.0, 600.0, read_only=True),
+    ParamSpec("max_telemetry_wait", 2000, "top-side samples to hold back waiting for telemetry "
               "words announced but not yet received, before going on without them", "", 1,
               100000),
 )}
@@ -64,6 +68,8 @@ class EstimatorNode(Node):
         self._words: dict[int, BottomholeTelemetry] = {}
         self._words_used = 0  # telemetry words consumed so far (by sequence)
         self._count_base: int | None = None  # words published before this node started
+        self._hold_until: float | None = None
+        self._hold_timer = None
         self.get_logger().info(
             f"estimator ready: T = {self.runtime.T} s, telemetry correction "
             f"{'on' if self.runtime.params['telemetry_correction'] else 'off'}")
@@ -73,6 +79,8 @@ class EstimatorNode(Node):
         self._drain()
 
     def _on_topside(self, msg: TopsideMeasurement) -> None:
+        if self._waiting and msg.step <= self._waiting[-1].step:
+            return  # a re-sent sample not processed yet
         if self.last_step is not None and msg.step <= self.last_step:
             if msg.step == self.last_step and self._last_msg is not None:
                 self.pub.publish(self._last_msg)  # a re-sent sample: answer again
@@ -84,6 +92,17 @@ class EstimatorNode(Node):
         self._drain()
 
     def _drain(self) -> None:
+        if self.last_step is None and self.pub.get_subscription_count() == 0:
+            # nobody listens yet: hold the first samples (bounded) instead of losing estimates
+            if self._hold_until is None:
+                self._hold_until = time.monotonic() + float(self.cfg["first_subscriber_wait"])
+                self._hold_timer = self.create_timer(0.05, self._drain,
+                                                     clock=Clock(clock_type=ClockType.STEADY_TIME))
+            if time.monotonic() < self._hold_until:
+                return
+        if self._hold_timer is not None:
+            self._hold_timer.cancel()
+            self._hold_timer = None
         while self._waiting:
             msg = self._waiting[0]
             missing = any(seq not in self._words

@@ -63,31 +63,46 @@ class ControllerNode(Node):
                                                topics.CONTROLLER_STATE.qos)
         self.create_subscription(BottomholeEstimate, topics.ESTIMATE.name, self._on_estimate,
                                  topics.ESTIMATE.qos)
-        self.create_subscription(BottomholeTruth, topics.TRUTH.name, self._on_truth,
-                                 topics.TRUTH.qos)
-        self.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside,
-                                 topics.TOPSIDE.qos)
+        # the measured opening is needed only to start bumplessly, the true p_bit only in
+        # decoupled mode: those subscriptions exist only while needed (they cost callbacks)
+        self._sub_topside = self.create_subscription(
+            TopsideMeasurement, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
+        self._sub_truth = None
         self.last_step: int | None = None
         self._last_command: ChokeCommand | None = None
         self._estimates: dict[int, BottomholeEstimate] = {}
         self._truth: dict[int, float] = {}
         self._openings: dict[int, float] = {}
+        self._update_subscriptions()
         report = format_report(self.runtime.design_check())
         self.get_logger().info(
             f"controller ready: law {self.runtime.params['law']}, T = {self.runtime.T} s, "
             f"feedback {self.runtime.params['feedback']}\n{report}")
 
+    def _update_subscriptions(self) -> None:
+        truth = self.runtime.params["feedback"] == "truth"
+        if truth and self._sub_truth is None:
+            self._sub_truth = self.create_subscription(
+                BottomholeTruth, topics.TRUTH.name, self._on_truth, topics.TRUTH.qos)
+        elif not truth and self._sub_truth is not None:
+            self.destroy_subscription(self._sub_truth)
+            self._sub_truth = None
+            self._truth.clear()
+        if self.runtime.u_c is not None and self._sub_topside is not None:
+            self.destroy_subscription(self._sub_topside)
+            self._sub_topside = None
+            self._openings.clear()
+
     def _on_topside(self, msg: TopsideMeasurement) -> None:
         if self.runtime.u_c is None:
             self._openings[msg.step] = msg.z_c
-            self._prune(self._openings)
+            while len(self._openings) > _KEEP:
+                del self._openings[min(self._openings)]
             self._drain()
 
     def _on_truth(self, msg: BottomholeTruth) -> None:
-        if self.runtime.params["feedback"] == "truth":
-            self._truth[msg.step] = msg.p_bit
-            self._prune(self._truth)
-            self._drain()
+        self._truth[msg.step] = msg.p_bit
+        self._drain()
 
     def _on_estimate(self, msg: BottomholeEstimate) -> None:
         if self.last_step is not None and msg.step <= self.last_step:
@@ -97,24 +112,31 @@ class ControllerNode(Node):
         self._estimates[msg.step] = msg
         self._drain()
 
-    @staticmethod
-    def _prune(buffer: dict[int, float]) -> None:
-        while len(buffer) > _KEEP:
-            del buffer[min(buffer)]
+    def _opening(self, step: int) -> float | None:
+        """The measured opening at this step (or the nearest one seen), to start from."""
+        if step in self._openings:
+            return self._openings[step]
+        if self._openings:
+            return self._openings[min(self._openings, key=lambda k: abs(k - step))]
+        return None
 
     def _drain(self) -> None:
         while self._estimates:
             step = min(self._estimates)
-            need_truth = self.runtime.params["feedback"] == "truth"
-            if need_truth and step not in self._truth:
-                return
-            if self.runtime.u_c is None and step not in self._openings:
-                return
-            self._process(self._estimates.pop(step), self._truth.pop(step, None),
-                          self._openings.get(step, 0.0))
-            for buffer in (self._truth, self._openings):
-                for old in [k for k in buffer if k <= step]:
-                    del buffer[old]
+            p_true = None
+            if self.runtime.params["feedback"] == "truth":
+                if step not in self._truth:
+                    return
+                p_true = self._truth.pop(step)
+                for old in [k for k in self._truth if k < step]:
+                    del self._truth[old]
+            z_c = 0.0
+            if self.runtime.u_c is None:
+                z_c = self._opening(step)
+                if z_c is None:
+                    return
+            self._process(self._estimates.pop(step), p_true, z_c)
+            self._update_subscriptions()
 
     def _process(self, est: BottomholeEstimate, p_true: float | None, z_c: float) -> None:
         t = from_time_msg(est.header.stamp)

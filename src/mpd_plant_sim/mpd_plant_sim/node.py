@@ -59,7 +59,7 @@ NODE_SPECS = {s.name: s for s in (
               0.0, 1e7),
 )}
 
-_RESEND_PERIOD = 0.5  # s wall: lock-step re-sends the waiting sample this often
+_RESEND_PERIOD = 2.0  # s wall: lock-step re-sends the waiting sample this often
 
 
 class PlantNode(Node):
@@ -121,7 +121,7 @@ class PlantNode(Node):
 
     # ----- commands
     def _on_command(self, msg: ChokeCommand) -> None:
-        if self.lockstep:
+        if self.lockstep or self.runtime.step_index == 0:  # waited for in _wait_command
             self._command = msg
         else:
             self.runtime.command(msg.u_c)
@@ -186,9 +186,10 @@ class PlantNode(Node):
         if not force and now - self._status_wall < 1.0:
             return
         w0, s0 = self._rtf_window
-        if now > w0:
+        full_window = now - w0 >= 0.9
+        if full_window:  # the real-time factor over the last wall second
             self._rtf = (self.runtime.t - s0) / (now - w0)
-        self._rtf_window = (now, self.runtime.t)
+            self._rtf_window = (now, self.runtime.t)
         self._status_wall = now
         msg = RigStatus()
         msg.header.stamp = to_time_msg(self.runtime.t)
@@ -200,7 +201,8 @@ class PlantNode(Node):
         msg.running = self.running
         msg.paused = bool(self.cfg["paused"])
         self.pub_status.publish(msg)
-        if not self.lockstep and self.running and self._rtf < 0.9 * msg.time_scale:
+        if (not self.lockstep and self.running and full_window and not msg.paused
+                and self.runtime.step_index > 0 and self._rtf < 0.9 * msg.time_scale):
             self.get_logger().warning(
                 f"cannot keep time_scale {msg.time_scale:g}: achieved {self._rtf:.1f}x",
                 throttle_duration_sec=10.0)
@@ -228,6 +230,11 @@ class PlantNode(Node):
             executor.spin_once(timeout_sec=0.05)
         elif self.lockstep:
             self._lockstep_step(executor)
+        elif self.runtime.step_index == 0:
+            # free-running starts once the loop is closed: the first command has come back
+            self._lockstep_step(executor)
+            self._wall0, self._sim0 = time.monotonic(), self.runtime.t
+            self._rtf_window = (self._wall0, self._sim0)
         else:
             self._free_steps(executor)
         self.bridge.flush()
@@ -259,10 +266,12 @@ class PlantNode(Node):
                 raise NodeExit(0, "stopped by signal while waiting for a command")
             now = time.monotonic()
             if now - start > float(self.cfg["lockstep_timeout"]):
-                raise NodeExit(1, f"lock-step: no choke command for step {step} "
+                raise NodeExit(1, f"no choke command for step {step} "
                                   f"(t = {self.runtime.t:.3f} s) within "
                                   f"{self.cfg['lockstep_timeout']} s; is the controller alive?")
             if now > resend:
+                self.get_logger().warning(f"re-sending sample {step} (no command "
+                                          f"after {now - start:.1f} s)")
                 self.pub_topside.publish(self._topside_msg)
                 resend = now + _RESEND_PERIOD
 

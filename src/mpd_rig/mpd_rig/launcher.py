@@ -72,12 +72,24 @@ class RigProcesses:
         """Start one of plant, estimator, controller with its config and parameters."""
         return self.start(node, [executable(f"{node}_node"), *self._node_args(node)])
 
-    def start_rig(self, monitor_csv: str | None = "timeseries.csv") -> None:
-        """Estimator, controller, the monitor (writing monitor_csv), then the plant."""
+    def start_recorder(self, bag: str = "bag", name: str = "recorder",
+                       topics: Sequence[str] = ()) -> None:
+        """The bag recorder (all rig topics unless ``topics``), writing the folder ``bag``."""
+        argv = [executable("mpd-record"), bag, "--name", name]
+        if topics:
+            argv += ["--topics", *topics]
+        self.start(name, argv)
+
+    def start_rig(self, monitor_csv: str | None = "timeseries.csv",
+                  bag: str | None = None) -> None:
+        """Estimator, controller, the monitor (writing monitor_csv), the recorder (if a bag is
+        given; add "recorder" to wait_for), then the plant."""
         self.start_node("estimator")
         self.start_node("controller")
         if monitor_csv:
             self.start("monitor", [executable("mpd-monitor"), "--quiet", "--csv", monitor_csv])
+        if bag:
+            self.start_recorder(bag)
         self.start_node("plant")
 
     def log(self, name: str) -> str:

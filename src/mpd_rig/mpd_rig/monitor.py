@@ -1,9 +1,9 @@
 """The rig monitor: follows a running rig, prints progress, and writes its time series.
 
 It subscribes to every sample stream and assembles them by plant step into the same columns
-as the offline ``mpd-sim`` (see :data:`mpd_rig.simulation.COLUMNS`), so a ROS run and an
-offline run of the same scenario compare line by line. It ends when the plant's status says
-the run is over, when the plant disappears, or on SIGINT/SIGTERM.
+as the offline ``mpd-sim`` (:mod:`mpd_rig.assembly`), so a ROS run and an offline run of the
+same scenario compare line by line. It ends when the run is over and the plant has left, or
+on SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ from pathlib import Path
 
 from mpd_common.ros import topics
 from mpd_common.ros.main import NodeExit
-from mpd_common.ros.time import from_time_msg
 from mpd_interfaces.msg import (
     BottomholeEstimate,
     BottomholeTruth,
@@ -26,7 +25,8 @@ from mpd_interfaces.msg import (
 )
 from rclpy.node import Node
 
-from .simulation import COLUMNS
+from .assembly import RunAssembler
+from .readiness import TopsideGate
 from .timeseries import write_csv
 
 _NAN = math.nan
@@ -43,50 +43,24 @@ class Monitor(Node):
         self._drain_until: float | None = None
         self._quiet_since = 0.0
         self._seen = 0
-        self.received = 0
-        self.rows: dict[int, dict[str, float]] = {}
-        self.commands: dict[int, tuple[float, float]] = {}
-        self.states: dict[int, ControllerState] = {}
+        self.run = RunAssembler()
         self.status: RigStatus | None = None
         self.plant_seen = False
         self._last_print = 0.0
         self._last_graph = 0.0
         self._ended_since = 0.0
-        sub = self.create_subscription
-        sub(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
-        sub(BottomholeTruth, topics.TRUTH.name, self._on_truth, topics.TRUTH.qos)
-        sub(BottomholeEstimate, topics.ESTIMATE.name, self._on_estimate, topics.ESTIMATE.qos)
-        sub(ChokeCommand, topics.COMMAND.name, self._on_command, topics.COMMAND.qos)
-        sub(ControllerState, topics.CONTROLLER_STATE.name, self._on_state,
-            topics.CONTROLLER_STATE.qos)
-        sub(RigStatus, topics.RIG_STATUS.name, self._on_status, topics.RIG_STATUS.qos)
-
-    def _row(self, step: int, stamp) -> dict[str, float]:
-        self.received += 1
-        row = self.rows.get(step)
-        if row is None:
-            row = self.rows[step] = {"t": from_time_msg(stamp)}
-        return row
-
-    def _on_topside(self, m: TopsideMeasurement) -> None:
-        self._row(m.step, m.header.stamp).update(
-            q_pump=m.q_pump, p_choke=m.p_choke, p_pump=m.p_pump, q_choke=m.q_choke,
-            q_back=m.q_back, z_c=m.z_c)
-
-    def _on_truth(self, m: BottomholeTruth) -> None:
-        self._row(m.step, m.header.stamp).update(p_bit=m.p_bit, q_bit=m.q_bit)
-
-    def _on_estimate(self, m: BottomholeEstimate) -> None:
-        self._row(m.step, m.header.stamp).update(
-            p_bit_est=m.p_bit_est, q_bit_est=m.q_bit_est, zeta_est=m.zeta_est,
-            p_bit_correction=m.p_bit_correction)
-
-    def _on_command(self, m: ChokeCommand) -> None:
-        self.received += 1
-        self.commands[m.step] = (m.u_c, float(m.saturated), float(m.mode))
-
-    def _on_state(self, m: ControllerState) -> None:
-        self.states[m.step] = m
+        subs = {}
+        for msg_type, topic in ((BottomholeTruth, topics.TRUTH),
+                                (BottomholeEstimate, topics.ESTIMATE),
+                                (ChokeCommand, topics.COMMAND),
+                                (ControllerState, topics.CONTROLLER_STATE)):
+            sub = self.create_subscription(msg_type, topic.name, self.run.add, topic.qos)
+            subs[sub.topic_name] = sub
+        sub = self.create_subscription(RigStatus, topics.RIG_STATUS.name, self._on_status,
+                                       topics.RIG_STATUS.qos)
+        subs[sub.topic_name] = sub
+        TopsideGate(self, subs, lambda: self.create_subscription(
+            TopsideMeasurement, topics.TOPSIDE.name, self.run.add, topics.TOPSIDE.qos))
 
     def _on_status(self, m: RigStatus) -> None:
         if not m.running and m.step > 0 and (self.status is None or self.status.running):
@@ -119,18 +93,13 @@ class Monitor(Node):
     def progress(self) -> None:
         """Print sim time, real-time factor and p_bit against r, once a wall second."""
         now = time.monotonic()
-        if self.quiet or now - self._last_print < 1.0 or not self.rows:
+        if self.quiet or now - self._last_print < 1.0 or not self.run.rows:
             return
         self._last_print = now
-        complete = [k for k in sorted(self.rows)[-200:] if "p_bit_est" in self.rows[k]
-                    and "p_bit" in self.rows[k]]
-        row = self.rows[complete[-1] if complete else max(self.rows)]
-        state = self.states[max(self.states)] if self.states else None
+        row, r, u = self.run.latest()
         rtf = self.status.real_time_factor if self.status else _NAN
-        r = state.r if state else _NAN
         print(f"t = {row['t']:8.2f} s  x{rtf:5.1f}  p_bit {row.get('p_bit', _NAN):8.3f}  "
-              f"p_est {row.get('p_bit_est', _NAN):8.3f}  r {r:6.1f} bar  "
-              f"u_c {self.commands[max(self.commands)][0] if self.commands else _NAN:.3f}",
+              f"p_est {row.get('p_bit_est', _NAN):8.3f}  r {r:6.1f} bar  u_c {u:.3f}",
               flush=True)
 
     def spin_once(self, executor) -> None:
@@ -146,7 +115,7 @@ class Monitor(Node):
             self._drain_until = now + 60.0
             self._quiet_since = now
         if self._drain_until is not None:
-            n = self.received
+            n = self.run.received
             if n != self._seen:
                 self._seen, self._quiet_since = n, now
             if now - self._quiet_since > 0.5 or now > self._drain_until:
@@ -158,30 +127,10 @@ class Monitor(Node):
             n = self.write(self.csv)
             print(f"mpd-monitor: wrote {n} samples to {self.csv}", flush=True)
 
-    def table(self) -> dict[str, list[float]]:
-        """The collected samples as offline-style columns (commands held between instants)."""
-        cols: dict[str, list[float]] = {c: [] for c in COLUMNS}
-        held = {"r": _NAN, "u_c": _NAN, "p_bit_hat": _NAN, "omega_hat": _NAN,
-                "theta_hat": _NAN, "sigma_hat": _NAN, "eta_hat": _NAN, "saturated": _NAN,
-                "mode": _NAN}
-        for step in sorted(self.rows):
-            if step in self.commands:
-                held["u_c"], held["saturated"], held["mode"] = self.commands[step]
-            s = self.states.get(step)
-            if s is not None:
-                held.update(r=s.r, p_bit_hat=s.p_bit_hat, omega_hat=s.omega_hat,
-                            theta_hat=s.theta_hat, sigma_hat=s.sigma_hat, eta_hat=s.eta_hat)
-            row = self.rows[step]
-            for c in COLUMNS:
-                cols[c].append(held[c] if c in held else row.get(c, _NAN))
-        return cols
-
     def write(self, path: str | Path) -> int:
         """Write the time series CSV; return the number of samples."""
-        import numpy as np
-
-        cols = self.table()
-        write_csv(path, {c: np.asarray(v, dtype=float) for c, v in cols.items()})
+        cols = self.run.columns()
+        write_csv(path, cols)
         return len(cols["t"])
 
 

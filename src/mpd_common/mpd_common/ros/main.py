@@ -61,8 +61,9 @@ def run(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create the node and spin it until shutdown; return the process exit code.
 
     A node may define ``spin_once(executor)`` (its own loop body, e.g. the plant's steps);
-    otherwise the executor is spun with a 0.1 s timeout. ``close()`` is called on the way out,
-    while the node can still publish.
+    otherwise the executor is spun with a 0.1 s timeout. On the way out ``drain(executor)`` (if
+    defined) may still take what is queued, then ``close()`` runs while the node can still
+    publish.
     """
     rclpy.init(args=args if args is not None else sys.argv,
                signal_handler_options=SignalHandlerOptions.NO)
@@ -96,6 +97,9 @@ def run(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
+            drain = getattr(node, "drain", None)
+            if drain is not None:
+                drain(executor)
             close = getattr(node, "close", None)
             if close is not None:
                 close()

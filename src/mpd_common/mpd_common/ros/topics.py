@@ -13,7 +13,7 @@ Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choi
   recorder) gets the latest status and the recent history of changes.
 * Events: RELIABLE, TRANSIENT_LOCAL, depth 100, so scheduled events published before a node
   starts still reach it.
-* /clock: RELIABLE, KEEP_LAST 10 (compatible with rclpy's best-effort time source).
+* /clock: RELIABLE, KEEP_LAST 10 000 (compatible with rclpy's best-effort time source).
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, True,
                "scenario events: parameter changes, optionally scheduled for a sim time")
 APPLIED = Topic("mpd/applied_changes", "mpd_interfaces/msg/AppliedChange", 100, True,
                 "every parameter change applied or refused by any node, on any path")
-CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", 10, False,
+CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", 10000, False,
               "simulation time, published by the plant (the only clock source)")
 
 ALL = (TOPSIDE, TELEMETRY, TRUTH, ESTIMATE, COMMAND, CONTROLLER_STATE, RIG_STATUS, EVENTS,

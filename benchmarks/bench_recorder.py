@@ -1,0 +1,104 @@
+"""Recorder throughput and CPU: messages per second on one core, and its CPU at the rig's rates.
+
+1. Writer path alone (in this process): BagWriter.write of serialized top-side messages with
+   the recorder's 1 s flush, best of 3 (messages per second of one core).
+2. The recorder process at the rig's default rates: a free-running x1 run of the rig with the
+   recorder (100 Hz samples on 3 streams, 20 Hz commands, /clock): share of one core.
+3. The recorder process in a lock-step run (about 20x real time): messages per second it
+   took, and its share of one core.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from benchlib import (
+    CpuPoller,
+    check_alive,
+    check_exit,
+    emit,
+    figure,
+    log,
+    next_domain,
+    parser,
+    run_dir,
+)
+
+SCENARIO = "paper_integrated"
+
+
+def writer_throughput(n: int = 100_000) -> float:
+    from mpd_interfaces.msg import TopsideMeasurement
+    from mpd_rig.bagio import BagWriter
+    from rclpy.serialization import serialize_message
+
+    data = serialize_message(TopsideMeasurement(p_pump=91.5, p_choke=72.48, q_pump=0.01))
+    best = 0.0
+    for _ in range(3):
+        with tempfile.TemporaryDirectory() as tmp:
+            w = BagWriter(Path(tmp) / "bag")
+            w.add_topic("/mpd/topside", "mpd_interfaces/msg/TopsideMeasurement", [])
+            start = time.perf_counter()
+            for k in range(n):
+                w.write("/mpd/topside", data, k * 10_000_000)
+            w.close()
+            best = max(best, n / (time.perf_counter() - start))
+    return best
+
+
+def recorded_run(mode: str, duration: float) -> tuple[float, float, int, float]:
+    """(recorder core share, messages recorded, wall of the run window) of one rig run."""
+    import yaml
+    from mpd_rig.launcher import RigProcesses
+
+    params = {"plant": {"time_mode": mode, "time_scale": 1.0, "duration": duration}}
+    wd = run_dir(f"recorder_{mode}")
+    rig = RigProcesses(wd, next_domain(), scenario=SCENARIO, params=params,
+                       wait_for=("estimator", "controller", "recorder"))
+    with rig:
+        rig.start_node("estimator")
+        rig.start_node("controller")
+        rig.start_recorder("bag")
+        rig.start_node("plant")
+        names = ("estimator", "controller", "plant", "recorder")
+        poller = CpuPoller(rig, names)
+        check_exit(rig, "plant", poller.wait("plant", 3 * duration + 180.0))
+        check_alive(rig, ("recorder",))
+        rig.stop("recorder")
+    shares, wall = poller.shares()
+    meta = yaml.safe_load((wd / "bag" / "metadata.yaml").read_text())
+    count = meta["rosbag2_bagfile_information"]["message_count"]
+    return shares["recorder"], count / wall if wall else float("nan"), count, wall
+
+
+def measure() -> dict:
+    figs: dict = {}
+    log("recorder: writer throughput ...")
+    figure(figs, "recorder.writer_msgs_per_s", writer_throughput(), "msg/s",
+           "BagWriter.write of top-side messages (about 100 bytes), 1 s flushes, best of 3: "
+           "the recorder's ceiling on one core")
+    log("recorder: free-running x1 run ...")
+    share, rate, count, wall = recorded_run("free", 20.0)
+    figure(figs, "recorder.cpu_free_x1", 100 * share, "% core",
+           f"recorder process at the rig's default rates ({rate:.0f} msg/s; {count} messages "
+           f"in {wall:.1f} s)")
+    log("recorder: lock-step run ...")
+    share, rate, count, wall = recorded_run("lockstep", 100.0)
+    figure(figs, "recorder.lockstep_msgs_per_s", rate, "msg/s",
+           f"messages recorded per wall second in a lock-step run ({count} in {wall:.1f} s)")
+    figure(figs, "recorder.cpu_lockstep", 100 * share, "% core",
+           "recorder process during that lock-step run")
+    return figs
+
+
+def main() -> int:
+    p = parser(__doc__.splitlines()[0])
+    args = p.parse_args()
+    emit(measure(), args.json)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,108 @@
+"""The recorder node: every rig topic, /clock and parameter events into a rosbag2 MCAP bag.
+
+Raw subscriptions: the CDR bytes are written as they arrive, never decoded and re-encoded.
+Log times are sim time: the rig's messages' own stamps; messages stamped by other clocks
+(parameter events) get the latest sim time seen. A channel is registered with the QoS its
+publishers offer when its first message arrives. The file is flushed every second (wall), so
+a SIGKILL loses at most that; SIGINT and SIGTERM close the bag completely
+(``mpd-bag recover`` repairs a killed one).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from mpd_common.ros import topics
+from mpd_common.ros.main import run
+from rclpy.node import Node
+from rclpy.qos import qos_profile_parameter_events
+
+from .bagio import BagWriter, qos_dicts, stamp_ns
+from .msgdefs import message_class
+from .readiness import TopsideGate
+
+PARAMETER_EVENTS = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent")
+
+
+class Recorder(Node):
+    """Records the given topics (default: all of the rig's, /clock and parameter events)."""
+
+    def __init__(self, bag: Path, names: Sequence[str] | None = None, name: str = "recorder",
+                 flush_period: float = 1.0) -> None:
+        super().__init__(name)
+        self.writer = BagWriter(bag, flush_period=flush_period)
+        wanted = [(t.name, t.type_name, t.qos) for t in topics.ALL]
+        wanted.append((*PARAMETER_EVENTS, qos_profile_parameter_events))
+        if names:
+            known = {n.lstrip("/"): (n, ty, q) for n, ty, q in wanted}
+            missing = [n for n in names if n.lstrip("/") not in known]
+            if missing:
+                raise ValueError(f"unknown topics {missing}; known: {sorted(known)}")
+            wanted = [known[n.lstrip("/")] for n in names]
+        self._types: dict[str, str] = {}
+        self._received = 0
+        self._latest = 0  # the latest sim time (ns) seen in a sim-stamped message
+        self._sim_stamped = {self.resolve_topic_name(t.name) for t in topics.ALL}
+        subs = {}
+        gated = None
+        for topic, type_name, qos in wanted:
+            resolved = self.resolve_topic_name(topic)
+            self._types[resolved] = type_name
+            if topic == topics.TOPSIDE.name:
+                gated = (topic, type_name, qos, resolved)
+                continue
+            subs[resolved] = self._subscribe(topic, type_name, qos, resolved)
+        if gated is not None:
+            TopsideGate(self, subs, lambda: self._subscribe(*gated))
+        self.create_timer(flush_period, self._flush)
+        self.get_logger().info(f"recording {len(self._types)} topics to {self.writer.path}")
+
+    def _subscribe(self, topic: str, type_name: str, qos, resolved: str):
+        return self.create_subscription(message_class(type_name), topic,
+                                        lambda data: self._on_message(resolved, data), qos,
+                                        raw=True)
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        self._received += 1
+        if topic not in self.writer.topics:
+            offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+            self.writer.add_topic(topic, self._types[topic], qos_dicts(offered))
+        log_time = stamp_ns(data) if topic in self._sim_stamped else None
+        if log_time is None:  # e.g. parameter events, stamped by each node's own clock
+            log_time = self._latest
+        self._latest = max(self._latest, log_time)
+        self.writer.write(topic, data, log_time)
+
+    def _flush(self) -> None:
+        if self.writer.topics:
+            self.writer.flush()
+
+    def drain(self, executor, quiet: float = 0.3, limit: float = 10.0) -> None:
+        """Take what is still queued (until `quiet` s without a message, at most `limit` s)."""
+        start = last = time.monotonic()
+        count = self._received
+        while time.monotonic() - last < quiet and time.monotonic() - start < limit:
+            executor.spin_once(timeout_sec=0.05)
+            if self._received != count:
+                count, last = self._received, time.monotonic()
+
+    def close(self) -> None:
+        """Complete the bag: summary, metadata record, metadata.yaml."""
+        self.writer.close()
+        counts = {t.name: t.count for t in self.writer.topics.values()}
+        print(f"mpd-record: {sum(counts.values())} messages on {len(counts)} topics in "
+              f"{self.writer.path}", flush=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``mpd-record BAG [--topics T ...]``: record until SIGINT/SIGTERM."""
+    parser = argparse.ArgumentParser(prog="mpd-record", description=__doc__)
+    parser.add_argument("bag", type=Path, help="bag folder to create (must not exist)")
+    parser.add_argument("--topics", nargs="+", help="only these topics")
+    parser.add_argument("--name", default="recorder", help="node name")
+    args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
+    return run(lambda: Recorder(args.bag, args.topics, args.name), [sys.argv[0], *ros_args])
