@@ -13,12 +13,9 @@ from collections import deque
 
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
-from mpd_common.ros.changes import ChangeReporter
-from mpd_common.ros.events import EventListener
 from mpd_common.ros.main import run
-from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
+from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg
-from mpd_common.scenario import node_section
 from mpd_interfaces.msg import BottomholeEstimate, BottomholeTelemetry, TopsideMeasurement
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -42,20 +39,8 @@ class EstimatorNode(Node):
 
     def __init__(self) -> None:
         super().__init__("estimator")
-        values = declare(self, SPECS.values())
-        self.cfg = declare(self, NODE_SPECS.values())
-        initial, events = ({}, [])
-        if self.cfg["scenario_file"]:
-            initial, events = node_section(self.cfg["scenario_file"], "estimator", SPECS)
-            self.set_parameters(as_parameters(initial))
-            values.update(initial)
-        self.runtime = EstimatorRuntime(values)
-        for e in events:
-            self.runtime.schedule.add(e.t, "estimator", e.parameter, e.value, e.ramp_time,
-                                      "scenario")
-        self.report = ChangeReporter(self)
-        self.bridge = RuntimeBridge(self, self.runtime, self.report)
-        EventListener(self, self.bridge)
+        self.cfg, self.runtime, self.bridge = attach_runtime(self, "estimator", SPECS, NODE_SPECS,
+                                                             EstimatorRuntime)
         self.pub = self.create_publisher(BottomholeEstimate, topics.ESTIMATE.name,
                                          topics.ESTIMATE.qos)
         self.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside,

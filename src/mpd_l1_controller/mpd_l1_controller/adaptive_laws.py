@@ -29,7 +29,21 @@ def gradient_gamma_max(params: L1Params, T: float) -> float:
     return 2.0 * (1.0 + e) / (phi(params.a_m, T) * T * regressor)
 
 
-class GradientLaw:
+class _SampledLaw:
+    """State and ZOH coefficients e^{a_m T}, Φ(a_m, T) shared by both laws."""
+
+    def __init__(self, params: L1Params, T: float) -> None:
+        self.params = params
+        self.T = T
+        self._e = math.exp(params.a_m * T)
+        self._phi = phi(params.a_m, T)
+        self.p_hat = 0.0
+        self.omega_hat = params.omega_0
+        self.theta_hat = 0.0
+        self.sigma_hat = 0.0
+
+
+class GradientLaw(_SampledLaw):
     """Projection gradient laws (11a-c) with the semi-implicit predictor update."""
 
     name = "gradient"
@@ -41,14 +55,7 @@ class GradientLaw:
                 f"gamma_c = {params.gamma_c} makes the sampled gradient law unstable at "
                 f"T = {T} s (limit {gamma_max:.3g} for p_bit up to p_max = {params.p_max} bar); "
                 f"lower gamma_c or use law = piecewise_constant")
-        self.params = params
-        self.T = T
-        self._e = math.exp(params.a_m * T)
-        self._phi = phi(params.a_m, T)
-        self.p_hat = 0.0
-        self.omega_hat = params.omega_0
-        self.theta_hat = 0.0
-        self.sigma_hat = 0.0
+        super().__init__(params, T)
 
     def reset(self, p_fb: float, u_c: float, r: float) -> None:
         """Bumpless start: p̂ = p_fb and σ̂ such that ṗ̂ = 0 with the current opening u_c."""
@@ -85,7 +92,7 @@ class GradientLaw:
         self.p_hat = self._e * self.p_hat + self._phi * drive
 
 
-class PiecewiseConstantLaw:
+class PiecewiseConstantLaw(_SampledLaw):
     """Piecewise-constant adaptive law (Hovakimyan and Cao) around the reference.
 
     At every sample the law makes the predictor error one step ahead vanish, which leaves
@@ -97,16 +104,9 @@ class PiecewiseConstantLaw:
     name = "piecewise_constant"
 
     def __init__(self, params: L1Params, T: float) -> None:
-        self.params = params
-        self.T = T
-        self._e = math.exp(params.a_m * T)
-        self._phi = phi(params.a_m, T)
+        super().__init__(params, T)
         self._gain = -self._e / self._phi
         self._sigma_scale = 1.0 - params.a_m * self._phi / self._e
-        self.p_hat = 0.0
-        self.omega_hat = params.omega_0
-        self.theta_hat = 0.0
-        self.sigma_hat = 0.0
 
     def reset(self, p_fb: float, u_c: float, r: float) -> None:
         """Bumpless start at p̂ = p_fb with σ̂ balancing the current opening."""

@@ -11,12 +11,9 @@ from __future__ import annotations
 
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
-from mpd_common.ros.changes import ChangeReporter
-from mpd_common.ros.events import EventListener
 from mpd_common.ros.main import run
-from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
+from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg, to_time_msg
-from mpd_common.scenario import node_section
 from mpd_interfaces.msg import (
     BottomholeEstimate,
     BottomholeTruth,
@@ -43,20 +40,8 @@ class ControllerNode(Node):
 
     def __init__(self) -> None:
         super().__init__("controller")
-        values = declare(self, SPECS.values())
-        self.cfg = declare(self, NODE_SPECS.values())
-        initial, events = ({}, [])
-        if self.cfg["scenario_file"]:
-            initial, events = node_section(self.cfg["scenario_file"], "controller", SPECS)
-            self.set_parameters(as_parameters(initial))
-            values.update(initial)
-        self.runtime = ControllerRuntime(values)
-        for e in events:
-            self.runtime.schedule.add(e.t, "controller", e.parameter, e.value, e.ramp_time,
-                                      "scenario")
-        self.report = ChangeReporter(self)
-        self.bridge = RuntimeBridge(self, self.runtime, self.report)
-        EventListener(self, self.bridge)
+        self.cfg, self.runtime, self.bridge = attach_runtime(self, "controller", SPECS, NODE_SPECS,
+                                                             ControllerRuntime)
         self.pub_command = self.create_publisher(ChokeCommand, topics.COMMAND.name,
                                                  topics.COMMAND.qos)
         self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE.name,

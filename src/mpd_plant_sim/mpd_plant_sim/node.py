@@ -16,12 +16,10 @@ import time
 
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
-from mpd_common.ros.changes import ChangeReporter
-from mpd_common.ros.events import EventListener
 from mpd_common.ros.main import NodeExit, run, shutdown_requested
-from mpd_common.ros.parameters import RuntimeBridge, as_parameters, declare
+from mpd_common.ros.parameters import as_parameters
+from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg, to_time_msg
-from mpd_common.scenario import node_section
 from mpd_common.schedule import TIME_EPS
 from mpd_interfaces.msg import (
     BottomholeTelemetry,
@@ -67,19 +65,8 @@ class PlantNode(Node):
 
     def __init__(self) -> None:
         super().__init__("plant")
-        values = declare(self, SPECS.values())
-        self.cfg = declare(self, NODE_SPECS.values())
-        initial, events = ({}, [])
-        if self.cfg["scenario_file"]:
-            initial, events = node_section(self.cfg["scenario_file"], "plant", SPECS)
-            self.set_parameters(as_parameters(initial))
-            values.update(initial)
-        self.runtime = PlantRuntime(values)
-        for e in events:
-            self.runtime.schedule.add(e.t, "plant", e.parameter, e.value, e.ramp_time, "scenario")
-        self.report = ChangeReporter(self)
-        self.bridge = RuntimeBridge(self, self.runtime, self.report)
-        EventListener(self, self.bridge, check_nodes=True)
+        self.cfg, self.runtime, self.bridge = attach_runtime(self, "plant", SPECS, NODE_SPECS,
+                                                             PlantRuntime)
         self.add_post_set_parameters_callback(self._node_params)
         self.pub_topside = self.create_publisher(TopsideMeasurement, topics.TOPSIDE.name,
                                                  topics.TOPSIDE.qos)
