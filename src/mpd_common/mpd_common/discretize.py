@@ -20,11 +20,6 @@ def phi(a: float, T: float) -> float:
     return math.expm1(a * T) / a
 
 
-def relax(x, target, rate: float, T: float):
-    """Exact step of ẋ = −rate (x − target) over T with target held: first-order relaxation."""
-    return target + (x - target) * math.exp(-rate * T)
-
-
 class LowPass:
     """C(s) = c/(s + c) (c in rad/s) discretised exactly (ZOH) at sample time T (s).
 

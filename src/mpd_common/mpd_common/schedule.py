@@ -55,8 +55,3 @@ class EventSchedule:
             n += 1
         due, self._events = self._events[:n], self._events[n:]
         return due
-
-    def pending(self) -> list[Event]:
-        """Events not yet due, in time order."""
-        return list(self._events)
-

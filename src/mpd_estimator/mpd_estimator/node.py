@@ -8,6 +8,8 @@ sample is processed only once every telemetry word the plant published up to it 
 
 from __future__ import annotations
 
+import copy
+import math
 import time
 from collections import deque
 
@@ -55,6 +57,7 @@ class EstimatorNode(Node):
         self._count_base: int | None = None  # words published before this node started
         self._hold_until: float | None = None
         self._hold_timer = None
+        self.rejected = 0
         self.get_logger().info(
             f"estimator ready: T = {self.runtime.T} s, telemetry correction "
             f"{'on' if self.runtime.params['telemetry_correction'] else 'off'}")
@@ -108,6 +111,18 @@ class EstimatorNode(Node):
     def _process(self, msg: TopsideMeasurement, words: list[BottomholeTelemetry]) -> None:
         t = from_time_msg(msg.header.stamp)
         self.last_step = msg.step
+        problem = _bad_topside(msg)
+        if problem:
+            self.rejected += 1
+            self.get_logger().warning(f"rejected top-side sample {msg.step}: {problem} "
+                                      f"({self.rejected} rejected so far)",
+                                      throttle_duration_sec=5.0)
+            if self._last_msg is not None:  # answer, marked invalid, so the chain keeps time
+                out = copy.copy(self._last_msg)
+                out.header.stamp, out.step = msg.header.stamp, msg.step
+                out.valid, out.status = False, f"rejected input: {problem}"
+                self.pub.publish(out)
+            return
         result = self.runtime.process(t, msg.p_pump, msg.q_pump,
                                       [(from_time_msg(w.sample_stamp), w.p_bit) for w in words])
         self.bridge.record(result.applied)
@@ -129,6 +144,17 @@ class EstimatorNode(Node):
         out.status = "ok"
         self._last_msg = out
         self.pub.publish(out)
+
+
+def _bad_topside(msg: TopsideMeasurement) -> str:
+    """Why a top-side sample cannot be used (empty if it can)."""
+    for name, low, high in (("p_pump", -10.0, 2000.0), ("q_pump", -0.01, 1.0)):
+        value = getattr(msg, name)
+        if not math.isfinite(value):
+            return f"{name} = {value!r} is not finite"
+        if not low <= value <= high:
+            return f"{name} = {value!r} is outside [{low}, {high}]"
+    return ""
 
 
 def main(args: list[str] | None = None) -> int:

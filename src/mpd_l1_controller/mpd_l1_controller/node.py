@@ -126,7 +126,8 @@ class ControllerNode(Node):
     def _process(self, est: BottomholeEstimate, p_true: float | None, z_c: float) -> None:
         t = from_time_msg(est.header.stamp)
         self.last_step = est.step
-        result = self.runtime.process(t, est.p_bit_est, p_true, z_c)
+        p_est = est.p_bit_est if est.valid else float("nan")  # invalid: hold the opening
+        result = self.runtime.process(t, p_est, p_true, z_c)
         self.bridge.record(result.applied)
         self.bridge.flush()
         if result.command is not None:

@@ -7,6 +7,7 @@ command at control instants only (t = t_first + n · control_period).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import NamedTuple
 
@@ -110,7 +111,8 @@ class ControllerRuntime(RuntimeBase):
         """One sample at t (s): due changes, then maybe a command.
 
         p_est is the estimator's p̄_bit, p_true the plant's p_bit (needed only with
-        feedback = truth), z_c the measured opening (used to start bumplessly).
+        feedback = truth), z_c the measured opening (used to start bumplessly). Without usable
+        feedback (NaN: an invalid estimate) the command holds the last opening.
         """
         self._t = t
         applied = tuple(self.apply_due(t))
@@ -122,7 +124,18 @@ class ControllerRuntime(RuntimeBase):
             p_fb = p_true
         else:
             p_fb = p_est
+        if not math.isfinite(p_fb):
+            return ControllerStep(applied, self._hold(t, z_c))
         return ControllerStep(applied, self._control(t, p_fb, z_c))
+
+    def _hold(self, t: float, z_c: float) -> Command:
+        """No usable feedback at a control instant: hold the last opening."""
+        if self._t_first is None:
+            self._t_first = t
+        self._n += 1
+        if self.u_c is None:
+            self.u_c = z_c
+        return Command(t, self.u_c, MODE_HOLD, self.r_eff, math.nan, None)
 
     def _control(self, t: float, p_fb: float, z_c: float) -> Command:
         if self._t_first is None:

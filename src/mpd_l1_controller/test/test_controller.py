@@ -124,3 +124,15 @@ def test_delay_aware_predictor_uses_the_delayed_command():
     ctl.step(320.0, 340.0)
     # the history holds 18 past commands plus the current one
     assert len(ctl._history) == 19 and ctl._history[0] == pytest.approx(0.36)
+
+
+def test_runtime_holds_the_opening_without_usable_feedback():
+    from mpd_l1_controller.runtime import MODE_HOLD, MODE_L1, ControllerRuntime
+
+    rt = ControllerRuntime()
+    first = rt.process(0.0, 320.0, None, 0.3576).command
+    assert first.mode == MODE_L1
+    held = rt.process(0.05, float("nan"), None, 0.0).command
+    assert held.mode == MODE_HOLD and held.u_c == first.u_c and held.output is None
+    again = rt.process(0.10, 320.0, None, 0.0).command
+    assert again.mode == MODE_L1 and math.isfinite(again.u_c)

@@ -12,6 +12,7 @@ source. Two time modes (parameter ``time_mode``):
 
 from __future__ import annotations
 
+import math
 import time
 
 from mpd_common.parameters import ParamSpec
@@ -83,6 +84,7 @@ class PlantNode(Node):
         self.running = False
         self.next_control = 0.0  # sim time of the next command to wait for (lock-step)
         self._command: ChokeCommand | None = None
+        self.rejected_commands = 0
         self._telemetry_count = 0
         self._next_clock = 0.0
         self._sample: PlantSample | None = None
@@ -108,6 +110,13 @@ class PlantNode(Node):
 
     # ----- commands
     def _on_command(self, msg: ChokeCommand) -> None:
+        if not (math.isfinite(msg.u_c) and 0.0 <= msg.u_c <= 1.0):
+            self.rejected_commands += 1
+            self.get_logger().warning(
+                f"rejected choke command for step {msg.step}: u_c = {msg.u_c!r} is not an "
+                f"opening in [0, 1] ({self.rejected_commands} rejected so far)",
+                throttle_duration_sec=5.0)
+            return
         if self.lockstep or self.runtime.step_index == 0:  # waited for in _wait_command
             self._command = msg
         else:

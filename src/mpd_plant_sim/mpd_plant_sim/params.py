@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, fields, replace
 
 
 @dataclass(frozen=True)
@@ -47,10 +47,6 @@ class PlantParams:
     def replace(self, **changes: float) -> PlantParams:
         """Return a copy with some parameters changed (validated)."""
         return replace(self, **changes)
-
-    def as_dict(self) -> dict[str, float]:
-        """Parameters as a plain dict."""
-        return asdict(self)
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 from builtin_interfaces.msg import Time
 
 
@@ -17,7 +15,3 @@ def from_time_msg(stamp: Time) -> float:
     """A Time message to float seconds."""
     return stamp.sec + stamp.nanosec * 1e-9
 
-
-def is_finite_time(t: float) -> bool:
-    """True for a usable simulation time."""
-    return math.isfinite(t) and t >= 0.0

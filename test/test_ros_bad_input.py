@@ -1,0 +1,60 @@
+"""Bad data fed into a running rig: rejected with a logged reason, nothing crashes."""
+
+import math
+import time
+
+from mpd_common.ros import topics
+from mpd_common.ros.time import to_time_msg
+from mpd_interfaces.msg import ChokeCommand, ControllerState, RigStatus, TopsideMeasurement
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+
+TIMEOUT = 60.0
+
+
+def test_nan_command_and_nan_measurement_are_rejected(rig, ros):
+    node, executor = ros
+    status, states = [], []
+    node.create_subscription(RigStatus, topics.RIG_STATUS.name, status.append,
+                             topics.RIG_STATUS.qos)
+    node.create_subscription(ControllerState, topics.CONTROLLER_STATE.name, states.append,
+                             topics.CONTROLLER_STATE.qos)
+    node.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, lambda m: None,
+                             topics.TOPSIDE.qos)
+    pub_cmd = node.create_publisher(ChokeCommand, topics.COMMAND.name, topics.COMMAND.qos)
+    pub_top = node.create_publisher(TopsideMeasurement, topics.TOPSIDE.name, topics.TOPSIDE.qos)
+    r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "tester"),
+            params={"plant": {"pause_at": 5.0, "duration": 30.0}})
+    for name in ("estimator", "controller", "plant"):
+        r.start_node(name)
+
+    def spin_until(predicate, what):
+        deadline = time.monotonic() + TIMEOUT
+        while not predicate():
+            assert time.monotonic() < deadline, f"timed out waiting for {what}"
+            executor.spin_once(timeout_sec=0.05)
+
+    spin_until(lambda: status and status[-1].paused, "the pause at 5 s")
+    spin_until(lambda: pub_top.get_subscription_count() >= 2 and pub_cmd.get_subscription_count()
+               >= 1, "subscribers")
+    bad_cmd = ChokeCommand(step=500, u_c=math.nan)
+    pub_cmd.publish(bad_cmd)
+    pub_cmd.publish(ChokeCommand(step=500, u_c=1.7))
+    bad = TopsideMeasurement(step=500, p_pump=math.nan, q_pump=0.01, z_c=0.3)
+    bad.header.stamp = to_time_msg(5.0)
+    pub_top.publish(bad)
+    spin_until(lambda: "rejected choke command" in r.log("plant")
+               and "rejected top-side sample 500: p_pump = nan" in r.log("estimator"),
+               "the rejections")
+    spin_until(lambda: states and states[-1].step == 500, "the controller to answer step 500")
+    assert states[-1].law == "hold" and math.isnan(states[-1].p_bit_fb)
+    client = AsyncParameterClient(node, "plant")
+    assert client.wait_for_services(timeout_sec=TIMEOUT)
+    future = client.set_parameters([Parameter("paused", value=False)])
+    executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
+    spin_until(lambda: not r.alive("plant"), "the end of the run")
+    assert r.wait("plant", 1.0) == 0, r.log("plant")[-2000:]
+    assert r.alive("estimator") and r.alive("controller")
+    late = [s for s in states if s.step > 1000]
+    assert late and all(abs(s.p_bit_fb - 340.0) < 5.0 for s in late[-100:])
+    assert "2 rejected so far" in r.log("plant") or "1 rejected so far" in r.log("plant")
