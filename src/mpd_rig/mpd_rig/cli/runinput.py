@@ -23,7 +23,7 @@ class RunInput:
     kind: str  #: "csv" or "bag"
     data: dict[str, np.ndarray]  #: columns as mpd-sim writes them (bar, m³/s, s)
     event_times: list[float]  #: sim times of applied changes (bags), or given ones (s)
-    folder: Path  #: the default output folder: the folder given, or the CSV's folder
+    folder: Path  #: default output folder: the run folder, the CSV's, or the bag's parent
 
 
 def _is_bag(path: Path) -> bool:
@@ -43,7 +43,8 @@ def load_run(path: str | Path) -> RunInput:
     if path.is_dir() and (path / "timeseries.csv").is_file():
         csv = path / "timeseries.csv"
     elif _is_bag(path):
-        return _load_bag(path, folder)
+        # outputs go beside the bag, not into it: a bag folder holds the bag only
+        return _load_bag(path, path.parent if path.is_dir() else folder)
     elif path.is_file():
         csv = path
     else:
