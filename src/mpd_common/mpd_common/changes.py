@@ -7,6 +7,11 @@ from dataclasses import dataclass
 from .parameters import Value
 
 
+def exception_reason(exc: Exception) -> str:
+    """The reason text of a refusal (a KeyError's message without its quotes)."""
+    return str(exc).strip("'\"")
+
+
 @dataclass(frozen=True)
 class AppliedChange:
     """A parameter change that took effect (or was refused) at sim time t (s)."""

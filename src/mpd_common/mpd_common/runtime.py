@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Iterable, Mapping
 
-from .changes import AppliedChange
+from .changes import AppliedChange, exception_reason
 from .parameters import ParamSpec, ParamTable, Value
 from .schedule import Event, EventSchedule
 
@@ -45,7 +45,7 @@ class RuntimeBase:
             except (KeyError, ValueError) as exc:
                 applied.append(AppliedChange.refused(
                     t, self.node, event.parameter, self.params.values.get(event.parameter),
-                    str(exc).strip("'\""), event.ramp_time, event.source or "event"))
+                    exception_reason(exc), event.ramp_time, event.source or "event"))
         return applied
 
     def check_change(self, name: str, value: object, ramp_time: float | None = None) -> Value:

@@ -20,7 +20,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..changes import AppliedChange
+from ..changes import AppliedChange, exception_reason
 from ..parameters import ParamSpec
 from ..runtime import RuntimeBase
 
@@ -92,10 +92,10 @@ class RuntimeBridge:
             try:
                 trial.set_parameter(p.name, p.value, source="parameter")
             except (KeyError, ValueError) as exc:
-                reason = f"{p.name} = {p.value!r} refused: {exc}"
+                reason = f"{p.name} = {p.value!r} refused: {exception_reason(exc)}"
                 self.report(AppliedChange.refused(
                     self.runtime.t, self.runtime.node, p.name,
-                    self.runtime.params.values.get(p.name), str(exc).strip("'\""),
+                    self.runtime.params.values.get(p.name), exception_reason(exc),
                     source="parameter"))
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
@@ -137,7 +137,7 @@ class RuntimeBridge:
         except (KeyError, ValueError) as exc:
             self.report(AppliedChange.refused(
                 self.runtime.t, self.runtime.node, name, self.runtime.params.values.get(name),
-                str(exc).strip("'\""), ramp_time, source))
+                exception_reason(exc), ramp_time, source))
             return False
         self.node.get_logger().info(
             f"scheduled {name} = {event.value!r} at t={event.t:.3f}s"
