@@ -16,6 +16,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ScenarioEvent.msg"
   "msg/RigStatus.msg"
   "msg/AppliedChange.msg"
+  "msg/ObserverProgress.msg"
+  "msg/Alarm.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

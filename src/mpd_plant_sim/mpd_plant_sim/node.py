@@ -32,6 +32,7 @@ from mpd_interfaces.msg import (
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from .pacing import ObserverPacer
 from .parameters import SPECS
 from .runtime import PlantRuntime, PlantSample
 
@@ -53,6 +54,9 @@ NODE_SPECS = {s.name: s for s in (
               read_only=True),
     ParamSpec("scenario_file", "", "scenario YAML whose plant section and events this node "
               "applies", read_only=True),
+    ParamSpec("observer_max_lag", 2000, "lock-step: hold time while the monitor or recorder "
+              "is more than this many steps behind (their queues hold 10 000)", "steps", 100,
+              9000),
     ParamSpec("paused", False, "hold simulated time; set false to go on"),
     ParamSpec("pause_at", 0.0, "sim time at which the plant pauses itself (0: never)", "s",
               0.0, 1e7),
@@ -81,6 +85,7 @@ class PlantNode(Node):
         self.sub_command = self.create_subscription(ChokeCommand, topics.COMMAND.name,
                                                     self._on_command, topics.COMMAND.qos)
         self.lockstep = self.cfg["time_mode"] == "lockstep"
+        self.pacer = ObserverPacer(self)
         self.running = False
         self.next_control = 0.0  # sim time of the next command to wait for (lock-step)
         self._command: ChokeCommand | None = None
@@ -239,6 +244,7 @@ class PlantNode(Node):
     def _lockstep_step(self, executor) -> None:
         self._finish_if_done()
         rt = self.runtime
+        self._await_observers(executor, rt.step_index)
         s = rt.begin_step()
         self._publish_sample(s)
         if s.t + TIME_EPS >= self.next_control:
@@ -270,6 +276,15 @@ class PlantNode(Node):
                                           f"after {now - start:.1f} s)")
                 self.pub_topside.publish(self._topside_msg)
                 resend = now + _RESEND_PERIOD
+
+    def _await_observers(self, executor, step: int) -> None:
+        """Lock-step: hold time while an observer lags more than observer_max_lag steps."""
+        max_lag = int(self.cfg["observer_max_lag"])
+        while self.pacer.lagging(step, max_lag) is not None:
+            executor.spin_once(timeout_sec=0.01)
+            self._publish_status()
+            if shutdown_requested():
+                raise NodeExit(0, "stopped by signal while waiting for an observer")
 
     def _free_steps(self, executor) -> None:
         rt = self.runtime

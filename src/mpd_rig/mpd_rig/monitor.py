@@ -26,7 +26,7 @@ from mpd_interfaces.msg import (
 from rclpy.node import Node
 
 from .assembly import RunAssembler
-from .readiness import TopsideGate
+from .readiness import ProgressReporter, TopsideGate
 from .timeseries import write_csv
 
 _NAN = math.nan
@@ -59,8 +59,13 @@ class Monitor(Node):
         sub = self.create_subscription(RigStatus, topics.RIG_STATUS.name, self._on_status,
                                        topics.RIG_STATUS.qos)
         subs[sub.topic_name] = sub
+        self.progress_reporter = ProgressReporter(self)
         TopsideGate(self, subs, lambda: self.create_subscription(
-            TopsideMeasurement, topics.TOPSIDE.name, self.run.add, topics.TOPSIDE.qos))
+            TopsideMeasurement, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos))
+
+    def _on_topside(self, m: TopsideMeasurement) -> None:
+        self.run.add(m)
+        self.progress_reporter.saw(m.step, m.header.stamp, self.run.received)
 
     def _on_status(self, m: RigStatus) -> None:
         if not m.running and m.step > 0 and (self.status is None or self.status.running):

@@ -1,4 +1,6 @@
-"""Start-up gate of an observer (monitor, recorder): subscribe to the top-side stream last.
+"""Observers (monitor, recorder): start-up gate, and progress reports for lock-step pacing.
+
+Start-up: subscribe to the top-side stream last.
 
 The plant starts time once its top-side topic has a subscriber per awaited node. An observer
 that subscribes to the top-side stream only after its other subscriptions are matched to
@@ -11,6 +13,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping
 
+from mpd_common.ros import topics
+from mpd_interfaces.msg import ObserverProgress
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.subscription import Subscription
@@ -49,3 +53,33 @@ class TopsideGate:
         self.timer.cancel()
         self.node.destroy_timer(self.timer)
         self.open_gate()
+
+
+class ProgressReporter:
+    """Tells the plant how far this observer has got (``ObserverProgress``).
+
+    Reported from the top-side callback every ``every`` steps or ``period`` wall seconds, so
+    the lock-step plant can hold time while this observer lags (see the plant's
+    ``observer_max_lag``).
+    """
+
+    def __init__(self, node: Node, every: int = 100, period: float = 0.2) -> None:
+        self.pub = node.create_publisher(ObserverProgress, topics.PROGRESS.name,
+                                         topics.PROGRESS.qos)
+        self.msg = ObserverProgress(node=node.get_name())
+        self.every = every
+        self.period = period
+        self._next_step = 0
+        self._next_wall = 0.0
+
+    def saw(self, step: int, stamp, received: int) -> None:
+        """A top-side sample of ``step`` (stamped ``stamp``) was taken; report if due."""
+        now = time.monotonic()
+        if step < self._next_step and now < self._next_wall:
+            return
+        self.msg.header.stamp = stamp
+        self.msg.step = step
+        self.msg.received = received
+        self.pub.publish(self.msg)
+        self._next_step = step + self.every
+        self._next_wall = now + self.period

@@ -18,12 +18,14 @@ from pathlib import Path
 
 from mpd_common.ros import topics
 from mpd_common.ros.main import run
+from mpd_interfaces.msg import TopsideMeasurement
 from rclpy.node import Node
 from rclpy.qos import qos_profile_parameter_events
+from rclpy.serialization import deserialize_message
 
 from .bagio import BagWriter, qos_dicts, stamp_ns
 from .msgdefs import message_class
-from .readiness import TopsideGate
+from .readiness import ProgressReporter, TopsideGate
 
 PARAMETER_EVENTS = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent")
 
@@ -56,6 +58,8 @@ class Recorder(Node):
                 gated = (topic, type_name, qos, resolved)
                 continue
             subs[resolved] = self._subscribe(topic, type_name, qos, resolved)
+        self.progress_reporter = ProgressReporter(self)
+        self._topside = self.resolve_topic_name(topics.TOPSIDE.name)
         if gated is not None:
             TopsideGate(self, subs, lambda: self._subscribe(*gated))
         self.create_timer(flush_period, self._flush)
@@ -76,6 +80,9 @@ class Recorder(Node):
             log_time = self._latest
         self._latest = max(self._latest, log_time)
         self.writer.write(topic, data, log_time)
+        if topic == self._topside:
+            m = deserialize_message(data, TopsideMeasurement)
+            self.progress_reporter.saw(m.step, m.header.stamp, self._received)
 
     def _flush(self) -> None:
         if self.writer.topics:

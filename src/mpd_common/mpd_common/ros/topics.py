@@ -13,6 +13,11 @@ Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choi
   recorder) gets the latest status and the recent history of changes.
 * Events: RELIABLE, TRANSIENT_LOCAL, depth 100, so scheduled events published before a node
   starts still reach it.
+* Alarms: RELIABLE, TRANSIENT_LOCAL, depth 100 (raised and cleared on change), so a late
+  subscriber sees the recent alarms.
+* Diagnostics (the standard ``/diagnostics``, diagnostic_msgs): RELIABLE, VOLATILE, depth 100,
+  one array per node per wall second.
+* Observer progress: RELIABLE, VOLATILE, depth 10 (only the newest matters).
 * /clock: RELIABLE, KEEP_LAST 10 000 (compatible with rclpy's best-effort time source).
 """
 
@@ -61,8 +66,15 @@ EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, True,
                "scenario events: parameter changes, optionally scheduled for a sim time")
 APPLIED = Topic("mpd/applied_changes", "mpd_interfaces/msg/AppliedChange", 100, True,
                 "every parameter change applied or refused by any node, on any path")
+ALARMS = Topic("mpd/alarms", "mpd_interfaces/msg/Alarm", 100, True,
+               "alarms raised and cleared: stale inputs, operating window, safe hold")
+DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", 100, False,
+                    "per-node health: input ages, rejected-message counters, mode")
+PROGRESS = Topic("mpd/observer_progress", "mpd_interfaces/msg/ObserverProgress", 10, False,
+                 "how far the monitor and recorder have got (lock-step flow control)")
 CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", 10000, False,
               "simulation time, published by the plant (the only clock source)")
 
+#: what the recorder records (observer progress is the observers' own chatter, not the rig's)
 ALL = (TOPSIDE, TELEMETRY, TRUTH, ESTIMATE, COMMAND, CONTROLLER_STATE, RIG_STATUS, EVENTS,
-       APPLIED, CLOCK)
+       APPLIED, ALARMS, DIAGNOSTICS, CLOCK)

@@ -1,0 +1,41 @@
+"""Lock-step flow control: the plant holds time for a lagging observer, forgets a silent one."""
+
+import time
+
+from mpd_common.ros import topics
+from mpd_interfaces.msg import ObserverProgress, RigStatus
+
+TIMEOUT = 90.0
+
+
+def test_plant_waits_for_a_lagging_observer_and_forgets_a_silent_one(rig, ros):
+    node, executor = ros
+    status: list[RigStatus] = []
+    node.create_subscription(RigStatus, topics.RIG_STATUS.name, status.append,
+                             topics.RIG_STATUS.qos)
+    pub = node.create_publisher(ObserverProgress, topics.PROGRESS.name, topics.PROGRESS.qos)
+    r = rig(scenario="paper_integrated", wait_for=("estimator", "controller"),
+            params={"plant": {"duration": 100.0, "observer_max_lag": 300}})
+    r.start_rig(monitor_csv=None)
+
+    def spin(seconds, report_step=None):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            if report_step is not None:  # an observer that claims to be stuck at this step
+                pub.publish(ObserverProgress(node="slow_observer", step=report_step))
+            executor.spin_once(timeout_sec=0.05)
+
+    deadline = time.monotonic() + TIMEOUT
+    while not (status and status[-1].running and status[-1].step > 0):
+        assert time.monotonic() < deadline, "the rig did not start"
+        spin(0.1, report_step=0)
+    spin(6.0, report_step=0)
+    held = status[-1].step
+    assert held == 301, f"plant at step {held}; it should hold at max_lag + 1 = 301"
+    spin(3.0, report_step=0)
+    assert status[-1].step == held, "the plant advanced past a lagging observer"
+    spin(3.0, report_step=1000)  # the observer catches up: time goes on
+    assert 1300 < status[-1].step <= 1301
+    spin(14.0)  # silent for more than 10 s: forgotten, the run completes
+    assert r.wait("plant", TIMEOUT) == 0, r.log("plant")[-2000:]
+    assert "observer 'slow_observer' silent" in r.log("plant")
