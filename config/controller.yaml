@@ -56,3 +56,23 @@ controller:
     design_actuator_wn: 1.0
     # damping of the actuator model used by the L1-norm design check
     design_actuator_zeta: 0.7
+    # period of the plant samples behind the estimates (the plant's dt), to check their step numbers against their stamps [s]
+    input_period: 0.01
+    # sim time without a usable estimate after which the controller enters a safe hold (alarm feedback_stale) [s]
+    feedback_timeout: 1.0
+    # pore pressure of the open hole: below it the formation flows in (alarm when p_bar_bit is below) [bar]
+    p_pore: 250.0
+    # fracture pressure of the open hole: above it the well fractures (alarm when p_bar_bit is above) [bar]
+    p_frac: 420.0
+    # the set-point is clamped into [p_pore + margin, p_frac - margin] [bar]
+    window_margin: 5.0
+    # lowest plausible measured or estimated pressure; samples below are rejected [bar]
+    p_envelope_min: -5.0
+    # highest plausible measured or estimated pressure; samples above are rejected [bar]
+    p_envelope_max: 1000.0
+    # how negative a measured flow may be (sensor offset) before the sample is rejected [m^3/s]
+    flow_tolerance: 0.002
+    # highest plausible flow; samples above are rejected [m^3/s]
+    q_max: 1.0
+    # how far ahead of this node's clock a sample's stamp may be before it is rejected [s]
+    future_tolerance: 1.0

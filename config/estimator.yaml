@@ -52,3 +52,15 @@ estimator:
     reset: false
     # how far back estimates are kept to compare with a telemetry sample at its downhole time [s] (read-only)
     telemetry_history: 120.0
+    # sim time without a top-side sample after which the estimate is invalid (alarm topside_stale); after such a gap the estimator re-initialises from the next sample [s]
+    topside_timeout: 1.0
+    # lowest plausible measured or estimated pressure; samples below are rejected [bar]
+    p_envelope_min: -5.0
+    # highest plausible measured or estimated pressure; samples above are rejected [bar]
+    p_envelope_max: 1000.0
+    # how negative a measured flow may be (sensor offset) before the sample is rejected [m^3/s]
+    flow_tolerance: 0.002
+    # highest plausible flow; samples above are rejected [m^3/s]
+    q_max: 1.0
+    # how far ahead of this node's clock a sample's stamp may be before it is rejected [s]
+    future_tolerance: 1.0

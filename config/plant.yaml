@@ -69,3 +69,9 @@ plant:
     noise_flow_std: 0.0
     # seed of the measurement noise (read-only)
     noise_seed: 0
+    # the formation's pore pressure: p_bit below it lets the formation flow in (alarm p_bit_below_pore) [bar]
+    p_pore: 250.0
+    # the formation's fracture pressure: p_bit above it fractures the well (alarm p_bit_above_frac) [bar]
+    p_frac: 420.0
+    # fault injection: stop publishing top-side measurements (sensor or network outage); time goes on and the last command stays applied
+    topside_dropout: false

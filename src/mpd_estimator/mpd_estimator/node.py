@@ -4,20 +4,29 @@ Thin ROS shell over :class:`mpd_estimator.runtime.EstimatorRuntime`. Driven by t
 measurements it receives, not by timers: every top-side sample produces one estimate. A
 sample is processed only once every telemetry word the plant published up to it has arrived
 (TopsideMeasurement.telemetry_count), so the order of the two topics cannot change results.
+
+Every message is checked before it reaches the core (:mod:`mpd_common.validation`): values
+finite and inside the configured envelope, the step matching its stamp, no stamp from the
+future or going back. Refused messages are counted, logged (throttled) and reported on
+``/diagnostics``; an unusable next sample is answered with an estimate marked invalid, so the
+controller holds. Without top-side samples for ``topside_timeout`` s (sim) the node raises the
+``topside_stale`` alarm; it clears, and the estimator re-initialises, when samples return.
 """
 
 from __future__ import annotations
 
 import copy
-import math
 import time
 from collections import deque
 
+from mpd_common.health import Alarms
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
+from mpd_common.ros.health import NodeHealth
 from mpd_common.ros.main import run
 from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg
+from mpd_common.validation import SampleGuard
 from mpd_interfaces.msg import BottomholeEstimate, BottomholeTelemetry, TopsideMeasurement
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -35,6 +44,8 @@ NODE_SPECS = {s.name: s for s in (
               100000),
 )}
 
+_WORDS_AHEAD = 16  # telemetry words that may arrive before the top-side sample announcing them
+
 
 class EstimatorNode(Node):
     """ROS shell of the estimator runtime."""
@@ -49,38 +60,82 @@ class EstimatorNode(Node):
                                  topics.TOPSIDE.qos)
         self.create_subscription(BottomholeTelemetry, topics.TELEMETRY.name,
                                  self._on_telemetry, topics.TELEMETRY.qos)
-        self.last_step: int | None = None
+        self.guard = SampleGuard(self.runtime.T, float(self.runtime.params["future_tolerance"]))
+        self.health = NodeHealth(self, lambda: {"estimate valid": not self.health.alarms.active,
+                                                "last step": self.guard.last_step})
+        self.create_timer(0.1, self._check_stale)  # sim time
         self._last_msg: BottomholeEstimate | None = None
-        self._waiting: deque[TopsideMeasurement] = deque()
+        self._waiting: deque[tuple[TopsideMeasurement, str]] = deque()
         self._words: dict[int, BottomholeTelemetry] = {}
         self._words_used = 0  # telemetry words consumed so far (by sequence)
         self._count_base: int | None = None  # words published before this node started
+        self._announced = 0  # telemetry words the plant says it has published
         self._hold_until: float | None = None
         self._hold_timer = None
-        self.rejected = 0
         self.get_logger().info(
             f"estimator ready: T = {self.runtime.T} s, telemetry correction "
             f"{'on' if self.runtime.params['telemetry_correction'] else 'off'}")
 
     def _on_telemetry(self, msg: BottomholeTelemetry) -> None:
+        what = f"telemetry word {msg.sequence}"
+        t, t_sample = from_time_msg(msg.header.stamp), from_time_msg(msg.sample_stamp)
+        problem = self.runtime.telemetry_problem(msg.p_bit, msg.q_bit)
+        now = self.health.now()
+        if not problem and not t_sample <= t:
+            problem = f"taken downhole at {t_sample:.3f} s, after its arrival at {t:.3f} s"
+        if not problem and now is not None and t > now + self.guard.future_tolerance:
+            problem = f"stamp t = {t:.3f} s is {t - now:.3f} s ahead of the clock"
+        announced = self._announced if self._count_base is not None else msg.sequence
+        if not problem and not self._words_used <= msg.sequence <= announced + _WORDS_AHEAD:
+            problem = (f"sequence {msg.sequence} is outside the expected "
+                       f"{self._words_used}..{announced + _WORDS_AHEAD}")
+        if problem:
+            self.health.reject(topics.TELEMETRY.name, what, problem)
+            return
+        self.health.accept(topics.TELEMETRY.name, t)
         self._words[msg.sequence] = msg
         self._drain()
 
     def _on_topside(self, msg: TopsideMeasurement) -> None:
-        if self._waiting and msg.step <= self._waiting[-1].step:
-            return  # a re-sent sample not processed yet
-        if self.last_step is not None and msg.step <= self.last_step:
-            if msg.step == self.last_step and self._last_msg is not None:
-                self.pub.publish(self._last_msg)  # a re-sent sample: answer again
+        t = from_time_msg(msg.header.stamp)
+        what = f"top-side sample {msg.step}"
+        bad = self.runtime.topside_problem(msg.p_pump, msg.p_choke, msg.q_pump, msg.q_choke,
+                                           msg.q_back, msg.z_c)
+        if msg.step == self.guard.last_step and t == self.guard.last_t and not bad:
+            # the plant re-sends a sample it is waiting on: answer again once processed
+            if not self._waiting and self._last_msg is not None:
+                self.pub.publish(self._last_msg)
             return
+        problem = self.guard.problem(t, msg.step, self.health.now())
+        if not problem and msg.step == self.guard.last_step:
+            problem = bad or f"a second, different sample for step {msg.step}"
+        if problem:
+            self.health.reject(topics.TOPSIDE.name, what, problem)
+            return
+        self.guard.accept(t, msg.step)
+        if bad:  # the next sample, but unusable: counted, then answered invalid in order
+            self.health.reject(topics.TOPSIDE.name, what, bad)
+        else:
+            self.health.accept(topics.TOPSIDE.name, t)
         if self._count_base is None:
             self._count_base = msg.telemetry_count
             self._words_used = msg.telemetry_count
-        self._waiting.append(msg)
+        self._announced = max(self._announced, msg.telemetry_count)
+        self._waiting.append((msg, bad))
         self._drain()
 
+    def _check_stale(self) -> None:
+        """Sim-time timer: alarm while top-side samples have stopped coming."""
+        now = self.health.now()
+        if now is None or not self.runtime.stale(now):
+            return
+        age = now - self.runtime.t
+        self.health.alarm("topside_stale", True,
+                          f"no top-side sample for {age:.2f} s: estimate invalid",
+                          Alarms.ERROR, age, float(self.runtime.params["topside_timeout"]), now)
+
     def _drain(self) -> None:
-        if self.last_step is None and self.pub.get_subscription_count() == 0:
+        if self._last_msg is None and self.pub.get_subscription_count() == 0:
             # nobody listens yet: hold the first samples (bounded) instead of losing estimates
             if self._hold_until is None:
                 self._hold_until = time.monotonic() + float(self.cfg["first_subscriber_wait"])
@@ -92,7 +147,7 @@ class EstimatorNode(Node):
             self._hold_timer.cancel()
             self._hold_timer = None
         while self._waiting:
-            msg = self._waiting[0]
+            msg, bad = self._waiting[0]
             missing = any(seq not in self._words
                           for seq in range(self._words_used, msg.telemetry_count))
             if missing and len(self._waiting) <= int(self.cfg["max_telemetry_wait"]):
@@ -106,23 +161,21 @@ class EstimatorNode(Node):
                                                          msg.telemetry_count)
                      if seq in self._words]
             self._words_used = max(self._words_used, msg.telemetry_count)
-            self._process(msg, words)
+            self._process(msg, bad, words)
 
-    def _process(self, msg: TopsideMeasurement, words: list[BottomholeTelemetry]) -> None:
+    def _process(self, msg: TopsideMeasurement, bad: str,
+                 words: list[BottomholeTelemetry]) -> None:
         t = from_time_msg(msg.header.stamp)
-        self.last_step = msg.step
-        problem = _bad_topside(msg)
-        if problem:
-            self.rejected += 1
-            self.get_logger().warning(f"rejected top-side sample {msg.step}: {problem} "
-                                      f"({self.rejected} rejected so far)",
-                                      throttle_duration_sec=5.0)
+        if bad:
             if self._last_msg is not None:  # answer, marked invalid, so the chain keeps time
                 out = copy.copy(self._last_msg)
                 out.header.stamp, out.step = msg.header.stamp, msg.step
-                out.valid, out.status = False, f"rejected input: {problem}"
+                out.valid, out.status = False, f"rejected input: {bad}"
+                self._last_msg = out
                 self.pub.publish(out)
             return
+        gap = t - self.runtime.t
+        resumed = self.runtime.stale(t)
         result = self.runtime.process(t, msg.p_pump, msg.q_pump,
                                       [(from_time_msg(w.sample_stamp), w.p_bit) for w in words])
         self.bridge.record(result.applied)
@@ -141,20 +194,11 @@ class EstimatorNode(Node):
         out.p_bit_correction = e.correction
         out.telemetry_age = e.telemetry_age
         out.valid = True
-        out.status = "ok"
+        out.status = f"resumed after a {gap:.2f} s gap: re-initialised" if resumed else "ok"
+        if resumed or "topside_stale" in self.health.alarms.active:
+            self.health.alarm("topside_stale", False, t=t)
         self._last_msg = out
         self.pub.publish(out)
-
-
-def _bad_topside(msg: TopsideMeasurement) -> str:
-    """Why a top-side sample cannot be used (empty if it can)."""
-    for name, low, high in (("p_pump", -10.0, 2000.0), ("q_pump", -0.01, 1.0)):
-        value = getattr(msg, name)
-        if not math.isfinite(value):
-            return f"{name} = {value!r} is not finite"
-        if not low <= value <= high:
-            return f"{name} = {value!r} is outside [{low}, {high}]"
-    return ""
 
 
 def main(args: list[str] | None = None) -> int:

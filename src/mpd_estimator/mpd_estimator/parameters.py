@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from mpd_common.parameters import ParamSpec
+from mpd_common.validation import INPUT_SPECS
 
 from .params import EstimatorParams
 
@@ -47,9 +48,12 @@ OTHER = (
               "correction is blended in", "s", 0.1, 600.0),
     ParamSpec("reset", False, "set true to re-initialise the estimator from the next "
               "measurement (reads false again once done)"),
+    ParamSpec("topside_timeout", 1.0, "sim time without a top-side sample after which the "
+              "estimate is invalid (alarm topside_stale); after such a gap the estimator "
+              "re-initialises from the next sample", "s", 0.05, 60.0),
     ParamSpec("telemetry_history", 120.0, "how far back estimates are kept to compare with a "
               "telemetry sample at its downhole time", "s", 1.0, 3600.0, read_only=True),
 )
 
-SPECS = {s.name: s for s in CORE + OTHER}
+SPECS = {s.name: s for s in CORE + OTHER + INPUT_SPECS}
 CORE_NAMES = tuple(s.name for s in CORE)

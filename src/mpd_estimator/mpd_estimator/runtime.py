@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 from mpd_common.changes import AppliedChange
 from mpd_common.runtime import RuntimeBase
+from mpd_common.validation import check_input_limits, field_problem, input_limits
 
 from .estimator import BottomholeEstimator, Estimate, check_stable
 from .parameters import CORE_NAMES, SPECS
@@ -84,6 +85,8 @@ class EstimatorRuntime(RuntimeBase):
             self.corrector.set_blend_time(float(new))
         elif name == "telemetry_correction" and not new:
             self.corrector.target = self.corrector.correction = 0.0
+        elif name in ("p_envelope_min", "p_envelope_max"):
+            check_input_limits({**self.params.values, name: new})
         elif name == "reset" and new:
             self._reset_pending = True
             new = False  # a trigger: it reads false again once taken
@@ -96,14 +99,41 @@ class EstimatorRuntime(RuntimeBase):
         self.estimator.reset(p_pump, q_pump)
         self.corrector.reset()
 
+    def topside_problem(self, p_pump: float, p_choke: float, q_pump: float, q_choke: float,
+                        q_back: float, z_c: float) -> str:
+        """Why a top-side sample (bar, m³/s, opening) must be refused ("" if it can be used)."""
+        pressure, flow = input_limits(self.params.values)
+        return field_problem(
+            {"p_pump": p_pump, "p_choke": p_choke, "q_pump": q_pump, "q_choke": q_choke,
+             "q_back": q_back, "z_c": z_c},
+            {"p_pump": pressure, "p_choke": pressure, "q_pump": flow, "q_choke": flow,
+             "q_back": flow, "z_c": (0.0, 1.0)})
+
+    def telemetry_problem(self, p_bit: float, q_bit: float) -> str:
+        """Why a telemetry word (bar, m³/s) must be refused ("" if it can be used)."""
+        pressure, flow = input_limits(self.params.values)
+        return field_problem({"p_bit": p_bit, "q_bit": q_bit},
+                             {"p_bit": pressure, "q_bit": flow})
+
+    def stale(self, now: float) -> bool:
+        """True when no sample has come for longer than topside_timeout at sim time now (s)."""
+        return self.estimator.initialised and now - self._t > self.params["topside_timeout"]
+
     def process(self, t: float, p_pump: float, q_pump: float,
                 telemetry: Iterable[tuple[float, float]] = ()) -> EstimatorStep:
-        """One sample at t (s): due changes, arrived telemetry (downhole time, p_bit), estimate."""
+        """One sample at t (s): due changes, arrived telemetry (downhole time, p_bit), estimate.
+
+        After a gap longer than topside_timeout the estimator re-initialises from this
+        sample (its state is stale); the telemetry correction is kept.
+        """
+        resumed = self.stale(t)
         self._t = t
         applied = self.apply_due(t)
         if self._reset_pending:
             self._reset_pending = False
             self.reset(p_pump, q_pump)
+        elif resumed:
+            self.estimator.reset(p_pump, q_pump)
         used = tuple(self.telemetry(sample_time, p_bit) for sample_time, p_bit in telemetry)
         raw = self.estimator.step(p_pump, q_pump)
         correction = self.corrector.record(t, raw.p_bit)

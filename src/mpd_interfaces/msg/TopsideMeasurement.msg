@@ -19,6 +19,9 @@ float64 q_choke
 float64 q_back
 # Measured actual choke opening z_c [-], 0 = closed, 1 = fully open.
 float64 z_c
+# The choke's set-point u_c [-] as the choke controller (PLC) holds it: the last command
+# applied, before the input delay. A restarted controller starts from it without a bump.
+float64 u_c_held
 # Number of bottomhole telemetry words (BottomholeTelemetry) the plant has published up to and
 # including this sample. A consumer that has received fewer waits for them before using this
 # sample, which makes the order of the two topics deterministic.

@@ -3,17 +3,31 @@
 Thin ROS shell over :class:`mpd_l1_controller.runtime.ControllerRuntime`, driven by the
 estimates it receives. Sample k is processed once what it needs has arrived: the estimate
 of sample k, the true p_bit of sample k when ``feedback`` is ``truth`` (decoupled mode), and,
-before the first command, the top-side sample k (its measured opening starts the controller
-bumplessly). At control instants it publishes the choke command and its state.
+before the first command, the top-side sample k (the choke set-point the plant holds,
+``u_c_held``, starts the controller bumplessly, also after a restart mid-run). At control
+instants it publishes the choke command and its state.
+
+Safety: estimates are checked on arrival (step against stamp, order, no stamp from the
+future, p̄_bit inside the envelope); an unusable one in sequence is answered with a hold.
+Without usable feedback for ``feedback_timeout`` s (sim) the node enters a safe hold: it
+publishes the last valid opening every control period (alarms ``feedback_stale`` and
+``safe_hold``), and restarts the adaptation bumplessly when feedback returns. The set-point is
+clamped into the operating window; alarms when p̄_bit leaves [p_pore, p_frac].
 """
 
 from __future__ import annotations
 
+import math
+
+from mpd_common.health import Alarms
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
+from mpd_common.ros.health import NodeHealth
 from mpd_common.ros.main import run
 from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg, to_time_msg
+from mpd_common.schedule import TIME_EPS
+from mpd_common.validation import SampleGuard
 from mpd_interfaces.msg import (
     BottomholeEstimate,
     BottomholeTruth,
@@ -25,7 +39,7 @@ from rclpy.node import Node
 
 from .design_check import format_report
 from .parameters import SPECS
-from .runtime import Command, ControllerRuntime
+from .runtime import MODE_HOLD, Command, ControllerRuntime
 
 NODE_SPECS = {s.name: s for s in (
     ParamSpec("scenario_file", "", "scenario YAML whose controller section and events this "
@@ -53,7 +67,12 @@ class ControllerNode(Node):
         self._sub_topside = self.create_subscription(
             TopsideMeasurement, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
         self._sub_truth = None
-        self.last_step: int | None = None
+        self.guard = SampleGuard(float(self.runtime.params["input_period"]),
+                                 float(self.runtime.params["future_tolerance"]))
+        self.health = NodeHealth(self, lambda: {"mode": self._mode_name(),
+                                                "last step": self.guard.last_step})
+        self.create_timer(self.runtime.T, self._check_stale)  # sim time, each control period
+        self._next_hold = 0.0
         self._last_command: ChokeCommand | None = None
         self._estimates: dict[int, BottomholeEstimate] = {}
         self._truth: dict[int, float] = {}
@@ -63,6 +82,11 @@ class ControllerNode(Node):
         self.get_logger().info(
             f"controller ready: law {self.runtime.params['law']}, T = {self.runtime.T} s, "
             f"feedback {self.runtime.params['feedback']}\n{report}")
+
+    def _mode_name(self) -> str:
+        if "safe_hold" in self.health.alarms.active:
+            return "safe hold"
+        return self._last_command.law if self._last_command is not None else "starting"
 
     def _update_subscriptions(self) -> None:
         truth = self.runtime.params["feedback"] == "truth"
@@ -80,25 +104,52 @@ class ControllerNode(Node):
 
     def _on_topside(self, msg: TopsideMeasurement) -> None:
         if self.runtime.u_c is None:
-            self._openings[msg.step] = msg.z_c
+            u = msg.u_c_held
+            if not (math.isfinite(u) and 0.0 <= u <= 1.0):
+                self.health.reject(topics.TOPSIDE.name, f"top-side sample {msg.step}",
+                                   f"u_c_held = {u!r} is not an opening in [0, 1]")
+                return
+            self._openings[msg.step] = u
             while len(self._openings) > _KEEP:
                 del self._openings[min(self._openings)]
             self._drain()
 
     def _on_truth(self, msg: BottomholeTruth) -> None:
-        self._truth[msg.step] = msg.p_bit
+        problem = self.runtime.feedback_problem(msg.p_bit)
+        if problem:  # kept as NaN: that sample is answered with a hold
+            self.health.reject(topics.TRUTH.name, f"true p_bit of step {msg.step}", problem)
+        self._truth[msg.step] = math.nan if problem else msg.p_bit
+        while len(self._truth) > _KEEP:
+            del self._truth[min(self._truth)]
         self._drain()
 
     def _on_estimate(self, msg: BottomholeEstimate) -> None:
-        if self.last_step is not None and msg.step <= self.last_step:
-            if msg.step == self.last_step and self._last_command is not None:
+        t = from_time_msg(msg.header.stamp)
+        bad = self.runtime.feedback_problem(msg.p_bit_est) if msg.valid else ""
+        if msg.step == self.guard.last_step and t == self.guard.last_t and not bad:
+            if self._last_command is not None and not self._estimates:
                 self.pub_command.publish(self._last_command)  # a re-sent sample: answer again
             return
+        problem = self.guard.problem(t, msg.step, self.health.now())
+        if not problem and msg.step == self.guard.last_step:
+            problem = bad or f"a second, different estimate for step {msg.step}"
+        if problem:
+            self.health.reject(topics.ESTIMATE.name, f"estimate for step {msg.step}", problem)
+            return
+        self.guard.accept(t, msg.step)
+        if bad:  # in sequence but unusable: counted, answered with a hold
+            self.health.reject(topics.ESTIMATE.name, f"estimate for step {msg.step}", bad)
+            msg.valid = False
+        else:
+            self.health.accept(topics.ESTIMATE.name, t)
         self._estimates[msg.step] = msg
         self._drain()
 
     def _opening(self, step: int) -> float | None:
-        """The measured opening at this step (or the nearest one seen), to start from."""
+        """The choke set-point the plant holds at this step (or the nearest one seen).
+
+        A fresh controller starts from it bumplessly; so does one restarted mid-run.
+        """
         if step in self._openings:
             return self._openings[step]
         if self._openings:
@@ -125,18 +176,59 @@ class ControllerNode(Node):
 
     def _process(self, est: BottomholeEstimate, p_true: float | None, z_c: float) -> None:
         t = from_time_msg(est.header.stamp)
-        self.last_step = est.step
-        p_est = est.p_bit_est if est.valid else float("nan")  # invalid: hold the opening
+        p_est = est.p_bit_est if est.valid else math.nan  # invalid: hold the opening
+        was_stale = self.runtime.feedback_stale(t)
         result = self.runtime.process(t, p_est, p_true, z_c)
         self.bridge.record(result.applied)
         self.bridge.flush()
-        if result.command is not None:
-            self._publish(est, result.command)
+        cmd = result.command
+        if cmd is None:
+            return
+        self._publish(est.header.stamp, est.step, cmd)
+        if cmd.mode != MODE_HOLD and (was_stale or self.health.alarms.active):
+            self.health.alarm("feedback_stale", False, t=t)
+            self.health.alarm("safe_hold", False, t=t)
+        if math.isfinite(cmd.p_fb):
+            self._check_window(t, cmd.p_fb, cmd.r)
 
-    def _publish(self, est: BottomholeEstimate, cmd: Command) -> None:
+    def _check_window(self, t: float, p_fb: float, r: float) -> None:
+        """Alarms when p̄_bit leaves [p_pore, p_frac] or the set-point had to be clamped."""
+        w = self.runtime.window
+        active = self.health.alarms.active
+        side = w.violation(p_fb)
+        for code, limit in (("below_pore", w.p_pore), ("above_frac", w.p_frac)):
+            if (side == code) != (f"p_bit_est_{code}" in active):
+                self.health.alarm(f"p_bit_est_{code}", side == code,
+                                  f"p_bar_bit = {p_fb:.2f} bar, limit {limit:g} bar",
+                                  Alarms.ERROR, p_fb, limit, t)
+        r_set = float(self.runtime.params["r"])
+        clamped = w.clamp(r_set)
+        if (clamped != r_set) != ("setpoint_clamped" in active):
+            self.health.alarm("setpoint_clamped", clamped != r_set,
+                              f"r = {r_set:g} bar is outside the window; using {clamped:g} bar",
+                              Alarms.WARN, r_set, clamped, t)
+
+    def _check_stale(self) -> None:
+        """Sim-time timer: a safe hold while usable feedback has stopped coming."""
+        now = self.health.now()
+        if now is None or not self.runtime.feedback_stale(now):
+            return
+        age = now - self.runtime.t
+        timeout = float(self.runtime.params["feedback_timeout"])
+        self.health.alarm("feedback_stale", True, f"no usable estimate for {age:.2f} s",
+                          Alarms.ERROR, age, timeout, now)
+        self.health.alarm("safe_hold", True, f"holding the last valid opening "
+                          f"{self.runtime.u_c:.4f}", Alarms.ERROR, self.runtime.u_c, t=now)
+        nxt = self.runtime.next_control_time()
+        if nxt is not None and now + TIME_EPS >= self._next_hold:
+            self._next_hold = now + self.runtime.T
+            stamp = to_time_msg(self.guard.last_t)
+            self._publish(stamp, self.guard.last_step, self.runtime.hold(now))
+
+    def _publish(self, stamp, step: int, cmd: Command) -> None:
         msg = ChokeCommand()
-        msg.header.stamp = est.header.stamp
-        msg.step = est.step
+        msg.header.stamp = stamp
+        msg.step = step
         msg.u_c = cmd.u_c
         out = cmd.output
         msg.saturated = bool(out.saturated) if out is not None else False
@@ -149,8 +241,8 @@ class ControllerNode(Node):
         self._last_command = msg
         self.pub_command.publish(msg)
         state = ControllerState()
-        state.header.stamp = est.header.stamp
-        state.step = est.step
+        state.header.stamp = stamp
+        state.step = step
         state.r = cmd.r
         state.p_bit_fb = cmd.p_fb
         state.u_c = cmd.u_c

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from mpd_common.parameters import ParamSpec
+from mpd_common.validation import INPUT_SPECS
 
 from .params import LAWS, L1Params
 
@@ -57,5 +58,20 @@ OTHER = (
               "L1-norm design check", "", 0.01, 10.0),
 )
 
-SPECS = {s.name: s for s in CORE + OTHER}
+#: safety: input checks, stale feedback, the operating window (see docs/model.md)
+SAFETY = (
+    ParamSpec("input_period", 0.01, "period of the plant samples behind the estimates (the "
+              "plant's dt), to check their step numbers against their stamps", "s", 0.001,
+              0.1, read_only=True),
+    ParamSpec("feedback_timeout", 1.0, "sim time without a usable estimate after which the "
+              "controller enters a safe hold (alarm feedback_stale)", "s", 0.1, 60.0),
+    ParamSpec("p_pore", 250.0, "pore pressure of the open hole: below it the formation flows "
+              "in (alarm when p_bar_bit is below)", "bar", 0.0, 2000.0),
+    ParamSpec("p_frac", 420.0, "fracture pressure of the open hole: above it the well "
+              "fractures (alarm when p_bar_bit is above)", "bar", 1.0, 3000.0),
+    ParamSpec("window_margin", 5.0, "the set-point is clamped into [p_pore + margin, p_frac - "
+              "margin]", "bar", 0.0, 100.0),
+)
+
+SPECS = {s.name: s for s in CORE + OTHER + SAFETY + INPUT_SPECS}
 CORE_NAMES = tuple(s.name for s in CORE)

@@ -14,6 +14,8 @@ from typing import NamedTuple
 from mpd_common.changes import AppliedChange
 from mpd_common.runtime import RuntimeBase
 from mpd_common.schedule import TIME_EPS
+from mpd_common.validation import check_input_limits, field_problem, input_limits
+from mpd_common.window import OperatingWindow
 
 from .controller import ControlOutput, L1Controller
 from .design_check import DesignPoint, condition_9
@@ -51,7 +53,9 @@ class ControllerRuntime(RuntimeBase):
         self._t = 0.0
         self.T = float(self.params["control_period"])
         self.controller = L1Controller(self._core_params(self.params.values), self.T)
-        self.r_eff = float(self.params["r"])
+        self.window = self._window(self.params.values)
+        self.r_eff = self.window.clamp(float(self.params["r"]))
+        self._t_feedback: float | None = None  # sim time of the last usable feedback
         self.u_c: float | None = None
         self.p_fb = float("nan")
         self._t_first: float | None = None
@@ -61,6 +65,11 @@ class ControllerRuntime(RuntimeBase):
     def t(self) -> float:
         """Sim time of the last processed sample (s)."""
         return self._t
+
+    @staticmethod
+    def _window(values: Mapping[str, object]) -> OperatingWindow:
+        return OperatingWindow(float(values["p_pore"]), float(values["p_frac"]),
+                               float(values["window_margin"]))
 
     @staticmethod
     def _core_params(values: Mapping[str, object]) -> L1Params:
@@ -91,6 +100,10 @@ class ControllerRuntime(RuntimeBase):
             if self.controller.initialised and self.u_c is not None:
                 controller.reset(self.p_fb, self.u_c, self.r_eff)
             self.controller = controller
+        elif name in ("p_pore", "p_frac", "window_margin"):
+            self.window = self._window({**self.params.values, name: new})
+        elif name in ("p_envelope_min", "p_envelope_max"):
+            check_input_limits({**self.params.values, name: new})
         elif name == "enabled" and new and not old and self.u_c is not None:
             self.controller.reset(self.p_fb, self.u_c, self.r_eff)
         self.params.values[name] = new
@@ -105,6 +118,21 @@ class ControllerRuntime(RuntimeBase):
     def next_control_time(self) -> float | None:
         """Sim time of the next control instant, once the first has happened."""
         return None if self._t_first is None else self._t_first + self._n * self.T
+
+    def feedback_problem(self, p_fb: float) -> str:
+        """Why a fed-back pressure (bar) must be refused ("" if it can be used)."""
+        pressure, _ = input_limits(self.params.values)
+        return field_problem({"p_bit": p_fb}, {"p_bit": pressure})
+
+    def feedback_stale(self, now: float) -> bool:
+        """True when usable feedback has been missing for longer than feedback_timeout (s)."""
+        return (self._t_feedback is not None
+                and now - self._t_feedback > self.params["feedback_timeout"])
+
+    def hold(self, t: float) -> Command:
+        """The safe-hold command at sim time t (s): the last valid opening, no adaptation."""
+        return Command(t, self.u_c if self.u_c is not None else math.nan, MODE_HOLD, self.r_eff,
+                       math.nan, None)
 
     def process(self, t: float, p_est: float, p_true: float | None,
                 z_c: float) -> ControllerStep:
@@ -124,8 +152,11 @@ class ControllerRuntime(RuntimeBase):
             p_fb = p_true
         else:
             p_fb = p_est
-        if not math.isfinite(p_fb):
+        if not math.isfinite(p_fb) or self.feedback_problem(p_fb):
             return ControllerStep(applied, self._hold(t, z_c))
+        if self.feedback_stale(t):  # back after a gap: restart the adaptation bumplessly
+            self.controller.initialised = False
+        self._t_feedback = t
         return ControllerStep(applied, self._control(t, p_fb, z_c))
 
     def _hold(self, t: float, z_c: float) -> Command:
@@ -135,7 +166,7 @@ class ControllerRuntime(RuntimeBase):
         self._n += 1
         if self.u_c is None:
             self.u_c = z_c
-        return Command(t, self.u_c, MODE_HOLD, self.r_eff, math.nan, None)
+        return self.hold(t)
 
     def _control(self, t: float, p_fb: float, z_c: float) -> Command:
         if self._t_first is None:
@@ -143,7 +174,7 @@ class ControllerRuntime(RuntimeBase):
         self._n += 1
         p = self.params
         self.p_fb = p_fb
-        r_set = float(p["r"])
+        r_set = self.window.clamp(float(p["r"]))
         rate = float(p["r_rate_limit"])
         if rate > 0.0:
             step = rate * self.T

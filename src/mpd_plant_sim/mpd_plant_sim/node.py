@@ -4,10 +4,18 @@ Thin ROS shell over :class:`mpd_plant_sim.runtime.PlantRuntime`. It is the rig's
 source. Two time modes (parameter ``time_mode``):
 
 * ``lockstep``: sample k is published, and at control instants the plant waits for the
-  command computed from sample k before integrating to k + 1 (bounded by
-  ``lockstep_timeout``, re-sending the sample meanwhile), so results do not depend on speed.
+  command computed from sample k before integrating to k + 1 (re-sending the sample
+  meanwhile), so results do not depend on speed. Hold policy: without a command for
+  ``command_timeout`` s (a killed or restarting estimator or controller) it keeps the last
+  command, runs on at ``time_scale`` and raises ``command_stale`` until a command answering
+  one of those samples returns; after ``lockstep_timeout`` s without any command it stops.
 * ``free``: the plant runs ``time_scale`` times faster than the wall clock and applies
   commands when they arrive; it measures and publishes the real-time factor it achieves.
+
+Commands are checked on arrival (an opening in [0, 1], a step the plant has published, a
+stamp that matches the step); refused ones are counted and reported on ``/diagnostics``. The
+plant raises alarms when the true p_bit leaves [p_pore, p_frac] and while the fault injection
+``topside_dropout`` withholds the top-side measurements.
 """
 
 from __future__ import annotations
@@ -15,8 +23,10 @@ from __future__ import annotations
 import math
 import time
 
+from mpd_common.health import Alarms
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
+from mpd_common.ros.health import NodeHealth
 from mpd_common.ros.main import NodeExit, run, shutdown_requested
 from mpd_common.ros.parameters import as_parameters
 from mpd_common.ros.runtime_node import attach_runtime
@@ -40,10 +50,13 @@ NODE_SPECS = {s.name: s for s in (
     ParamSpec("time_mode", "lockstep", "lockstep: wait for each control step's command; free: "
               "run time_scale times the wall clock", choices=("lockstep", "free"),
               read_only=True),
-    ParamSpec("time_scale", 1.0, "free-running speed, sim seconds per wall second", "",
-              0.01, 1000.0),
-    ParamSpec("lockstep_timeout", 10.0, "wall time to wait for a command in lock-step before "
-              "stopping with an error", "s", 0.1, 3600.0),
+    ParamSpec("time_scale", 1.0, "free-running speed, sim seconds per wall second (lock-step: "
+              "the speed while the command is held)", "", 0.01, 1000.0),
+    ParamSpec("command_timeout", 3.0, "lock-step: wall time to wait for a command before "
+              "holding the last one and running on at time_scale (alarm command_stale) until "
+              "commands return", "s", 0.1, 600.0),
+    ParamSpec("lockstep_timeout", 60.0, "lock-step: wall time without any command after "
+              "which the plant stops with an error", "s", 0.1, 3600.0),
     ParamSpec("duration", 0.0, "sim time after which the plant stops the run (0: never)", "s",
               0.0, 1e7, read_only=True),
     ParamSpec("wait_for", "estimator,controller", "comma-separated nodes that must be up and "
@@ -62,7 +75,7 @@ NODE_SPECS = {s.name: s for s in (
               0.0, 1e7),
 )}
 
-_RESEND_PERIOD = 2.0  # s wall: lock-step re-sends the waiting sample this often
+_RESEND_PERIOD = 0.5  # s wall: lock-step re-sends the waiting sample this often
 
 
 class PlantNode(Node):
@@ -89,7 +102,13 @@ class PlantNode(Node):
         self.running = False
         self.next_control = 0.0  # sim time of the next command to wait for (lock-step)
         self._command: ChokeCommand | None = None
-        self.rejected_commands = 0
+        self.health = NodeHealth(self, lambda: {
+            "step": self.runtime.step_index, "command held": self._held_from is not None,
+            "topside dropout": self.runtime.topside_lost})
+        self._held_from: int | None = None  # lock-step: first step of a command hold
+        self._last_command_wall = time.monotonic()
+        self._command_step = 0  # step of the newest accepted command
+        self._topside_step = 0  # step of the newest top-side sample published
         self._telemetry_count = 0
         self._next_clock = 0.0
         self._sample: PlantSample | None = None
@@ -115,18 +134,32 @@ class PlantNode(Node):
 
     # ----- commands
     def _on_command(self, msg: ChokeCommand) -> None:
-        if not (math.isfinite(msg.u_c) and 0.0 <= msg.u_c <= 1.0):
-            self.rejected_commands += 1
-            self.get_logger().warning(
-                f"rejected choke command for step {msg.step}: u_c = {msg.u_c!r} is not an "
-                f"opening in [0, 1] ({self.rejected_commands} rejected so far)",
-                throttle_duration_sec=5.0)
+        problem = self._command_problem(msg)
+        if problem:
+            self.health.reject(topics.COMMAND.name, f"choke command for step {msg.step}",
+                               problem)
             return
+        self.health.accept(topics.COMMAND.name, from_time_msg(msg.header.stamp))
+        self._command_step = msg.step
         if self.lockstep or self.runtime.step_index == 0:  # waited for in _wait_command
             self._command = msg
         else:
             self.runtime.command(msg.u_c)
             self._note_next(msg)
+
+    def _command_problem(self, msg: ChokeCommand) -> str:
+        """Why a command must be refused ("" if it can be applied)."""
+        if not (math.isfinite(msg.u_c) and 0.0 <= msg.u_c <= 1.0):
+            return f"u_c = {msg.u_c!r} is not an opening in [0, 1]"
+        if msg.step > self.runtime.step_index:
+            return f"step {msg.step} is ahead of the plant (step {self.runtime.step_index})"
+        if msg.step < self._command_step:
+            return f"step {msg.step} goes back from step {self._command_step}"
+        dt = self.runtime.plant.dt
+        t = from_time_msg(msg.header.stamp)
+        if abs(t - msg.step * dt) > 0.5 * dt:
+            return f"step {msg.step} does not match its stamp t = {t:.3f} s"
+        return ""
 
     def _note_next(self, msg: ChokeCommand) -> None:
         nxt = from_time_msg(msg.next_stamp)
@@ -165,15 +198,33 @@ class PlantNode(Node):
         truth.p_bit = s.p_bit
         truth.q_bit = s.q_bit
         self.pub_truth.publish(truth)
+        self._check_window(s)
+        if self.runtime.topside_lost:
+            return
         y = s.topside
         m = TopsideMeasurement()
         m.header.stamp = stamp
         m.step = s.step
         m.p_pump, m.p_choke, m.q_pump = y.p_pump, y.p_choke, y.q_pump
         m.q_choke, m.q_back, m.z_c = y.q_choke, y.q_back, y.z_c
+        m.u_c_held = self.runtime.plant.u_c
         m.telemetry_count = self._telemetry_count
         self._topside_msg = m
+        self._topside_step = s.step
         self.pub_topside.publish(m)
+
+    def _check_window(self, s: PlantSample) -> None:
+        """Alarms when the true p_bit leaves [p_pore, p_frac], and on top-side dropout."""
+        p = self.runtime.params
+        for code, out, limit in (("p_bit_below_pore", s.p_bit < p["p_pore"], p["p_pore"]),
+                                 ("p_bit_above_frac", s.p_bit > p["p_frac"], p["p_frac"])):
+            if out != (code in self.health.alarms.active):
+                self.health.alarm(code, out, f"p_bit = {s.p_bit:.2f} bar, limit {limit:g} bar",
+                                  Alarms.ERROR, s.p_bit, float(limit), s.t)
+        lost = self.runtime.topside_lost
+        if lost != ("topside_dropout" in self.health.alarms.active):
+            self.health.alarm("topside_dropout", lost, "fault injection: top-side "
+                              "measurements are not published", Alarms.WARN, t=s.t)
 
     def _finish_if_done(self) -> None:
         duration = float(self.cfg["duration"])
@@ -244,36 +295,80 @@ class PlantNode(Node):
     def _lockstep_step(self, executor) -> None:
         self._finish_if_done()
         rt = self.runtime
-        self._await_observers(executor, rt.step_index)
+        self._await_observers(executor, self._topside_step)
         s = rt.begin_step()
         self._publish_sample(s)
-        if s.t + TIME_EPS >= self.next_control:
-            cmd = self._wait_command(executor, s.step)
-            rt.command(cmd.u_c)
-            self._note_next(cmd)
+        if rt.topside_lost or self._held_from is not None:
+            self._held_step(executor, s)
+        elif s.t + TIME_EPS >= self.next_control:
+            cmd = self._wait_command(executor, s)
+            if cmd is None:
+                self._start_hold(s)
+            else:
+                rt.command(cmd.u_c)
+                self._note_next(cmd)
         else:
             executor.spin_once(timeout_sec=0.0)
         rt.end_step()
 
-    def _wait_command(self, executor, step: int) -> ChokeCommand:
+    def _start_hold(self, s: PlantSample) -> None:
+        """Lock-step without commands: hold the last one, run on at time_scale."""
+        self._held_from = s.step
+        self._wall0, self._sim0 = time.monotonic(), s.t
+        self.health.alarm("command_stale", True, f"no choke command for step {s.step} within "
+                          f"{self.cfg['command_timeout']} s: holding the last opening, running "
+                          f"at x{self.cfg['time_scale']}", Alarms.ERROR, t=s.t)
+
+    def _held_step(self, executor, s: PlantSample) -> None:
+        """One step while the command is held (or no sample is out): keep time_scale."""
+        if self._held_from is None:  # top-side dropout: anchor the wall clock once
+            self._held_from = s.step
+            self._wall0, self._sim0 = time.monotonic(), s.t
+        target = self._wall0 + (s.t - self._sim0) / float(self.cfg["time_scale"])
+        while (wait := target - time.monotonic()) > 0.0 and not shutdown_requested():
+            executor.spin_once(timeout_sec=wait)
+        executor.spin_once(timeout_sec=0.0)
+        cmd, self._command = self._command, None
+        if cmd is not None:
+            self.runtime.command(cmd.u_c)  # valid (checked on arrival): apply it
+            self._last_command_wall = time.monotonic()
+            if cmd.step >= self._held_from and not self.runtime.topside_lost:
+                self._held_from = None  # it answers a sample of the hold: the loop is back
+                self._note_next(cmd)
+                self.health.alarm("command_stale", False, t=s.t)
+        if time.monotonic() - self._last_command_wall > float(self.cfg["lockstep_timeout"]):
+            raise NodeExit(1, f"no choke command for {self.cfg['lockstep_timeout']} s "
+                              f"(t = {s.t:.3f} s); is the controller alive?")
+        if shutdown_requested():
+            raise NodeExit(0, "stopped by signal while holding the command")
+
+    def _wait_command(self, executor, s: PlantSample) -> ChokeCommand | None:
+        """The command answering a sample from the due control instant up to sample ``s``.
+
+        Normally the due instant is ``s`` itself. After a hold the controller may still be
+        answering samples the plant has passed: their commands are taken (late) until it has
+        caught up. None after command_timeout (wall).
+        """
+        step = s.step
         start = time.monotonic()
         resend = start + _RESEND_PERIOD
         while True:
             cmd = self._command
-            if cmd is not None and cmd.step == step:
+            if cmd is not None and (self.next_control - TIME_EPS
+                                    <= from_time_msg(cmd.header.stamp) <= s.t + TIME_EPS):
                 self._command = None
+                self._last_command_wall = time.monotonic()
                 return cmd
             executor.spin_once(timeout_sec=0.05)
             if shutdown_requested():
                 raise NodeExit(0, "stopped by signal while waiting for a command")
             now = time.monotonic()
-            if now - start > float(self.cfg["lockstep_timeout"]):
-                raise NodeExit(1, f"no choke command for step {step} "
-                                  f"(t = {self.runtime.t:.3f} s) within "
-                                  f"{self.cfg['lockstep_timeout']} s; is the controller alive?")
+            if now - start > float(self.cfg["command_timeout"]):
+                return None
             if now > resend:
                 self.get_logger().warning(f"re-sending sample {step} (no command "
-                                          f"after {now - start:.1f} s)")
+                                          f"after {now - start:.1f} s)",
+                                          throttle_duration_sec=5.0)
                 self.pub_topside.publish(self._topside_msg)
                 resend = now + _RESEND_PERIOD
 

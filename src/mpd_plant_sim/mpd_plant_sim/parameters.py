@@ -56,4 +56,15 @@ OTHER = (
               read_only=True),
 )
 
-SPECS = {s.name: s for s in PHYSICS + INPUTS + OTHER}
+#: the formation's limits (alarms on the true p_bit) and fault injection
+SAFETY = (
+    ParamSpec("p_pore", 250.0, "the formation's pore pressure: p_bit below it lets the "
+              "formation flow in (alarm p_bit_below_pore)", "bar", 0.0, 2000.0),
+    ParamSpec("p_frac", 420.0, "the formation's fracture pressure: p_bit above it fractures "
+              "the well (alarm p_bit_above_frac)", "bar", 1.0, 3000.0),
+    ParamSpec("topside_dropout", False, "fault injection: stop publishing top-side "
+              "measurements (sensor or network outage); time goes on and the last command "
+              "stays applied"),
+)
+
+SPECS = {s.name: s for s in PHYSICS + INPUTS + OTHER + SAFETY}

@@ -65,6 +65,11 @@ class PlantRuntime(RuntimeBase):
         """Current sim time (s)."""
         return self.plant.t
 
+    @property
+    def topside_lost(self) -> bool:
+        """True while top-side measurements are not delivered (``topside_dropout``)."""
+        return bool(self.params["topside_dropout"])
+
     def _physics(self) -> PlantParams:
         return PlantParams(**{n: float(self.params[n]) for n in _PHYSICS})
 
@@ -87,6 +92,11 @@ class PlantRuntime(RuntimeBase):
         if ramp_time > 0.0 and name not in _PHYSICS + _INPUTS:
             raise ValueError(f"{name} cannot be ramped; only physics and flow inputs can")
         self._check_consistent(name, new)
+        if name in ("p_pore", "p_frac"):
+            other = self.params["p_frac" if name == "p_pore" else "p_pore"]
+            low, high = (new, other) if name == "p_pore" else (other, new)
+            if low >= high:
+                raise ValueError(f"p_pore = {low:g} bar must be below p_frac = {high:g} bar")
         if ramp_time > 0.0:
             self._ramps[name] = Ramp(self.t, float(old), float(new), ramp_time)
         else:

@@ -68,9 +68,12 @@ class RigProcesses:
         self.procs[name] = proc
         return proc
 
-    def start_node(self, node: str) -> subprocess.Popen:
-        """Start one of plant, estimator, controller with its config and parameters."""
-        return self.start(node, [executable(f"{node}_node"), *self._node_args(node)])
+    def start_node(self, node: str, label: str | None = None) -> subprocess.Popen:
+        """Start one of plant, estimator, controller with its config and parameters.
+
+        ``label`` names the process and its log (default: the node), e.g. for a restart.
+        """
+        return self.start(label or node, [executable(f"{node}_node"), *self._node_args(node)])
 
     def start_recorder(self, bag: str = "bag", name: str = "recorder",
                        topics: Sequence[str] = ()) -> None:

@@ -77,14 +77,21 @@ class Rig:
         rows = []
         changes: list[AppliedChange] = []
         held = (np.nan,) * 9
+        nan = np.nan
         for _ in range(n):
             s = plant.begin_step()
-            est = estimator.process(s.t, s.topside.p_pump, s.topside.q_pump,
-                                    [(w.sample_time, w.p_bit) for w in s.telemetry])
-            e = est.estimate
-            ctl = controller.process(s.t, e.p_bit, s.p_bit, s.topside.z_c)
-            changes.extend(s.applied + est.applied + ctl.applied)
-            cmd = ctl.command
+            changes.extend(s.applied)
+            if plant.topside_lost:  # no sample reaches the estimator: the opening is held
+                est_cols = (nan,) * 4
+                cmd = controller.hold(s.t) if controller.u_c is not None else None
+            else:
+                est = estimator.process(s.t, s.topside.p_pump, s.topside.q_pump,
+                                        [(w.sample_time, w.p_bit) for w in s.telemetry])
+                e = est.estimate
+                est_cols = (e.p_bit, e.q_bit, e.raw.zeta, e.correction)
+                ctl = controller.process(s.t, e.p_bit, s.p_bit, s.topside.z_c)
+                changes.extend(est.applied + ctl.applied)
+                cmd = ctl.command
             if cmd is not None:
                 plant.command(cmd.u_c)
                 o = cmd.output
@@ -92,9 +99,9 @@ class Rig:
                          o.eta_hat, float(o.saturated), float(cmd.mode)) if o is not None else
                         (cmd.r, cmd.u_c, *held[2:8], float(cmd.mode)))
             y = s.topside
-            rows.append((s.t, held[0], s.p_bit, e.p_bit, s.q_bit, e.q_bit, held[1], y.z_c,
-                      y.q_pump, y.p_choke, y.p_pump, y.q_choke, y.q_back, e.raw.zeta,
-                      e.correction, *held[2:]))
+            rows.append((s.t, held[0], s.p_bit, est_cols[0], s.q_bit, est_cols[1], held[1],
+                         y.z_c, y.q_pump, y.p_choke, y.p_pump, y.q_choke, y.q_back,
+                         *est_cols[2:], *held[2:]))
             plant.end_step()
         out = np.array(rows, dtype=float)
         return SimResult(self.scenario, {c: out[:, i] for i, c in enumerate(COLUMNS)}, changes)

@@ -1,0 +1,99 @@
+"""A node's health on ROS: throttled rejection logs, ``/mpd/alarms`` and ``/diagnostics``.
+
+:class:`NodeHealth` wraps the pure :class:`~mpd_common.health.InputHealth` and
+:class:`~mpd_common.health.Alarms`. Once a wall second it publishes one
+``diagnostic_msgs/DiagnosticStatus`` named ``mpd/<node>`` (level from the active alarms,
+per-input accepted/rejected counts and ages, and whatever the node adds), which Foxglove's
+diagnostics panel and ``rqt_runtime_monitor`` show as they are.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from mpd_interfaces.msg import Alarm
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from ..health import Alarms, InputHealth
+from . import topics
+from .time import to_time_msg
+
+_LEVEL = {0: DiagnosticStatus.OK, Alarms.WARN: DiagnosticStatus.WARN,
+          Alarms.ERROR: DiagnosticStatus.ERROR}
+
+
+class NodeHealth:
+    """Rejections, input ages and alarms of one node, published as it goes."""
+
+    def __init__(self, node: Node, extra: Callable[[], Mapping[str, object]] | None = None,
+                 period: float = 1.0) -> None:
+        self.node = node
+        self.inputs = InputHealth()
+        self.alarms = Alarms()
+        self.extra = extra
+        self.pub_alarm = node.create_publisher(Alarm, topics.ALARMS.name, topics.ALARMS.qos)
+        self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
+                                              topics.DIAGNOSTICS.qos)
+        node.create_timer(period, self.publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def now(self) -> float | None:
+        """The node's sim time (s); None before the first /clock message."""
+        ns = self.node.get_clock().now().nanoseconds
+        return ns * 1e-9 if ns > 0 else None
+
+    def accept(self, topic: str, t: float) -> None:
+        """A sample of ``topic`` stamped t (s) was taken."""
+        self.inputs.accept(topic, t)
+
+    def reject(self, topic: str, what: str, reason: str) -> None:
+        """Count and log (throttled) a refused message: "rejected <what>: <reason>"."""
+        n = self.inputs.reject(topic, reason)
+        self.node.get_logger().warning(f"rejected {what}: {reason} ({n} rejected so far)",
+                                       throttle_duration_sec=5.0)
+
+    def alarm(self, code: str, active: bool, message: str = "", level: int = Alarms.WARN,
+              value: float = math.nan, limit: float = math.nan, t: float | None = None) -> None:
+        """Raise or clear an alarm; publish and log it when its state changes."""
+        change = self.alarms.set(code, active, message, level, value, limit)
+        if change is None:
+            return
+        msg = Alarm(node=self.node.get_name(), code=code, level=level, active=active,
+                    value=float(value), limit=float(limit), message=message)
+        stamp = t if t is not None else (self.now() or 0.0)
+        msg.header.stamp = to_time_msg(stamp)
+        self.pub_alarm.publish(msg)
+        log = self.node.get_logger()
+        text = f"ALARM {code} raised at t = {stamp:.2f} s: {message}"
+        if active and level >= Alarms.ERROR:  # one call site per severity (rclpy requires it)
+            log.error(text)
+        elif active:
+            log.warning(text)
+        else:
+            log.info(f"alarm {code} cleared at t = {stamp:.2f} s")
+
+    def publish_diagnostics(self) -> None:
+        """One DiagnosticArray with this node's status (called once a wall second)."""
+        now = self.now()
+        status = DiagnosticStatus(name=f"mpd/{self.node.get_name()}", hardware_id="mpd_rig")
+        status.level = _LEVEL[self.alarms.level]
+        active = sorted(self.alarms.active)
+        status.message = ("alarms: " + ", ".join(active)) if active else "ok"
+        values: dict[str, object] = {}
+        names = sorted(set(self.inputs.accepted) | set(self.inputs.rejected))
+        for name in names:
+            values[f"{name} accepted"] = self.inputs.accepted[name]
+            values[f"{name} rejected"] = self.inputs.rejected[name]
+            if now is not None and name in self.inputs.last_time:
+                values[f"{name} age [s]"] = f"{self.inputs.age(name, now):.3f}"
+            if name in self.inputs.last_reason:
+                values[f"{name} last rejection"] = self.inputs.last_reason[name]
+        if self.extra is not None:
+            values.update(self.extra())
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = to_time_msg(now or 0.0)
+        self.pub_diag.publish(msg)

@@ -1,0 +1,98 @@
+"""Checks of incoming samples: finite values inside physical limits, and sane sample times.
+
+Pure functions and a small stateful guard; every rig node runs them on every message before
+anything reaches its core. Each returns a reason text ("" when the input is fine), which the
+node counts, logs and reports on ``/diagnostics``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+from .parameters import ParamSpec
+
+#: (low, high) limits of named fields, in the fields' units
+Limits = Mapping[str, tuple[float, float]]
+
+
+def field_problem(values: Mapping[str, float], limits: Limits) -> str:
+    """Why these values cannot be used ("" if they can): not finite, or outside their limits."""
+    for name, value in values.items():
+        if not math.isfinite(value):
+            return f"{name} = {value!r} is not finite"
+        low, high = limits.get(name, (-math.inf, math.inf))
+        if not low <= value <= high:
+            return f"{name} = {value!r} is outside [{low:g}, {high:g}]"
+    return ""
+
+
+class SampleGuard:
+    """Checks the step and time stamp of a stream of plant samples (step k at t = k · period).
+
+    A sample is refused when its step does not match its stamp, when its stamp lies more than
+    ``future_tolerance`` seconds ahead of the receiver's clock, or when it goes back in time
+    from the last accepted one. Samples equal to the last accepted one (re-sent) are not this
+    guard's business: the caller answers them again.
+    """
+
+    def __init__(self, period: float, future_tolerance: float = 1.0) -> None:
+        if not (math.isfinite(period) and period > 0.0):
+            raise ValueError(f"sample period must be > 0, got {period!r}")
+        self.period = period
+        self.future_tolerance = future_tolerance
+        self.last_step: int | None = None
+        self.last_t = -math.inf
+
+    def problem(self, t: float, step: int, now: float | None = None) -> str:
+        """Why sample ``step`` stamped ``t`` (s) must be refused ("" if not).
+
+        ``now`` is the receiver's sim time (s); None when it has no clock yet (no check).
+        """
+        if not math.isfinite(t):
+            return f"stamp {t!r} is not finite"
+        expected = step * self.period
+        if abs(t - expected) > 0.5 * self.period:
+            return (f"step {step} does not match its stamp t = {t:.3f} s (step {step} is at "
+                    f"{expected:.3f} s)")
+        if now is not None and t > now + self.future_tolerance:
+            return f"stamp t = {t:.3f} s is {t - now:.3f} s ahead of the clock"
+        if self.last_step is not None and step < self.last_step:
+            return f"step {step} goes back from step {self.last_step} (t = {self.last_t:.3f} s)"
+        return ""
+
+    def accept(self, t: float, step: int) -> float:
+        """Take the sample as the newest one; return the gap since the previous one (s)."""
+        gap = t - self.last_t
+        self.last_step, self.last_t = step, t
+        return gap
+
+
+#: the physical envelope of incoming samples, shared by the nodes that check them
+INPUT_SPECS = (
+    ParamSpec("p_envelope_min", -5.0, "lowest plausible measured or estimated pressure; "
+              "samples below are rejected", "bar", -100.0, 100.0),
+    ParamSpec("p_envelope_max", 1000.0, "highest plausible measured or estimated pressure; "
+              "samples above are rejected", "bar", 10.0, 5000.0),
+    ParamSpec("flow_tolerance", 0.002, "how negative a measured flow may be (sensor offset) "
+              "before the sample is rejected", "m^3/s", 0.0, 0.1),
+    ParamSpec("q_max", 1.0, "highest plausible flow; samples above are rejected", "m^3/s",
+              0.01, 10.0),
+    ParamSpec("future_tolerance", 1.0, "how far ahead of this node's clock a sample's stamp "
+              "may be before it is rejected", "s", 0.05, 60.0),
+)
+
+
+def input_limits(values: Mapping[str, object]) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(pressure limits in bar, flow limits in m³/s) from the INPUT_SPECS values."""
+    pressure = (float(values["p_envelope_min"]), float(values["p_envelope_max"]))
+    flow = (-float(values["flow_tolerance"]), float(values["q_max"]))
+    return pressure, flow
+
+
+def check_input_limits(values: Mapping[str, object]) -> None:
+    """Raise ValueError if the INPUT_SPECS values leave no valid pressure range."""
+    (low, high), _ = input_limits(values)
+    if low >= high:
+        raise ValueError(f"p_envelope_min = {low:g} bar must be below p_envelope_max = "
+                         f"{high:g} bar")

@@ -1,0 +1,66 @@
+"""Input checks, latching alarms, the operating window."""
+
+import math
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from mpd_common.health import Alarms, InputHealth
+from mpd_common.validation import SampleGuard, field_problem
+from mpd_common.window import OperatingWindow
+
+LIMITS = {"p": (0.0, 100.0), "q": (-0.001, 1.0)}
+
+
+def test_field_problem_names_the_field_and_the_limit():
+    assert field_problem({"p": 50.0, "q": 0.0}, LIMITS) == ""
+    assert field_problem({"p": math.nan}, LIMITS) == "p = nan is not finite"
+    assert field_problem({"p": math.inf}, LIMITS) == "p = inf is not finite"
+    assert field_problem({"q": -0.5}, LIMITS) == "q = -0.5 is outside [-0.001, 1]"
+
+
+@given(st.floats(allow_nan=True, allow_infinity=True))
+def test_field_problem_accepts_exactly_the_finite_values_inside(value):
+    ok = math.isfinite(value) and 0.0 <= value <= 100.0
+    assert (field_problem({"p": value}, LIMITS) == "") == ok
+
+
+def test_sample_guard_checks_step_against_stamp_order_and_future():
+    g = SampleGuard(0.01, future_tolerance=1.0)
+    assert g.problem(0.5, 50, now=0.5) == ""
+    g.accept(0.5, 50)
+    assert "does not match" in g.problem(0.7, 50, now=1.0)
+    assert "does not match" in g.problem(0.5, 10**9, now=1.0)
+    assert "goes back" in g.problem(0.3, 30, now=1.0)
+    assert "ahead of the clock" in g.problem(5.0, 500, now=1.0)
+    assert g.problem(5.0, 500, now=None) == ""  # no clock yet: no future check
+    assert "not finite" in g.problem(math.nan, 0, now=1.0)
+    assert g.accept(0.6, 60) == pytest.approx(0.1)
+    with pytest.raises(ValueError):
+        SampleGuard(0.0)
+
+
+def test_alarms_latch_and_report_changes_only():
+    a = Alarms()
+    assert a.set("x", False) is None
+    raised = a.set("x", True, "why", Alarms.ERROR, 1.0, 2.0)
+    assert raised.active and raised.message == "why" and a.level == Alarms.ERROR
+    assert a.set("x", True) is None
+    assert a.set("x", False).active is False and a.level == 0
+
+
+def test_input_health_counts_and_ages():
+    h = InputHealth()
+    assert h.age("topside", 1.0) == math.inf
+    h.accept("topside", 1.0)
+    assert h.reject("topside", "nan") == 1 and h.reject("topside", "nan") == 2
+    assert h.age("topside", 1.5) == pytest.approx(0.5) and h.last_reason["topside"] == "nan"
+
+
+def test_operating_window_clamps_and_classifies():
+    w = OperatingWindow(300.0, 360.0, 5.0)
+    assert w.clamp(400.0) == 355.0 and w.clamp(250.0) == 305.0 and w.clamp(330.0) == 330.0
+    assert w.violation(299.0) == "below_pore" and w.violation(361.0) == "above_frac"
+    assert w.violation(330.0) == ""
+    with pytest.raises(ValueError, match="empty"):
+        OperatingWindow(300.0, 305.0, 5.0)

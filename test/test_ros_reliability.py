@@ -1,0 +1,171 @@
+"""Reliability of the running rig: top-side outage, telemetry outage, killed and restarted nodes.
+
+Each test runs the three node processes (lock-step) and watches alarms, commands and status
+from a test node; the chaos test also records a bag and checks it is complete.
+"""
+
+import math
+import signal
+import time
+
+import numpy as np
+from mpd_common.ros import topics
+from mpd_common.ros.time import from_time_msg
+from mpd_interfaces.msg import (
+    Alarm,
+    BottomholeTelemetry,
+    ChokeCommand,
+    RigStatus,
+    TopsideMeasurement,
+)
+from mpd_rig.bagio import read_messages, read_run
+from mpd_rig.scenarios import get_scenario
+from mpd_rig.simulation import simulate
+from mpd_rig.timeseries import read_csv
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.serialization import deserialize_message
+
+RUN_TIMEOUT = 300.0  # wall s for one run on a loaded 2-core machine
+HOLD = ChokeCommand.MODE_HOLD
+
+
+class Watch:
+    """A test node's view of the rig: alarms, commands, status, telemetry arrivals."""
+
+    def __init__(self, ros):
+        self.node, self.executor = ros
+        self.alarms: list[Alarm] = []
+        self.commands: list[ChokeCommand] = []
+        self.status: list[RigStatus] = []
+        self.telemetry: list[float] = []
+        n = self.node
+        n.create_subscription(Alarm, topics.ALARMS.name, self.alarms.append, topics.ALARMS.qos)
+        n.create_subscription(ChokeCommand, topics.COMMAND.name, self.commands.append,
+                              topics.COMMAND.qos)
+        n.create_subscription(RigStatus, topics.RIG_STATUS.name, self.status.append,
+                              topics.RIG_STATUS.qos)
+        n.create_subscription(BottomholeTelemetry, topics.TELEMETRY.name,
+                              lambda m: self.telemetry.append(from_time_msg(m.header.stamp)),
+                              topics.TELEMETRY.qos)
+
+    def spin_until(self, predicate, what, timeout=RUN_TIMEOUT):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            assert time.monotonic() < deadline, f"timed out waiting for {what}"
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def paused_at(self, t):
+        s = self.status[-1] if self.status else None
+        return s is not None and s.paused and abs(s.sim_time - t) < 0.005
+
+    def set_plant(self, **values):
+        client = AsyncParameterClient(self.node, "plant")
+        assert client.wait_for_services(timeout_sec=60.0)
+        future = client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
+        self.executor.spin_until_future_complete(future, timeout_sec=60.0)
+        assert future.done() and all(r.successful for r in future.result().results)
+
+    def raised(self, node, code):
+        return [from_time_msg(a.header.stamp) for a in self.alarms
+                if a.node == node and a.code == code and a.active]
+
+    def cleared(self, node, code):
+        return [from_time_msg(a.header.stamp) for a in self.alarms
+                if a.node == node and a.code == code and not a.active]
+
+
+def run_watched(rig, watch, scenario, bag=None, **plant):
+    wait = ("estimator", "controller", "monitor") + (("recorder",) if bag else ())
+    plant.setdefault("duration", float(get_scenario(scenario).duration))
+    r = rig(scenario=scenario, wait_for=wait, params={"plant": plant})
+    r.start_rig(bag=bag)
+    return r
+
+
+def finish(r, watch):
+    watch.spin_until(lambda: not r.alive("plant"), "the end of the run")
+    assert r.wait("plant", 1.0) == 0, r.log("plant")[-3000:]
+    assert r.wait("monitor", 60.0) == 0, r.log("monitor")[-2000:]
+    watch.spin_for(0.5)
+    return read_csv(r.workdir / "timeseries.csv")
+
+
+def test_topside_outage_holds_the_choke_and_recovers_bumplessly(rig, ros):
+    watch = Watch(ros)
+    r = run_watched(rig, watch, "topside_dropout", time_scale=5.0)
+    ros_data = finish(r, watch)
+    # the estimator and the controller noticed (1 s of sim time without samples), and cleared
+    for node, code in (("estimator", "topside_stale"), ("controller", "feedback_stale"),
+                       ("controller", "safe_hold"), ("plant", "topside_dropout")):
+        (t_on,) = watch.raised(node, code)
+        (t_off,) = watch.cleared(node, code)
+        assert 60.0 <= t_on <= 61.5 and 65.0 <= t_off <= 65.2, (node, code, t_on, t_off)
+    # while held, every command is the last valid opening
+    last_valid = [c for c in watch.commands if from_time_msg(c.header.stamp) < 60.0][-1]
+    held = [c for c in watch.commands if c.mode == HOLD]
+    assert len(held) >= 60 and {c.u_c for c in held} == {last_valid.u_c}
+    # no bump: p_bit stays at the set-point throughout, as in the offline run of the scenario
+    late = ros_data["t"] >= 40.0
+    assert np.max(np.abs(ros_data["p_bit"][late] - 340.0)) < 0.05
+    offline = simulate(get_scenario("topside_dropout")).data
+    assert np.max(np.abs(ros_data["p_bit"] - offline["p_bit"])) < 0.05
+    assert "command_stale" not in {a.code for a in watch.alarms}
+
+
+def test_telemetry_outage_during_a_connection_is_normal(rig, ros):
+    watch = Watch(ros)
+    r = run_watched(rig, watch, "connection")
+    ros_data = finish(r, watch)
+    arrivals = np.asarray(watch.telemetry)
+    assert len(arrivals) > 10 and np.max(np.diff(arrivals)) > 100.0, "telemetry was not lost"
+    assert not [a for a in watch.alarms if a.code in ("topside_stale", "feedback_stale",
+                                                       "safe_hold", "command_stale")]
+    assert not np.isnan(ros_data["p_bit_est"]).any() and not (ros_data["mode"] == HOLD).any()
+    offline = simulate(get_scenario("connection")).data
+    assert np.max(np.abs(ros_data["p_bit"] - offline["p_bit"])) < 0.05
+    assert np.max(np.abs(ros_data["p_bit"] - 320.0)) < 2.0
+
+
+def _kill_and_restart(r, watch, node, at, label):
+    watch.set_plant(pause_at=at)
+    watch.spin_until(lambda: watch.paused_at(at), f"the pause at {at} s")
+    r.stop(node, signal.SIGKILL)
+    r.start_node(node, label=label)
+    watch.set_plant(paused=False)
+
+
+def test_killed_and_restarted_estimator_and_controller_rejoin_during_the_pump_drop(rig, ros):
+    watch = Watch(ros)
+    r = run_watched(rig, watch, "paper_pump_drop", bag="bag", command_timeout=1.0)
+    watch.spin_until(lambda: watch.status and watch.status[-1].running, "the start")
+    _kill_and_restart(r, watch, "estimator", 35.0, "estimator2")
+    _kill_and_restart(r, watch, "controller", 41.0, "controller2")
+    ros_data = finish(r, watch)
+    r.stop("recorder", signal.SIGINT)
+    assert "messages on" in r.log("recorder"), r.log("recorder")
+    for label in ("estimator2", "controller2"):
+        assert r.alive(label), r.log(label)[-2000:]
+    # the plant held the command while each node was gone, and the loop came back
+    raised, cleared = watch.raised("plant", "command_stale"), watch.cleared("plant",
+                                                                            "command_stale")
+    assert raised[:2] == [35.0, 41.0] and len(cleared) == len(raised) == 2, (raised, cleared)
+    # the restarted nodes started from the current state: p_bit within a band of the set-point
+    t, p_bit = ros_data["t"], ros_data["p_bit"]
+    after = t >= 30.0
+    assert np.max(np.abs(p_bit[after] - 340.0)) < 6.0, np.max(np.abs(p_bit[after] - 340.0))
+    assert np.max(np.abs(p_bit[t >= 80.0] - 340.0)) < 1.0
+    # the bag is complete: every plant sample once, in order, through both restarts
+    bag = r.workdir / "bag"
+    steps = [deserialize_message(m.data, TopsideMeasurement).step
+             for m in read_messages(bag, ["/mpd/topside"])]
+    unique = sorted(set(steps))
+    assert unique == list(range(len(unique))) and len(unique) == len(t)
+    columns, _ = read_run(bag)
+    assert np.array_equal(columns["p_bit"], p_bit)
+    assert not any(math.isnan(v) for v in columns["q_bit"])
