@@ -40,6 +40,12 @@ controller:
     proj_eps: 0.1
     # largest fed-back pressure, for the stability check of the sampled gradient law [bar]
     p_max: 500.0
+    # proportional gain of the PI baseline; negative since the input gain is (SIMC tuning, see pi.py) [opening/bar]
+    pi_kp: -0.0465
+    # integral time of the PI baseline [s]
+    pi_ti: 17.7
+    # choke controller: the L1 adaptive controller or the PI baseline (same limits u_min, u_max, rate_limit; switching is bumpless) (one of: l1, pi)
+    controller_type: l1
     # control sample time [s] (read-only)
     control_period: 0.05
     # bottomhole pressure set-point [bar]
@@ -48,7 +54,7 @@ controller:
     r_rate_limit: 0.0
     # fed-back p_bit: the estimator's (integrated) or the plant's true one (decoupled, paper Sec. 5.1) (one of: estimate, truth)
     feedback: estimate
-    # L1 control on; off holds the last opening or applies manual_opening
+    # control (L1 or PI) on; off holds the last opening or applies manual_opening
     enabled: true
     # opening applied while disabled (< 0: hold the last)
     manual_opening: -1.0

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .batch import clip, is_batch
+
 
 def proj(theta, y, lo: float, hi: float, eps: float = 0.1):
     """Return Proj(θ, y) for scalar or array θ, y (bounds scalar, lo < hi, 0 < ε < 1)."""
@@ -22,7 +24,7 @@ def proj(theta, y, lo: float, hi: float, eps: float = 0.1):
     h = 0.5 * (hi - lo)
     d = theta - c
     f = ((1.0 + eps) * d * d - h * h) / (eps * h * h)
-    if type(f) is float:
+    if not is_batch(f, y):
         return y * (1.0 - f) if f > 0.0 and y * d > 0.0 else y
     return np.where((f > 0.0) & (y * d > 0.0), y * (1.0 - f), y)
 
@@ -33,7 +35,4 @@ def proj_step(theta, y, gain_dt: float, lo: float, hi: float, eps: float = 0.1):
     The continuous operator keeps θ in its bounds exactly; a finite step can overshoot the
     boundary layer, and the clip is the discrete-time guarantee of the same invariant.
     """
-    theta_new = theta + gain_dt * proj(theta, y, lo, hi, eps)
-    if type(theta_new) is float:
-        return lo if theta_new < lo else (hi if theta_new > hi else theta_new)
-    return np.clip(theta_new, lo, hi)
+    return clip(theta + gain_dt * proj(theta, y, lo, hi, eps), lo, hi)

@@ -4,12 +4,18 @@ A runtime is a core (plant, estimator or controller) plus its validated paramete
 :class:`~mpd_common.schedule.EventSchedule`. Every way into its state (a parameter set, an
 event on the event topic, a scenario file) ends in :meth:`RuntimeBase.set_parameter`, either
 at once or, scheduled, at the first sample at or after the event's time.
+
+A runtime may drive a batch of N runs at once: ``batch`` gives some core parameters one value
+per run (arrays of shape (N,)); those are fixed for the run, every other parameter and every
+event is shared by all runs.
 """
 
 from __future__ import annotations
 
 import copy
 from collections.abc import Iterable, Mapping
+
+import numpy as np
 
 from .changes import AppliedChange, exception_reason
 from .parameters import ParamSpec, ParamTable, Value
@@ -21,9 +27,26 @@ class RuntimeBase:
 
     node = ""
 
-    def __init__(self, specs: Iterable[ParamSpec], overrides: Mapping[str, object]) -> None:
+    def __init__(self, specs: Iterable[ParamSpec], overrides: Mapping[str, object],
+                 batch: Mapping[str, object] = ()) -> None:
         self.params = ParamTable(specs, overrides)
+        self.batch = {n: np.asarray(v, dtype=float) for n, v in dict(batch).items()}
+        for name, values in self.batch.items():
+            spec = self.params.spec(name)
+            if spec.type is not float or values.ndim != 1:
+                raise ValueError(f"batch values of {name} must be a 1-D array of floats")
+            for value in (values.min(), values.max()):
+                spec.validate(float(value))
         self.schedule = EventSchedule()
+
+    def value(self, name: str):
+        """A parameter's value as the core uses it: the batch's array, else the float."""
+        return self.batch[name] if name in self.batch else self.params[name]
+
+    def refuse_batched(self, name: str) -> None:
+        """Raise ValueError if ``name`` is varied per run in this batch (fixed for the run)."""
+        if name in self.batch:
+            raise ValueError(f"{name} is varied per run in this batch and cannot change")
 
     @property
     def t(self) -> float:

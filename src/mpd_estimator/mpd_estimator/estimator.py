@@ -16,6 +16,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from mpd_common.batch import clip
 from mpd_common.discretize import LowPass
 from mpd_common.projection import proj_step
 
@@ -66,7 +67,7 @@ class BottomholeEstimator:
     """Estimates p_bit and q_bit from top-side measurements only (Remark 1).
 
     Call :meth:`reset` with the first measurement (or let :meth:`step` do it), then
-    :meth:`step` once per sample. The estimator is initialised at the equilibrium the
+    :meth:`step` once per sample (floats, or arrays for a batch of runs). The estimator is initialised at the equilibrium the
     measurement implies (q̂_bit = q_pump, ζ̂ = p_pump + ρ_d g h_bit), so a start or a restart
     on a steady rig causes no transient.
     """
@@ -91,16 +92,16 @@ class BottomholeEstimator:
         self._e1 = math.exp(-params.k1 * self._bT1)
         self._e2 = math.exp(-params.k2 * self._bT2)
         if getattr(self, "initialised", False):
-            self.q_bit_hat = min(max(self.q_bit_hat, params.q_bit_min), params.q_bit_max)
-            self.zeta_hat = min(max(self.zeta_hat, params.zeta_min), params.zeta_max)
+            self.q_bit_hat = clip(self.q_bit_hat, params.q_bit_min, params.q_bit_max)
+            self.zeta_hat = clip(self.zeta_hat, params.zeta_min, params.zeta_max)
 
     def reset(self, p_pump: float, q_pump: float) -> None:
         """Initialise at the equilibrium implied by a measurement (bar, m³/s)."""
         p = self.params
         self.xi_1 = p_pump
-        self.q_bit_hat = min(max(q_pump, p.q_bit_min), p.q_bit_max)
+        self.q_bit_hat = clip(q_pump, p.q_bit_min, p.q_bit_max)
         self.xi_2 = self.q_bit_hat
-        self.zeta_hat = min(max(p_pump + self._rho_gh, p.zeta_min), p.zeta_max)
+        self.zeta_hat = clip(p_pump + self._rho_gh, p.zeta_min, p.zeta_max)
         self.q_bit_bar = self.q_bit_hat
         self.zeta_bar = self.zeta_hat
         self.initialised = True

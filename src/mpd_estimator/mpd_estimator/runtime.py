@@ -11,6 +11,7 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import NamedTuple
 
+from mpd_common.batch import all_finite
 from mpd_common.changes import AppliedChange
 from mpd_common.runtime import RuntimeBase
 
@@ -115,6 +116,6 @@ class EstimatorRuntime(RuntimeBase):
 
     def telemetry(self, sample_time: float, p_bit: float) -> bool:
         """Use a telemetry word (downhole time in s, p_bit in bar); False if it was unusable."""
-        if not (math.isfinite(sample_time) and math.isfinite(p_bit)):
+        if not (math.isfinite(sample_time) and all_finite(p_bit)):
             return False
         return self.corrector.telemetry(sample_time, p_bit)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+from mpd_common.batch import clip
 from mpd_common.discretize import phi
 from mpd_common.projection import proj_step
 
@@ -64,7 +65,7 @@ class GradientLaw(_SampledLaw):
         self.omega_hat = p.omega_0
         self.theta_hat = 0.0
         sigma = -p.a_m * p_fb - p.omega_0 * u_c
-        self.sigma_hat = min(max(sigma, p.sigma_min), p.sigma_max)
+        self.sigma_hat = clip(sigma, p.sigma_min, p.sigma_max)
 
     def update(self, p_fb: float, u_delayed: float, r: float) -> None:
         """(11a-c) from the prediction error p̃ = p̂ − p_fb at this sample."""
@@ -113,13 +114,13 @@ class PiecewiseConstantLaw(_SampledLaw):
         p = self.params
         self.p_hat = p_fb
         sigma = -p.a_m * (p_fb - r) - p.omega_0 * u_c
-        self.sigma_hat = min(max(sigma, p.sigma_min), p.sigma_max)
+        self.sigma_hat = clip(sigma, p.sigma_min, p.sigma_max)
 
     def update(self, p_fb: float, u_delayed: float, r: float) -> None:
         """σ̂(kT) = −Φ(T)⁻¹ e^{a_m T} (p̂(kT) − p_fb(kT)), within the σ bounds."""
         p = self.params
         sigma = self._gain * (self.p_hat - p_fb)
-        self.sigma_hat = min(max(sigma, p.sigma_min), p.sigma_max)
+        self.sigma_hat = clip(sigma, p.sigma_min, p.sigma_max)
 
     def control_terms(self, p_fb: float, r: float) -> tuple[float, float]:
         """(ω_u, rest) of the control law's integrand."""

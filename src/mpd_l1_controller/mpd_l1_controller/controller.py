@@ -6,12 +6,19 @@ import math
 from collections import deque
 from typing import NamedTuple
 
+import numpy as np
+from mpd_common.batch import clip, exp, is_batch
+
 from .adaptive_laws import make_law
+from .limits import limit_command
 from .params import L1Params
 
 
 class ControlOutput(NamedTuple):
-    """One control step: the command and what the controller believed when computing it."""
+    """One control step: the command and what the controller believed when computing it.
+
+    Floats for one run, arrays for a batch. A PI step carries NaN in the L1 fields.
+    """
 
     u_c: float  #: commanded choke opening in [u_min, u_max]
     saturated: bool  #: the control law asked for an opening outside [u_min, u_max]
@@ -33,6 +40,7 @@ class L1Controller:
     predictor sees the opening actually commanded. With τ_0 > 0 the predictor and ω̂'s
     regressor use u_c(t − τ_0) (Remark 2) while η̂ uses u_c(t): the predictor then models the
     delay and the loop through η̂ sees the undelayed command, as a Smith predictor does.
+    Fed arrays (a batch of runs), it steps every run at once; τ_0 may then be an array too.
     """
 
     def __init__(self, params: L1Params, T: float) -> None:
@@ -41,18 +49,33 @@ class L1Controller:
         self.params = params
         self.T = T
         self.law = make_law(params, T)
-        self.n_delay = round(params.tau_0 / T)
+        if is_batch(params.tau_0):
+            self.n_delay = np.rint(params.tau_0 / T).astype(int)
+            n_max = int(self.n_delay.max())
+            self._lag = (n_max - self.n_delay, np.arange(len(self.n_delay)))
+        else:
+            self.n_delay = n_max = round(params.tau_0 / T)
+            self._lag = None
+        self._n_max = n_max
         self.u_c = 0.0
-        self._history: deque[float] = deque(maxlen=self.n_delay + 1)
+        self._history: deque = deque(maxlen=n_max + 1)
         self.initialised = False
 
     def reset(self, p_fb: float, u_c: float, r: float) -> None:
         """Bumpless (re)start at the fed-back pressure p_fb (bar) and current opening u_c."""
         p = self.params
-        self.u_c = min(max(u_c, p.u_min), p.u_max)
-        self._history = deque([self.u_c] * (self.n_delay + 1), maxlen=self.n_delay + 1)
+        self.u_c = clip(u_c, p.u_min, p.u_max)
+        if self._lag is not None:
+            self.u_c = np.broadcast_to(self.u_c, self._lag[1].shape).astype(float)
+        self._history = deque([self.u_c] * (self._n_max + 1), maxlen=self._n_max + 1)
         self.law.reset(p_fb, self.u_c, r)
         self.initialised = True
+
+    def _delayed(self):
+        """u_c(t − τ_0): the command n_delay samples ago (each run's own in a batch)."""
+        if self._lag is None:
+            return self._history[0]
+        return np.array(self._history)[self._lag]
 
     def step(self, p_fb: float, r: float) -> ControlOutput:
         """One control step from the fed-back bottomhole pressure p_fb and set-point r (bar)."""
@@ -60,20 +83,17 @@ class L1Controller:
             raise RuntimeError("L1Controller.step called before reset()")
         p, T, law = self.params, self.T, self.law
         # (11): adaptive laws from p̃ at this sample, regressor u_c(t − τ_0)
-        law.update(p_fb, self._history[0], r)
+        law.update(p_fb, self._delayed(), r)
         # (12): u̇ = −k (ω u + rest), exact over T, then saturation and rate limit
         omega_u, rest = law.control_terms(p_fb, r)
         lam = p.k * omega_u
         u_inf = -rest / omega_u
-        u_wanted = u_inf + (self.u_c - u_inf) * math.exp(-lam * T)
-        u_sat = min(max(u_wanted, p.u_min), p.u_max)
-        max_du = p.rate_limit * T
-        u_new = min(max(u_sat, self.u_c - max_du), self.u_c + max_du)
-        saturated = u_sat != u_wanted
-        rate_limited = u_new != u_sat
+        u_wanted = u_inf + (self.u_c - u_inf) * exp(-lam * T)
+        u_new, saturated, rate_limited = limit_command(u_wanted, self.u_c, p.u_min, p.u_max,
+                                                       p.rate_limit * T)
         self.u_c = u_new
         self._history.append(u_new)
         # (10) / Remark 2: predictor over [t, t + T] with u_c(t − τ_0)
-        law.predict(p_fb, self._history[0], r)
+        law.predict(p_fb, self._delayed(), r)
         return ControlOutput(u_new, saturated, rate_limited, law.p_hat, law.omega_hat,
                              law.theta_hat, law.sigma_hat, law.eta(u_new, p_fb))

@@ -1,4 +1,8 @@
-"""The controller node: the L1 adaptive choke controller (eqs. 8-12, Remark 2).
+"""The controller node: the L1 adaptive choke controller (eqs. 8-12, Remark 2) or the PI
+baseline, selected by ``controller_type`` (live switching is bumpless).
+
+With the PI baseline the ChokeCommand has mode MODE_PI and law "pi", and the L1 fields of
+ControllerState (p_bit_hat, omega_hat, theta_hat, sigma_hat, eta_hat) are NaN.
 
 Thin ROS shell over :class:`mpd_l1_controller.runtime.ControllerRuntime`, driven by the
 estimates it receives. Sample k is processed once what it needs has arrived: the estimate
@@ -32,6 +36,8 @@ NODE_SPECS = {s.name: s for s in (
               "node applies", read_only=True),
 )}
 
+_LAWS = {ChokeCommand.MODE_PI: "pi", ChokeCommand.MODE_MANUAL: "manual",
+         ChokeCommand.MODE_HOLD: "hold"}  # the law string by mode; L1: the adaptive law's name
 _KEEP = 2000  # samples of top-side / truth kept while waiting for the matching estimate
 
 
@@ -61,7 +67,8 @@ class ControllerNode(Node):
         self._update_subscriptions()
         report = format_report(self.runtime.design_check())
         self.get_logger().info(
-            f"controller ready: law {self.runtime.params['law']}, T = {self.runtime.T} s, "
+            f"controller ready: {self.runtime.params['controller_type']}, law "
+            f"{self.runtime.params['law']}, T = {self.runtime.T} s, "
             f"feedback {self.runtime.params['feedback']}\n{report}")
 
     def _update_subscriptions(self) -> None:
@@ -142,8 +149,7 @@ class ControllerNode(Node):
         msg.saturated = bool(out.saturated) if out is not None else False
         msg.rate_limited = bool(out.rate_limited) if out is not None else False
         msg.mode = cmd.mode
-        msg.law = str(self.runtime.params["law"]) if out is not None else (
-            "manual" if cmd.mode == ChokeCommand.MODE_MANUAL else "hold")
+        msg.law = _LAWS.get(cmd.mode) or str(self.runtime.params["law"])
         nxt = self.runtime.next_control_time()
         msg.next_stamp = to_time_msg(nxt if nxt is not None else 0.0)
         self._last_command = msg

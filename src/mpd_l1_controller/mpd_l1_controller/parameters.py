@@ -1,12 +1,16 @@
-"""The controller node's parameters: L1 design (L1Params), set-point, mode, sampling."""
+"""The controller node's parameters: L1 design (L1Params), PI baseline (PIParams), set-point,
+mode, sampling."""
 
 from __future__ import annotations
 
 from mpd_common.parameters import ParamSpec
 
 from .params import LAWS, L1Params
+from .pi import PIParams
 
 _D = L1Params()
+_PI = PIParams()
+CONTROLLER_TYPES = ("l1", "pi")
 
 CORE = (
     ParamSpec("a_m", _D.a_m, "reference-model pole a_m (< 0)", "1/s", -10.0, -0.001),
@@ -40,14 +44,23 @@ CORE = (
               "sampled gradient law", "bar", 10.0, 2000.0),
 )
 
+PI = (
+    ParamSpec("pi_kp", _PI.kp, "proportional gain of the PI baseline; negative since the "
+              "input gain is (SIMC tuning, see pi.py)", "opening/bar", -10.0, -1e-6),
+    ParamSpec("pi_ti", _PI.ti, "integral time of the PI baseline", "s", 0.01, 10000.0),
+)
+
 OTHER = (
+    ParamSpec("controller_type", "l1", "choke controller: the L1 adaptive controller or the PI "
+              "baseline (same limits u_min, u_max, rate_limit; switching is bumpless)",
+              choices=CONTROLLER_TYPES),
     ParamSpec("control_period", 0.05, "control sample time", "s", 0.001, 1.0, read_only=True),
     ParamSpec("r", 340.0, "bottomhole pressure set-point", "bar", 1.0, 1000.0),
     ParamSpec("r_rate_limit", 0.0, "largest rate of the effective set-point (0 = steps)",
               "bar/s", 0.0, 100.0),
     ParamSpec("feedback", "estimate", "fed-back p_bit: the estimator's (integrated) or the "
               "plant's true one (decoupled, paper Sec. 5.1)", choices=("estimate", "truth")),
-    ParamSpec("enabled", True, "L1 control on; off holds the last opening or applies "
+    ParamSpec("enabled", True, "control (L1 or PI) on; off holds the last opening or applies "
               "manual_opening"),
     ParamSpec("manual_opening", -1.0, "opening applied while disabled (< 0: hold the last)",
               "", -1.0, 1.0),
@@ -57,5 +70,6 @@ OTHER = (
               "L1-norm design check", "", 0.01, 10.0),
 )
 
-SPECS = {s.name: s for s in CORE + OTHER}
+SPECS = {s.name: s for s in CORE + PI + OTHER}
 CORE_NAMES = tuple(s.name for s in CORE)
+PI_NAMES = tuple(s.name for s in PI)

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
+
+from mpd_common.batch import all_finite, smallest
 
 LAWS = ("gradient", "piecewise_constant")
 
@@ -28,7 +29,7 @@ class L1Params:
     theta_max: float = 1.0
     sigma_min: float = -500.0  #: projection bounds on σ̂ (bar/s)
     sigma_max: float = 500.0
-    tau_0: float = 0.0  #: known input delay used by the predictor (Remark 2), s
+    tau_0: float = 0.0  #: known input delay used by the predictor (Remark 2), s; per run in a batch
     law: str = "gradient"  #: "gradient" (eq. 11) or "piecewise_constant"
     u_min: float = 0.0  #: command saturation (opening)
     u_max: float = 1.0
@@ -39,7 +40,7 @@ class L1Params:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.type == "float" and not math.isfinite(value):
+            if f.type == "float" and not all_finite(value):
                 raise ValueError(f"controller parameter {f.name} must be finite, got {value}")
         if self.a_m >= 0.0:
             raise ValueError(f"a_m must be negative (a stable reference model), got {self.a_m}")
@@ -56,7 +57,7 @@ class L1Params:
             raise ValueError("theta and sigma bounds must satisfy min < max")
         if self.gamma_c <= 0.0:
             raise ValueError(f"gamma_c must be positive, got {self.gamma_c}")
-        if self.tau_0 < 0.0:
+        if smallest(self.tau_0) < 0.0:
             raise ValueError(f"tau_0 must be >= 0, got {self.tau_0}")
         if not 0.0 <= self.u_min < self.u_max <= 1.0:
             raise ValueError("command limits must satisfy 0 <= u_min < u_max <= 1")

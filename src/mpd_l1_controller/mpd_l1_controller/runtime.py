@@ -11,16 +11,19 @@ import math
 from collections.abc import Mapping
 from typing import NamedTuple
 
+from mpd_common.batch import all_finite
 from mpd_common.changes import AppliedChange
 from mpd_common.runtime import RuntimeBase
 from mpd_common.schedule import TIME_EPS
 
 from .controller import ControlOutput, L1Controller
 from .design_check import DesignPoint, condition_9
-from .parameters import CORE_NAMES, SPECS
+from .parameters import CORE_NAMES, PI_NAMES, SPECS
 from .params import L1Params
+from .pi import PIController, PIParams
 
-MODE_L1, MODE_HOLD, MODE_MANUAL = 0, 1, 2
+MODE_L1, MODE_HOLD, MODE_MANUAL, MODE_PI = 0, 1, 2, 3
+_MODES = {"l1": MODE_L1, "pi": MODE_PI}
 
 
 class Command(NamedTuple):
@@ -28,10 +31,10 @@ class Command(NamedTuple):
 
     t: float
     u_c: float
-    mode: int  #: MODE_L1, MODE_HOLD or MODE_MANUAL
+    mode: int  #: MODE_L1, MODE_PI, MODE_HOLD or MODE_MANUAL
     r: float  #: effective (rate-limited) set-point used (bar)
     p_fb: float  #: fed-back pressure (bar)
-    output: ControlOutput | None  #: the L1 step, None when not in L1 mode
+    output: ControlOutput | None  #: the L1 or PI step, None when holding or manual
 
 
 class ControllerStep(NamedTuple):
@@ -42,15 +45,22 @@ class ControllerStep(NamedTuple):
 
 
 class ControllerRuntime(RuntimeBase):
-    """An :class:`L1Controller` with validated live parameters, set-point handling and modes."""
+    """The selected controller (``controller_type``: :class:`L1Controller` or
+    :class:`PIController`) with validated live parameters, set-point handling and modes.
+
+    ``batch`` may give ``tau_0`` one value per run (a batch of runs, see RuntimeBase).
+    """
 
     node = "controller"
 
-    def __init__(self, overrides: Mapping[str, object] = ()) -> None:
-        super().__init__(SPECS.values(), overrides)
+    def __init__(self, overrides: Mapping[str, object] = (),
+                 batch: Mapping[str, object] = ()) -> None:
+        super().__init__(SPECS.values(), overrides, batch)
+        if set(self.batch) - {"tau_0"}:
+            raise ValueError(f"only tau_0 can vary per run, got {sorted(self.batch)}")
         self._t = 0.0
         self.T = float(self.params["control_period"])
-        self.controller = L1Controller(self._core_params(self.params.values), self.T)
+        self.controller = self._make_controller(self.params.values)
         self.r_eff = float(self.params["r"])
         self.u_c: float | None = None
         self.p_fb = float("nan")
@@ -62,13 +72,21 @@ class ControllerRuntime(RuntimeBase):
         """Sim time of the last processed sample (s)."""
         return self._t
 
-    @staticmethod
-    def _core_params(values: Mapping[str, object]) -> L1Params:
-        return L1Params(**{n: values[n] for n in CORE_NAMES})
+    def _core_params(self, values: Mapping[str, object]) -> L1Params:
+        return L1Params(**{n: self.batch.get(n, values[n]) for n in CORE_NAMES})
+
+    def _make_controller(self, values: Mapping[str, object]) -> L1Controller | PIController:
+        """The controller ``values`` select; both designs are validated whichever is chosen."""
+        l1 = self._core_params(values)
+        pi = PIParams(float(values["pi_kp"]), float(values["pi_ti"]), l1.u_min, l1.u_max,
+                      l1.rate_limit)
+        if values["controller_type"] == "pi":
+            return PIController(pi, self.T)
+        return L1Controller(l1, self.T)
 
     def design_check(self) -> list[DesignPoint]:
-        """Condition (9) at omega_min, omega_0 and omega_max with L = Θ."""
-        p = self.controller.params
+        """Condition (9) of the L1 design at omega_min, omega_0 and omega_max with L = Θ."""
+        p = self._core_params(self.params.values)
         return condition_9(p, (p.omega_min, p.omega_0, p.omega_max),
                            actuator_wn=float(self.params["design_actuator_wn"]),
                            actuator_zeta=float(self.params["design_actuator_zeta"]))
@@ -77,17 +95,18 @@ class ControllerRuntime(RuntimeBase):
                       source: str = "") -> AppliedChange:
         """Validate and apply a change now; raise (nothing changed) if refused.
 
-        Retuning an L1 parameter re-initialises the adaptive estimates bumplessly at the
-        current pressure and opening. Re-enabling does the same.
+        Retuning a controller parameter or switching ``controller_type`` re-initialises the
+        controller bumplessly at the current pressure and opening. Re-enabling does the same.
         """
         if ramp_time:
             raise ValueError(f"controller parameter {name} cannot be ramped; use r_rate_limit")
+        self.refuse_batched(name)
         new = self.params.validated(name, value)
         old = self.params[name]
-        if name in CORE_NAMES:
+        if name in CORE_NAMES + PI_NAMES + ("controller_type",):
             trial = dict(self.params.values)
             trial[name] = new
-            controller = L1Controller(self._core_params(trial), self.T)
+            controller = self._make_controller(trial)
             if self.controller.initialised and self.u_c is not None:
                 controller.reset(self.p_fb, self.u_c, self.r_eff)
             self.controller = controller
@@ -124,7 +143,7 @@ class ControllerRuntime(RuntimeBase):
             p_fb = p_true
         else:
             p_fb = p_est
-        if not math.isfinite(p_fb):
+        if not all_finite(p_fb):
             return ControllerStep(applied, self._hold(t, z_c))
         return ControllerStep(applied, self._control(t, p_fb, z_c))
 
@@ -162,4 +181,4 @@ class ControllerRuntime(RuntimeBase):
             return Command(t, self.u_c, mode, self.r_eff, p_fb, None)
         out = self.controller.step(p_fb, self.r_eff)
         self.u_c = out.u_c
-        return Command(t, out.u_c, MODE_L1, self.r_eff, p_fb, out)
+        return Command(t, out.u_c, _MODES[str(p["controller_type"])], self.r_eff, p_fb, out)

@@ -5,12 +5,16 @@ from __future__ import annotations
 import math
 from collections import deque
 
+import numpy as np
+from mpd_common.batch import all_finite, is_batch, smallest
+
 
 class InputDelay:
     """Returns u(t − τ) for a signal that changes only at the times it is pushed (ZOH).
 
     τ may change at run time; a shorter τ releases queued values at once, a longer one holds
-    the current value until the delayed time catches up.
+    the current value until the delayed time catches up. In a batch τ is an array (one delay
+    per run) and each run sees the last value pushed at or before its own t − τ.
     """
 
     def __init__(self, tau: float, u0: float) -> None:
@@ -26,7 +30,7 @@ class InputDelay:
 
     @tau.setter
     def tau(self, tau: float) -> None:
-        if not (math.isfinite(tau) and tau >= 0.0):
+        if not (all_finite(tau) and smallest(tau) >= 0.0):
             raise ValueError(f"input delay tau must be finite and >= 0, got {tau}")
         self._tau = tau
 
@@ -41,6 +45,16 @@ class InputDelay:
         """The delayed input at time t, u(t − τ)."""
         horizon = t - self._tau + 1e-9
         queue = self._queue
-        while queue and queue[0][0] <= horizon:
+        if not is_batch(horizon):
+            while queue and queue[0][0] <= horizon:
+                self._current = queue.popleft()[1]
+            return self._current
+        while queue and queue[0][0] <= horizon.min():  # due for every run
             self._current = queue.popleft()[1]
-        return self._current
+        current = self._current
+        for t_push, u in queue:  # due for some runs; times increase along the queue
+            due = t_push <= horizon
+            if not due.any():
+                break
+            current = np.where(due, u, current)
+        return current

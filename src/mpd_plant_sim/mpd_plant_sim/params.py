@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 
+from mpd_common.batch import all_finite, smallest
+
 
 @dataclass(frozen=True)
 class PlantParams:
@@ -12,6 +14,7 @@ class PlantParams:
 
     Units: pressures bar, volumes m³, flows m³/s, time s. β in bar, M in bar·s²/m³,
     F in bar·s²/m⁶, ρ in bar·s²/m² (so that ρ g h_bit is in bar), K_c in m³/s/sqrt(bar).
+    A value may be an array of shape (N,): one well per element (a batch of runs).
     """
 
     beta_d: float = 14000.0  #: drill-string bulk modulus (bar)
@@ -34,9 +37,9 @@ class PlantParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if not math.isfinite(value):
+            if not all_finite(value):
                 raise ValueError(f"plant parameter {f.name} must be finite, got {value}")
-            if f.name != "p_0" and value <= 0.0:
+            if f.name != "p_0" and smallest(value) <= 0.0:
                 raise ValueError(f"plant parameter {f.name} must be positive, got {value}")
 
     @property

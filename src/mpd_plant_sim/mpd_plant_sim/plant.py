@@ -6,14 +6,19 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from mpd_common.batch import all_finite, clip
+
 from .delay import InputDelay
-from .hydraulics import DP_LIN, choke_flow, p_bit_algebraic, steady_state
+from .hydraulics import choke_flow, orifice_root, p_bit_algebraic, steady_state
 from .params import Inputs, PlantParams
 
 
 @dataclass(frozen=True)
 class PlantState:
-    """State of eq. (1) and F(s): pressures (bar), flow (m³/s), opening and its rate (1/s)."""
+    """State of eq. (1) and F(s): pressures (bar), flow (m³/s), opening and its rate (1/s).
+
+    Floats for one run, arrays of shape (N,) for a batch of N runs.
+    """
 
     p_pump: float
     p_choke: float
@@ -82,9 +87,9 @@ class Plant:
 
     def set_command(self, u_c: float) -> None:
         """Apply a new choke command (clamped to [0, 1]) from the current time on."""
-        if not math.isfinite(u_c):
+        if not all_finite(u_c):
             raise ValueError(f"choke command must be finite, got {u_c}")
-        self.u_c = min(max(u_c, 0.0), 1.0)
+        self.u_c = clip(u_c, 0.0, 1.0)
         self.delay.push(self.t, self.u_c)
 
     @property
@@ -130,7 +135,7 @@ class Plant:
             x3 += h6 * (a3 + 2.0 * (b3 + c3) + d3)
             x4 += h6 * (a4 + 2.0 * (b4 + c4) + d4)
         x = [x0, x1, x2, x3, x4]
-        if not math.isfinite(x0 + x1 + x2 + x3 + x4):
+        if not all_finite(x0 + x1 + x2 + x3 + x4):
             raise FloatingPointError(f"plant state became non-finite at t = {self.t:.3f} s: {x}")
         self._x = x
         self.k += 1
@@ -147,19 +152,9 @@ class Plant:
         two_zeta_wn = 2.0 * p.actuator_zeta * p.actuator_wn
         q_pump, q_in_ann = i.q_pump, i.q_res + i.q_back - i.Va_dot
         q_res, F_a, F_d, K_c, p_0 = i.q_res, p.F_a, p.F_d, p.K_c, p.p_0
-        root_lin = 1.0 / math.sqrt(DP_LIN)
-        sqrt = math.sqrt
 
-        def f(p_pump: float, p_choke: float, q_bit: float, z: float, zdot: float,
-              u: float) -> tuple[float, float, float, float, float]:
-            opening = 0.0 if z < 0.0 else (1.0 if z > 1.0 else z)
-            dp = p_choke - p_0
-            if dp > DP_LIN:
-                q_choke = K_c * opening * sqrt(dp)
-            elif dp > 0.0:
-                q_choke = K_c * opening * dp * root_lin
-            else:
-                q_choke = 0.0
+        def f(p_pump, p_choke, q_bit, z, zdot, u):
+            q_choke = K_c * clip(z, 0.0, 1.0) * orifice_root(p_choke - p_0)
             q_ann = q_bit + q_res
             return (
                 cd * (q_pump - q_bit),                                       # (1a)
@@ -173,9 +168,9 @@ class Plant:
         return f
 
     @property
-    def opening(self) -> float:
+    def opening(self):
         """Actual choke opening z_c clamped to the valve's travel [0, 1]."""
-        return min(max(self._x[3], 0.0), 1.0)
+        return clip(self._x[3], 0.0, 1.0)
 
     def topside(self) -> Topside:
         """Top-side measurements at the current time."""

@@ -45,14 +45,18 @@ class PlantRuntime(RuntimeBase):
 
     node = "plant"
 
-    def __init__(self, overrides: Mapping[str, object] = (), t0: float = 0.0) -> None:
-        super().__init__(SPECS.values(), overrides)
+    def __init__(self, overrides: Mapping[str, object] = (), t0: float = 0.0,
+                 batch: Mapping[str, object] = ()) -> None:
+        super().__init__(SPECS.values(), overrides, batch)
+        if set(self.batch) - set(_PHYSICS) - {"tau"}:
+            raise ValueError(f"only physics parameters and tau can vary per run, got "
+                             f"{sorted(self.batch)}")
         v = self.params.values
         physics = self._physics()
         inputs = self._inputs()
         state = Plant.equilibrium(float(v["p_bit_0"]), physics, inputs)
         self.plant = Plant(physics, inputs, dt=float(v["dt"]), substeps=int(v["substeps"]),
-                           tau=float(v["tau"]), state=state, t0=t0)
+                           tau=self.value("tau"), state=state, t0=t0)
         self.telemetry = MudPulseTelemetry(
             float(v["telemetry_period"]), float(v["telemetry_latency"]),
             float(v["telemetry_min_flow"]), bool(v["telemetry_enabled"]))
@@ -66,7 +70,7 @@ class PlantRuntime(RuntimeBase):
         return self.plant.t
 
     def _physics(self) -> PlantParams:
-        return PlantParams(**{n: float(self.params[n]) for n in _PHYSICS})
+        return PlantParams(**{n: self.value(n) for n in _PHYSICS})
 
     def _inputs(self) -> Inputs:
         return Inputs(**{n: float(self.params[n]) for n in _INPUTS})
@@ -78,6 +82,7 @@ class PlantRuntime(RuntimeBase):
         Flows q_pump and q_back ramp over ``flow_ramp_time`` unless ``ramp_time`` is given;
         any other float physics or input parameter ramps only when ``ramp_time`` > 0.
         """
+        self.refuse_batched(name)
         new = self.params.validated(name, value)
         old = self.params[name]
         if ramp_time is None:
@@ -96,9 +101,8 @@ class PlantRuntime(RuntimeBase):
 
     def _check_consistent(self, name: str, value: Value) -> None:
         """Refuse changes that the core would reject, before anything changes."""
-        trial = dict(self.params.values)
-        trial[name] = value
-        PlantParams(**{n: float(trial[n]) for n in _PHYSICS})
+        trial = {**self.params.values, **self.batch, name: value}
+        PlantParams(**{n: trial[n] for n in _PHYSICS})
         Inputs(**{n: float(trial[n]) for n in _INPUTS})
 
     def _apply(self, name: str, value: Value) -> None:

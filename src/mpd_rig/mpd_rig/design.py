@@ -1,4 +1,5 @@
-"""The plant-side numbers of the L1 design: input gain ω and θ across the operating envelope.
+"""The plant-side numbers of the controller designs: the L1's ω and θ across the operating
+envelope, and the open-loop step the PI baseline is tuned on (SIMC rule).
 
 From eqs. (7)-(8) with the orifice choke: the opening enters ṗ_bit through
 ω = φ K_c sqrt(p_choke − p_0), φ = −M_d β_a/(M V_a) < 0, and the p_bit coefficient is
@@ -12,9 +13,11 @@ import itertools
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from mpd_common.units import lpm_to_m3s
 from mpd_plant_sim.hydraulics import steady_state
 from mpd_plant_sim.params import Inputs, PlantParams
+from mpd_plant_sim.plant import Plant
 
 
 @dataclass(frozen=True)
@@ -62,3 +65,45 @@ def envelope(a_m: float, params: PlantParams | None = None,
         omegas.append(input_gain(p, p_choke))
         thetas.append(p_bit_coefficient(p, q) - a_m)
     return Envelope(min(omegas), max(omegas), min(thetas), max(thetas), len(omegas))
+
+
+@dataclass(frozen=True)
+class StepResponse:
+    """Open-loop step of the choke opening: static gain and dominant time constant."""
+
+    p_bit: float  #: operating point (bar)
+    u_c: float  #: equilibrium opening there
+    gain: float  #: K = Δp_bit/Δu_c at steady state (bar per opening)
+    tau_1: float  #: time to 63 % of the final change (s)
+
+    @property
+    def integrator_gain(self) -> float:
+        """k' = K/τ_1 (bar/s per opening), the slope of the lag-dominant response."""
+        return self.gain / self.tau_1
+
+
+def pi_plant_step(p_bit: float = 340.0, du: float = -0.01, seconds: float = 1500.0,
+                  params: PlantParams | None = None, inputs: Inputs | None = None
+                  ) -> StepResponse:
+    """Step the nominal plant's opening by du from its equilibrium at p_bit (bar)."""
+    params, inputs = params or PlantParams(), inputs or Inputs()
+    state = Plant.equilibrium(p_bit, params, inputs)
+    plant = Plant(params, inputs, state=state)
+    plant.set_command(state.z_c + du)
+    p = np.empty(int(round(seconds / plant.dt)) + 1)
+    for k in range(len(p)):
+        p[k] = plant.p_bit
+        plant.step()
+    change = p - p_bit
+    t63 = float(np.argmax(change / change[-1] >= 1.0 - math.exp(-1.0))) * plant.dt
+    return StepResponse(p_bit, state.z_c, float(change[-1] / du), t63)
+
+
+def simc_pi(step: StepResponse, tau_c: float, theta: float) -> tuple[float, float]:
+    """SIMC PI gains (k_p in opening per bar, T_i in s) for closed-loop time constant τ_c.
+
+    Lag-dominant rule (Skogestad 2003): k_p = 1/(k' (τ_c + θ)), T_i = min(τ_1, 4 (τ_c + θ))
+    with k' = K/τ_1 and the effective delay θ (s).
+    """
+    kp = 1.0 / (step.integrator_gain * (tau_c + theta))
+    return kp, min(step.tau_1, 4.0 * (tau_c + theta))

@@ -1,0 +1,46 @@
+"""Scalar-or-array arithmetic: one formula serves a single run (float) and a batch (ndarray).
+
+The cores are written once. A single run (the ROS nodes, ``mpd-sim``) passes Python floats
+and takes the fast scalar branch of each helper; a batch of N runs (``mpd-montecarlo``) passes
+numpy arrays of shape (N,) for whatever differs between runs and gets the same result per run.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def is_batch(*xs: object) -> bool:
+    """True if any argument is a numpy array (a batch of runs)."""
+    return any(isinstance(x, np.ndarray) for x in xs)
+
+
+def clip(x, lo, hi):
+    """x limited to [lo, hi], elementwise for arrays (bounds scalar or arrays)."""
+    if is_batch(x, lo, hi):
+        return np.minimum(np.maximum(x, lo), hi)
+    return lo if x < lo else (hi if x > hi else x)
+
+
+def exp(x):
+    """e^x, elementwise for arrays."""
+    return np.exp(x) if isinstance(x, np.ndarray) else math.exp(x)
+
+
+def all_finite(x) -> bool:
+    """True if x (or every element of it) is finite."""
+    if isinstance(x, np.ndarray):
+        return bool(np.isfinite(x).all())
+    return math.isfinite(x)
+
+
+def smallest(x) -> float:
+    """x, or its smallest element for an array (for checks of every run at once)."""
+    return float(np.min(x)) if isinstance(x, np.ndarray) else x
+
+
+def largest(x) -> float:
+    """x, or its largest element for an array."""
+    return float(np.max(x)) if isinstance(x, np.ndarray) else x
