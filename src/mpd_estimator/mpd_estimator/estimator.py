@@ -67,9 +67,9 @@ class BottomholeEstimator:
     """Estimates p_bit and q_bit from top-side measurements only (Remark 1).
 
     Call :meth:`reset` with the first measurement (or let :meth:`step` do it), then
-    :meth:`step` once per sample (floats, or arrays for a batch of runs). The estimator is initialised at the equilibrium the
-    measurement implies (q̂_bit = q_pump, ζ̂ = p_pump + ρ_d g h_bit), so a start or a restart
-    on a steady rig causes no transient.
+    :meth:`step` once per sample (floats, or arrays for a batch of runs). The estimator is
+    initialised at the equilibrium the measurement implies (q̂_bit = q_pump,
+    ζ̂ = p_pump + ρ_d g h_bit), so a start or a restart on a steady rig causes no transient.
     """
 
     def __init__(self, params: EstimatorParams, T: float) -> None:
