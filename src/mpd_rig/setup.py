@@ -55,6 +55,7 @@ setup(
     entry_points={
         'console_scripts': [
             'mpd-sim = mpd_rig.cli.sim:main',
+            'mpd-montecarlo = mpd_rig.cli.montecarlo:main',
             'mpd-l1-check = mpd_rig.cli.l1_check:main',
             'mpd-monitor = mpd_rig.monitor:main',
             'mpd-scenario = mpd_rig.cli.scenario:main',

@@ -33,13 +33,13 @@ def _max_abs(x: np.ndarray) -> float:
     return float(np.max(np.abs(x))) if len(x) else 0.0
 
 
-def settle_time(t: np.ndarray, p: np.ndarray, r: float, band: float) -> float:
-    """First time after which |p − r| stays within band (s)."""
+def settle_time(t: np.ndarray, p: np.ndarray, r, band: float):
+    """First time after which |p − r| stays within band (s): a float for p of shape (K,),
+    one per run for p of shape (K, N) (r broadcast against p)."""
     outside = np.abs(p - r) > band
-    if not outside.any():
-        return float(t[0])
-    last = int(np.nonzero(outside)[0][-1])
-    return float(t[min(last + 1, len(t) - 1)])
+    last = len(t) - 1 - np.argmax(outside[::-1], axis=0)
+    when = np.where(outside.any(axis=0), t[np.minimum(last + 1, len(t) - 1)], t[0])
+    return float(when) if when.ndim == 0 else when
 
 
 def estimation(d: Data, after: float = 5.0) -> list[Claim]:

@@ -11,15 +11,15 @@ Per plant sample k at t_k (the same order the ROS nodes follow in lock-step):
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 from mpd_common.changes import AppliedChange
 from mpd_common.scenario import Scenario
-from mpd_estimator.runtime import EstimatorRuntime
-from mpd_l1_controller.runtime import ControllerRuntime
-from mpd_plant_sim.runtime import PlantRuntime
+from mpd_estimator.runtime import EstimatorRuntime, EstimatorStep
+from mpd_l1_controller.runtime import ControllerRuntime, ControllerStep
+from mpd_plant_sim.runtime import PlantRuntime, PlantSample
 
 from .scenarios import node_parameters
 
@@ -46,12 +46,15 @@ class Rig:
 
     Parameters come, in increasing precedence, from the node parameter files
     (``config/<node>.yaml``, the same files the ROS nodes load), the scenario's ``initial``
-    section, and ``overrides``.
+    section, and ``overrides``. ``batch`` makes the rig a batch of N runs: per node, the
+    parameters that differ between runs as arrays of shape (N,) (plant physics and tau,
+    controller tau_0); every other parameter and every scenario event is shared.
     """
 
     def __init__(self, scenario: Scenario,
                  overrides: Mapping[str, Mapping[str, object]] | None = None,
-                 use_config: bool = True) -> None:
+                 use_config: bool = True,
+                 batch: Mapping[str, Mapping[str, object]] | None = None) -> None:
         params = {}
         for node in ("plant", "estimator", "controller"):
             params[node] = node_parameters(node) if use_config else {}
@@ -60,9 +63,12 @@ class Rig:
             if node not in params:
                 raise KeyError(f"unknown node {node!r}; expected plant, estimator, controller")
             params[node].update(values)
-        self.plant = PlantRuntime(params["plant"])
+        batch = dict(batch or {})
+        if set(batch) - {"plant", "controller"}:
+            raise KeyError(f"batch values only for plant and controller, got {sorted(batch)}")
+        self.plant = PlantRuntime(params["plant"], batch=batch.get("plant", {}))
         self.estimator = EstimatorRuntime(params["estimator"])
-        self.controller = ControllerRuntime(params["controller"])
+        self.controller = ControllerRuntime(params["controller"], batch.get("controller", {}))
         runtimes = {"plant": self.plant, "estimator": self.estimator,
                     "controller": self.controller}
         for event in scenario.events:
@@ -70,23 +76,35 @@ class Rig:
                                               event.ramp_time, "scenario")
         self.scenario = scenario
 
-    def run(self) -> SimResult:
-        """Simulate the scenario's duration and return the time series."""
+    @property
+    def samples(self) -> int:
+        """Number of plant samples of the scenario's duration (both ends included)."""
+        return int(round(self.scenario.duration / self.plant.plant.dt)) + 1
+
+    def steps(self) -> Iterator[tuple[PlantSample, EstimatorStep, ControllerStep]]:
+        """Step through the scenario; each sample is yielded after its command was applied
+        and before the plant integrates to the next sample."""
         plant, estimator, controller = self.plant, self.estimator, self.controller
-        n = int(round(self.scenario.duration / plant.plant.dt)) + 1
-        rows = []
-        changes: list[AppliedChange] = []
-        held = (np.nan,) * 9
-        for _ in range(n):
+        for _ in range(self.samples):
             s = plant.begin_step()
             est = estimator.process(s.t, s.topside.p_pump, s.topside.q_pump,
                                     [(w.sample_time, w.p_bit) for w in s.telemetry])
+            ctl = controller.process(s.t, est.estimate.p_bit, s.p_bit, s.topside.z_c)
+            if ctl.command is not None:
+                plant.command(ctl.command.u_c)
+            yield s, est, ctl
+            plant.end_step()
+
+    def run(self) -> SimResult:
+        """Simulate the scenario's duration and return the time series."""
+        rows = []
+        changes: list[AppliedChange] = []
+        held = (np.nan,) * 9
+        for s, est, ctl in self.steps():
             e = est.estimate
-            ctl = controller.process(s.t, e.p_bit, s.p_bit, s.topside.z_c)
             changes.extend(s.applied + est.applied + ctl.applied)
             cmd = ctl.command
             if cmd is not None:
-                plant.command(cmd.u_c)
                 o = cmd.output
                 held = ((cmd.r, cmd.u_c, o.p_hat, o.omega_hat, o.theta_hat, o.sigma_hat,
                          o.eta_hat, float(o.saturated), float(cmd.mode)) if o is not None else
@@ -95,7 +113,6 @@ class Rig:
             rows.append((s.t, held[0], s.p_bit, e.p_bit, s.q_bit, e.q_bit, held[1], y.z_c,
                       y.q_pump, y.p_choke, y.p_pump, y.q_choke, y.q_back, e.raw.zeta,
                       e.correction, *held[2:]))
-            plant.end_step()
         out = np.array(rows, dtype=float)
         return SimResult(self.scenario, {c: out[:, i] for i, c in enumerate(COLUMNS)}, changes)
 
