@@ -25,8 +25,11 @@ def clip(x, lo, hi):
 
 
 def exp(x):
-    """e^x, elementwise for arrays."""
-    return np.exp(x) if isinstance(x, np.ndarray) else math.exp(x)
+    """e^x, elementwise for arrays with math.exp: numpy's vectorised exp may differ by an ulp,
+    which a lightly damped loop amplifies, and a batch run must equal the single run."""
+    if isinstance(x, np.ndarray):
+        return np.fromiter(map(math.exp, x.ravel()), float, x.size).reshape(x.shape)
+    return math.exp(x)
 
 
 def all_finite(x) -> bool:

@@ -1,0 +1,63 @@
+"""Monte Carlo batches: each run equals the single offline run of its plant; seeds repeat."""
+
+import numpy as np
+import pytest
+from mpd_rig import montecarlo as mc
+from mpd_rig.scenarios import get_scenario
+from mpd_rig.simulation import simulate
+
+
+def single_run(scenario, plants, i, controller_type):
+    plant = {name: float(values[i]) for name, values in plants.items()}
+    controller = {"controller_type": controller_type,
+                  "tau_0": float(mc.controller_batch(plants)["tau_0"][i])}
+    return simulate(scenario, {"plant": plant, "controller": controller})
+
+
+@pytest.mark.parametrize("name, controller_type", [
+    ("paper_integrated", "l1"), ("paper_integrated", "pi"),
+    ("paper_pump_drop", "l1"),  # a plant event (pump drop) in the batch
+    ("paper_steps", "pi"),  # set-point events in the batch
+])
+def test_batch_runs_equal_single_runs(name, controller_type):
+    scenario = get_scenario(name)
+    plants = mc.draw_plants(3, seed=7)
+    plants["tau"][0] = 1.0  # the widest delay of the range, τ_0 = 0.9 s
+    t, r, p = mc.run_batch(scenario, plants, controller_type)
+    for i in range(3):
+        single = single_run(scenario, plants, i, controller_type)
+        np.testing.assert_allclose(t, single["t"], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(r, single["r"], rtol=0, atol=1e-12)
+        assert np.max(np.abs(p[:, i] - single["p_bit"])) < 1e-9
+
+
+def test_draws_cover_the_stated_ranges():
+    plants = mc.draw_plants(2000, seed=3)
+    for name, (lo, hi, relative) in mc.RANGES.items():
+        scale = plants[name] / (getattr(mc._NOMINAL, name) if relative else 1.0)
+        assert lo <= scale.min() < lo + 0.01 and hi - 0.01 < scale.max() <= hi, name
+
+
+def test_statistics_repeat_with_the_seed_and_change_without_it():
+    scenario = get_scenario("paper_integrated")
+    scenario = type(scenario)(**{**scenario.__dict__, "duration": 40.0})
+    mc.BOUNDS.setdefault(scenario.name, mc.BOUNDS["paper_integrated"])
+    a = mc.study(scenario, 6, seed=11)
+    b = mc.study(scenario, 6, seed=11)
+    c = mc.study(scenario, 6, seed=12)
+    assert a["summary"] == b["summary"] and a["per_run"] == b["per_run"]
+    assert a["summary"] != c["summary"]
+    table = mc.format_table(a)
+    assert "l1" in table and "pi" in table and "seed 11" in table
+    assert 0.0 <= a["l1_win_rate_iae"] <= 1.0
+
+
+def test_metrics_on_a_known_response():
+    t = np.arange(0.0, 50.01, 0.01)
+    r = np.full_like(t, 340.0)
+    p = np.column_stack([340.0 - 20.0 * np.exp(-t / 5.0), np.full_like(t, 342.0)])
+    m = mc.metrics(t, r, p, mc.BOUNDS["paper_integrated"])
+    assert m["iae"][0] == pytest.approx(100.0 * (1 - np.exp(-10.0)), rel=1e-4)  # ∫20 e^{-t/5}
+    assert m["settle"][0] == pytest.approx(5.0 * np.log(20.0), abs=0.02)
+    assert m["overshoot"][1] == pytest.approx(2.0) and m["settle"][1] == t[-1]
+    assert m["ok"].tolist() == [True, False]
