@@ -26,6 +26,7 @@ BENCHMARKS = {
     "latency": "bench_latency.py",
     "cpu": "bench_cpu.py",
     "recorder": "bench_recorder.py",
+    "montecarlo": "bench_montecarlo.py",
 }
 
 

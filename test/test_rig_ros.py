@@ -59,3 +59,12 @@ def test_telemetry_correction_removes_bias_end_to_end(rig):
     assert np.max(np.abs(corrected["p_bit"][last] - 340.0)) < 0.3
     offline = simulate(get_scenario("telemetry_bias")).data
     assert compare(corrected, offline) < 0.05
+
+
+def test_lockstep_pi_baseline_matches_offline(rig):
+    ros, _ = ros_run(rig, "pi_integrated")
+    offline = simulate(get_scenario("pi_integrated")).data
+    assert compare(ros, offline) < 1e-9
+    assert np.all(ros["mode"][~np.isnan(ros["mode"])] == 3.0)  # ChokeCommand.MODE_PI
+    assert np.isnan(ros["omega_hat"]).all()  # the L1 fields of ControllerState carry NaN
+    assert np.max(np.abs(ros["p_bit"][ros["t"] >= 60.0] - 340.0)) < 0.1

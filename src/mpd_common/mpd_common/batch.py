@@ -11,15 +11,17 @@ import math
 
 import numpy as np
 
+_ARRAY = np.ndarray
 
-def is_batch(*xs: object) -> bool:
-    """True if any argument is a numpy array (a batch of runs)."""
-    return any(isinstance(x, np.ndarray) for x in xs)
+
+def is_batch(x: object, y: object = None) -> bool:
+    """True if x or y is a numpy array (a batch of runs)."""
+    return isinstance(x, _ARRAY) or isinstance(y, _ARRAY)
 
 
 def clip(x, lo, hi):
     """x limited to [lo, hi], elementwise for arrays (bounds scalar or arrays)."""
-    if is_batch(x, lo, hi):
+    if isinstance(x, _ARRAY) or isinstance(lo, _ARRAY) or isinstance(hi, _ARRAY):
         return np.minimum(np.maximum(x, lo), hi)
     return lo if x < lo else (hi if x > hi else x)
 
@@ -27,7 +29,7 @@ def clip(x, lo, hi):
 def exp(x):
     """e^x, elementwise for arrays with math.exp: numpy's vectorised exp may differ by an ulp,
     which a lightly damped loop amplifies, and a batch run must equal the single run."""
-    if isinstance(x, np.ndarray):
+    if isinstance(x, _ARRAY):
         return np.fromiter(map(math.exp, x.ravel()), float, x.size).reshape(x.shape)
     return math.exp(x)
 
