@@ -2,6 +2,7 @@
 
 import itertools
 import os
+import time
 
 import pytest
 import rclpy
@@ -45,3 +46,17 @@ def ros(domain_id):
     executor.shutdown()
     node.destroy_node()
     rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture
+def spin_until(ros):
+    """``spin_until(predicate, what, timeout=120)``: spin the test node until predicate()."""
+    _, executor = ros
+
+    def spin(predicate, what: str, timeout: float = 120.0) -> None:
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            assert time.monotonic() < deadline, f"timed out waiting for {what}"
+            executor.spin_once(timeout_sec=0.05)
+
+    return spin

@@ -1,7 +1,6 @@
 """Bad data fed into a running rig: rejected with a logged reason, nothing crashes."""
 
 import math
-import time
 
 from mpd_common.ros import topics
 from mpd_common.ros.time import to_time_msg
@@ -12,7 +11,7 @@ from rclpy.parameter_client import AsyncParameterClient
 TIMEOUT = 60.0
 
 
-def test_nan_command_and_nan_measurement_are_rejected(rig, ros):
+def test_nan_command_and_nan_measurement_are_rejected(rig, ros, spin_until):
     node, executor = ros
     status, states = [], []
     node.create_subscription(RigStatus, topics.RIG_STATUS.name, status.append,
@@ -27,12 +26,6 @@ def test_nan_command_and_nan_measurement_are_rejected(rig, ros):
             params={"plant": {"pause_at": 5.0, "duration": 30.0}})
     for name in ("estimator", "controller", "plant"):
         r.start_node(name)
-
-    def spin_until(predicate, what):
-        deadline = time.monotonic() + TIMEOUT
-        while not predicate():
-            assert time.monotonic() < deadline, f"timed out waiting for {what}"
-            executor.spin_once(timeout_sec=0.05)
 
     spin_until(lambda: status and status[-1].paused, "the pause at 5 s")
     spin_until(lambda: pub_top.get_subscription_count() >= 2 and pub_cmd.get_subscription_count()

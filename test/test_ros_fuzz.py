@@ -89,7 +89,7 @@ def bad_messages():
     return st.one_of(topside, estimate, command, telemetry)
 
 
-def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros):
+def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros, spin_until):
     node, executor = ros
     status, diag, estimates, commands = [], {}, [], []
     node.create_subscription(RigStatus, topics.RIG_STATUS.name, status.append,
@@ -107,12 +107,6 @@ def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros):
     r = rig(scenario="paper_integrated",
             params={"plant": {"pause_at": T, "duration": 30.0}})
     r.start_rig()
-
-    def spin_until(predicate, what):
-        deadline = time.monotonic() + TIMEOUT
-        while not predicate():
-            assert time.monotonic() < deadline, f"timed out waiting for {what}"
-            executor.spin_once(timeout_sec=0.05)
 
     spin_until(lambda: status and status[-1].paused, "the pause at 5 s")
     spin_until(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()),
