@@ -1,8 +1,8 @@
 """The rig monitor: follows a running rig, prints progress, and writes its time series.
 
-It subscribes to every sample stream and assembles them by plant step into the same columns
-as the offline ``mpd-sim`` (:mod:`mpd_rig.assembly`), so a ROS run and an offline run of the
-same scenario compare line by line. It ends when the run is over and the plant has left, or
+It prints every alarm raised or cleared. It subscribes to every sample stream and assembles
+them by plant step into the same columns as the offline ``mpd-sim`` (:mod:`mpd_rig.assembly`),
+so a ROS run and an offline run of the same scenario compare line by line. It ends when the run is over and the plant has left, or
 on SIGINT/SIGTERM.
 """
 
@@ -15,7 +15,9 @@ from pathlib import Path
 
 from mpd_common.ros import topics
 from mpd_common.ros.main import NodeExit
+from mpd_common.ros.time import from_time_msg
 from mpd_interfaces.msg import (
+    Alarm,
     BottomholeEstimate,
     BottomholeTruth,
     ChokeCommand,
@@ -59,6 +61,7 @@ class Monitor(Node):
         sub = self.create_subscription(RigStatus, topics.RIG_STATUS.name, self._on_status,
                                        topics.RIG_STATUS.qos)
         subs[sub.topic_name] = sub
+        self.create_subscription(Alarm, topics.ALARMS.name, self._on_alarm, topics.ALARMS.qos)
         self.progress_reporter = ProgressReporter(self)
         TopsideGate(self, subs, lambda: self.create_subscription(
             TopsideMeasurement, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos))
@@ -66,6 +69,13 @@ class Monitor(Node):
     def _on_topside(self, m: TopsideMeasurement) -> None:
         self.run.add(m)
         self.progress_reporter.saw(m.step, m.header.stamp, self.run.received)
+
+    def _on_alarm(self, m: Alarm) -> None:
+        """Print every alarm raised or cleared, with its sim time."""
+        state = "ALARM" if m.active else "cleared"
+        text = f": {m.message}" if m.active and m.message else ""
+        print(f"t = {from_time_msg(m.header.stamp):8.2f} s  {state} {m.node}/{m.code}{text}",
+              flush=True)
 
     def _on_status(self, m: RigStatus) -> None:
         if not m.running and m.step > 0 and (self.status is None or self.status.running):
