@@ -2,8 +2,8 @@
 
 It prints every alarm raised or cleared. It subscribes to every sample stream and assembles
 them by plant step into the same columns as the offline ``mpd-sim`` (:mod:`mpd_rig.assembly`),
-so a ROS run and an offline run of the same scenario compare line by line. It ends when the run is over and the plant has left, or
-on SIGINT/SIGTERM.
+so a ROS run and an offline run of the same scenario compare line by line. It ends when the
+run is over and the plant has left, or on SIGINT/SIGTERM.
 """
 
 from __future__ import annotations

@@ -24,6 +24,11 @@ REQUIRED = ("/mpd/truth", "/mpd/estimate", "/mpd/choke_command", "/mpd/controlle
             "/mpd/rig_status", "/clock")
 
 
+#: wall time the match must hold before the gate opens: this node's readers see a writer
+#: before that writer has matched them (discovery is not symmetric)
+_SETTLE = 0.5
+
+
 class TopsideGate:
     """Calls ``open_gate()`` once ``subscriptions`` are matched (or after ``timeout`` s)."""
 
@@ -33,6 +38,7 @@ class TopsideGate:
         self.subs = {n: s for n, s in subscriptions.items() if n in REQUIRED}
         self.open_gate = open_gate
         self.deadline = time.monotonic() + timeout
+        self._matched_at: float | None = None
         self.timer = node.create_timer(0.05, self._check,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -44,9 +50,16 @@ class TopsideGate:
         return True
 
     def _check(self) -> None:
-        late = time.monotonic() > self.deadline
-        if not (self._matched() or late):
-            return
+        now = time.monotonic()
+        late = now > self.deadline
+        if not late:
+            if not self._matched():
+                self._matched_at = None
+                return
+            if self._matched_at is None:
+                self._matched_at = now
+            if now - self._matched_at < _SETTLE:
+                return
         if late:
             self.node.get_logger().warning("not all rig publishers matched in time; "
                                            "subscribing to the top-side stream anyway")

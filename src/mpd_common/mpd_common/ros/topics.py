@@ -3,12 +3,13 @@
 Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choices:
 
 * Data streams the next node must process sample by sample (topside, estimate, truth,
-  telemetry, controller state): RELIABLE, VOLATILE, KEEP_LAST with a deep queue (10 000
+  telemetry): RELIABLE, VOLATILE, KEEP_LAST with a deep queue (10 000
   samples, 100 s of sim time), so that no sample is dropped when a consumer lags (lock-step
   relies on it; a monitor or recorder may fall far behind a fast lock-step run and catch up).
-* The choke command: RELIABLE, TRANSIENT_LOCAL, depth 2000 (100 s at 20 Hz): a restarted
-  plant or controller sees the last command at once, and an observer that lags (monitor,
-  recorder) loses none.
+* The choke command and the controller state: RELIABLE, TRANSIENT_LOCAL, depth 2000 (100 s
+  at 20 Hz): an observer (monitor, recorder) whose subscription the controller's writer has
+  not matched yet when the first ones go out still gets them on matching, and one that lags
+  loses none. Only observers read the state, so its history harms nobody.
 * Status and applied changes: RELIABLE, TRANSIENT_LOCAL, so a late subscriber (a monitor, the
   recorder) gets the latest status and the recent history of changes.
 * Events: RELIABLE, TRANSIENT_LOCAL, depth 100, so scheduled events published before a node
@@ -59,7 +60,7 @@ ESTIMATE = Topic("mpd/estimate", "mpd_interfaces/msg/BottomholeEstimate", 10000,
 COMMAND = Topic("mpd/choke_command", "mpd_interfaces/msg/ChokeCommand", 2000, True,
                 "choke opening command u_c, one per control instant")
 CONTROLLER_STATE = Topic("mpd/controller_state", "mpd_interfaces/msg/ControllerState", 2000,
-                         False, "L1 controller internals at each control instant")
+                         True, "L1 controller internals at each control instant")
 RIG_STATUS = Topic("mpd/rig_status", "mpd_interfaces/msg/RigStatus", 1, True,
                    "plant time mode, sim time and achieved real-time factor (1 Hz wall)")
 EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, True,
