@@ -100,11 +100,11 @@ def test_topside_outage_holds_the_choke_and_recovers_bumplessly(rig, ros, spin_u
                        ("controller", "safe_hold"), ("plant", "topside_dropout")):
         (t_on,) = watch.raised(node, code)
         (t_off,) = watch.cleared(node, code)
-        assert 60.0 <= t_on <= 61.5 and 65.0 <= t_off <= 65.2, (node, code, t_on, t_off)
+        assert 60.0 <= t_on <= 61.3 and 65.0 <= t_off <= 65.2, (node, code, t_on, t_off)
     # while held, every command is the last valid opening
     last_valid = [c for c in watch.commands if from_time_msg(c.header.stamp) < 60.0][-1]
     held = [c for c in watch.commands if c.mode == HOLD]
-    assert len(held) >= 60 and {c.u_c for c in held} == {last_valid.u_c}
+    assert len(held) >= 4 and {c.u_c for c in held} == {last_valid.u_c}
     # no bump: p_bit stays at the set-point throughout, as in the offline run of the scenario
     late = ros_data["t"] >= 40.0
     assert np.max(np.abs(ros_data["p_bit"][late] - 340.0)) < 0.05

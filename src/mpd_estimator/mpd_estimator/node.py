@@ -63,7 +63,7 @@ class EstimatorNode(Node):
         self.guard = SampleGuard(self.runtime.T, float(self.runtime.params["future_tolerance"]))
         self.health = NodeHealth(self, lambda: {"estimate valid": not self.health.alarms.active,
                                                 "last step": self.guard.last_step})
-        self.create_timer(0.1, self._check_stale)  # sim time
+        self.create_timer(0.25, self._check_stale)  # sim time: the age of the top-side input
         self._last_msg: BottomholeEstimate | None = None
         self._waiting: deque[tuple[TopsideMeasurement, str]] = deque()
         self._words: dict[int, BottomholeTelemetry] = {}

@@ -104,6 +104,10 @@ class EstimatorRuntime(RuntimeBase):
                         q_back: float, z_c: float) -> str:
         """Why a top-side sample (bar, m³/s, opening) must be refused ("" if it can be used)."""
         pressure, flow = input_limits(self.params.values)
+        (p_lo, p_hi), (q_lo, q_hi) = pressure, flow
+        if (p_lo <= p_pump <= p_hi and p_lo <= p_choke <= p_hi and q_lo <= q_pump <= q_hi
+                and q_lo <= q_choke <= q_hi and q_lo <= q_back <= q_hi and 0.0 <= z_c <= 1.0):
+            return ""  # the common case, fast (NaN fails every comparison)
         return field_problem(
             {"p_pump": p_pump, "p_choke": p_choke, "q_pump": q_pump, "q_choke": q_choke,
              "q_back": q_back, "z_c": z_c},

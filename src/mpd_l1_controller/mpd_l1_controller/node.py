@@ -14,7 +14,7 @@ instants it publishes the choke command and its state.
 Safety: estimates are checked on arrival (step against stamp, order, no stamp from the
 future, p̄_bit inside the envelope); an unusable one in sequence is answered with a hold.
 Without usable feedback for ``feedback_timeout`` s (sim) the node enters a safe hold: it
-publishes the last valid opening every control period (alarms ``feedback_stale`` and
+publishes the last valid opening at once and then once a second (alarms ``feedback_stale`` and
 ``safe_hold``), and restarts the adaptation bumplessly when feedback returns. The set-point is
 clamped into the operating window; alarms when p̄_bit leaves [p_pore, p_frac].
 """
@@ -53,6 +53,8 @@ NODE_SPECS = {s.name: s for s in (
 _LAWS = {ChokeCommand.MODE_PI: "pi", ChokeCommand.MODE_MANUAL: "manual",
          ChokeCommand.MODE_HOLD: "hold"}  # the law string by mode; L1: the adaptive law's name
 _KEEP = 2000  # samples of top-side / truth kept while waiting for the matching estimate
+_STALE_CHECK = 0.25  # s sim: how often the age of the feedback is checked
+_HOLD_REPEAT = 1.0  # s sim: how often the safe-hold command is repeated
 
 
 class ControllerNode(Node):
@@ -77,7 +79,7 @@ class ControllerNode(Node):
                                  float(self.runtime.params["future_tolerance"]))
         self.health = NodeHealth(self, lambda: {"mode": self._mode_name(),
                                                 "last step": self.guard.last_step})
-        self.create_timer(self.runtime.T, self._check_stale)  # sim time, each control period
+        self.create_timer(_STALE_CHECK, self._check_stale)  # sim time
         self._next_hold = 0.0
         self._last_command: ChokeCommand | None = None
         self._estimates: dict[int, BottomholeEstimate] = {}
@@ -193,6 +195,7 @@ class ControllerNode(Node):
             return
         self._publish(est.header.stamp, est.step, cmd)
         if cmd.mode != MODE_HOLD and (was_stale or self.health.alarms.active):
+            self._next_hold = 0.0
             self.health.alarm("feedback_stale", False, t=t)
             self.health.alarm("safe_hold", False, t=t)
         if math.isfinite(cmd.p_fb):
@@ -228,7 +231,9 @@ class ControllerNode(Node):
                           f"{self.runtime.u_c:.4f}", Alarms.ERROR, self.runtime.u_c, t=now)
         nxt = self.runtime.next_control_time()
         if nxt is not None and now + TIME_EPS >= self._next_hold:
-            self._next_hold = now + self.runtime.T
+            # the hold opening, once on entering the hold and then once a second of sim time
+            # (the plant keeps the last command anyway; a flood would only add load)
+            self._next_hold = now + _HOLD_REPEAT
             stamp = to_time_msg(self.guard.last_t)
             self._publish(stamp, self.guard.last_step, self.runtime.hold(now))
 
