@@ -64,3 +64,5 @@ estimator:
     q_max: 1.0
     # how far ahead of this node's clock a sample's stamp may be before it is rejected [s]
     future_tolerance: 1.0
+    # after a (re)initialisation mid-run (restart, reset, gap) the estimate is marked invalid for this long while the adaptive states converge; the controller holds meanwhile [s]
+    warmup_time: 2.0

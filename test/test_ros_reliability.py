@@ -95,12 +95,15 @@ def test_topside_outage_holds_the_choke_and_recovers_bumplessly(rig, ros, spin_u
     watch = Watch(ros, spin_until)
     r = run_watched(rig, watch, "topside_dropout", time_scale=5.0)
     ros_data = finish(r, watch)
-    # the estimator and the controller noticed (1 s of sim time without samples), and cleared
-    for node, code in (("estimator", "topside_stale"), ("controller", "feedback_stale"),
-                       ("controller", "safe_hold"), ("plant", "topside_dropout")):
+    # the estimator and the controller noticed (1 s of sim time without samples) and cleared:
+    # the controller once the estimator's warm-up after the gap is over (warmup_time, 2 s)
+    for node, code, back in (("estimator", "topside_stale", 65.0),
+                             ("controller", "feedback_stale", 67.0),
+                             ("controller", "safe_hold", 67.0),
+                             ("plant", "topside_dropout", 65.0)):
         (t_on,) = watch.raised(node, code)
         (t_off,) = watch.cleared(node, code)
-        assert 60.0 <= t_on <= 61.3 and 65.0 <= t_off <= 65.2, (node, code, t_on, t_off)
+        assert 60.0 <= t_on <= 61.3 and back <= t_off <= back + 0.2, (node, code, t_on, t_off)
     # while held, every command is the last valid opening
     last_valid = [c for c in watch.commands if from_time_msg(c.header.stamp) < 60.0][-1]
     held = [c for c in watch.commands if c.mode == HOLD]

@@ -193,8 +193,9 @@ class EstimatorNode(Node):
         out.q_bit_residual = e.raw.q_bit_residual
         out.p_bit_correction = e.correction
         out.telemetry_age = e.telemetry_age
-        out.valid = True
-        out.status = f"resumed after a {gap:.2f} s gap: re-initialised" if resumed else "ok"
+        out.valid = e.valid
+        out.status = (f"resumed after a {gap:.2f} s gap: re-initialised" if resumed else
+                      "ok" if e.valid else "warming up after a re-initialisation")
         if resumed or "topside_stale" in self.health.alarms.active:
             self.health.alarm("topside_stale", False, t=t)
         self._last_msg = out

@@ -51,6 +51,9 @@ OTHER = (
     ParamSpec("topside_timeout", 1.0, "sim time without a top-side sample after which the "
               "estimate is invalid (alarm topside_stale); after such a gap the estimator "
               "re-initialises from the next sample", "s", 0.05, 60.0),
+    ParamSpec("warmup_time", 2.0, "after a (re)initialisation mid-run (restart, reset, gap) "
+              "the estimate is marked invalid for this long while the adaptive states "
+              "converge; the controller holds meanwhile", "s", 0.0, 60.0),
     ParamSpec("telemetry_history", 120.0, "how far back estimates are kept to compare with a "
               "telemetry sample at its downhole time", "s", 1.0, 3600.0, read_only=True),
 )

@@ -31,6 +31,9 @@ class CorrectedEstimate(NamedTuple):
     correction: float  #: telemetry bias correction included in p_bit (bar)
     telemetry_age: float  #: time since the downhole sample of the last word used (s), NaN
     raw: Estimate
+    #: False while warming up after a (re)initialisation mid-run: the adaptive states start
+    #: from an assumed equilibrium and need time to converge, so the estimate is not used
+    valid: bool = True
 
 
 class EstimatorStep(NamedTuple):
@@ -50,6 +53,7 @@ class EstimatorRuntime(RuntimeBase):
         super().__init__(SPECS.values(), overrides)
         self._t = 0.0
         self._reset_pending = False
+        self._warm_until = -math.inf  # sim time until which the estimate is warming up
         self.T = float(self.params["sample_time"])
         self.estimator = BottomholeEstimator(self._core_params(self.params.values), self.T)
         self.corrector = TelemetryBiasCorrector(self.T, float(self.params["telemetry_blend_time"]),
@@ -129,23 +133,30 @@ class EstimatorRuntime(RuntimeBase):
         """One sample at t (s): due changes, arrived telemetry (downhole time, p_bit), estimate.
 
         After a gap longer than topside_timeout the estimator re-initialises from this
-        sample (its state is stale); the telemetry correction is kept.
+        sample (its state is stale); the telemetry correction is kept. After any
+        re-initialisation mid-run (a restarted node, a reset, a gap) the estimate is marked
+        invalid for warmup_time while the adaptive states converge.
         """
         resumed = self.stale(t)
+        fresh = not self.estimator.initialised
         self._t = t
         applied = self.apply_due(t)
         if self._reset_pending:
-            self._reset_pending = False
+            self._reset_pending = fresh = False
             self.reset(p_pump, q_pump)
+            self._warm_until = t + float(self.params["warmup_time"])
         elif resumed:
             self.estimator.reset(p_pump, q_pump)
+        if (fresh and t > 0.0) or resumed:  # a start mid-run (a restart) or after a gap
+            self._warm_until = t + float(self.params["warmup_time"])
         used = tuple(self.telemetry(sample_time, p_bit) for sample_time, p_bit in telemetry)
         raw = self.estimator.step(p_pump, q_pump)
         correction = self.corrector.record(t, raw.p_bit)
         if not self.params["telemetry_correction"]:
             correction = 0.0
         age = t - self.corrector.last_sample_time
-        estimate = CorrectedEstimate(t, raw.p_bit + correction, raw.q_bit, correction, age, raw)
+        estimate = CorrectedEstimate(t, raw.p_bit + correction, raw.q_bit, correction, age, raw,
+                                     t >= self._warm_until)
         return EstimatorStep(tuple(applied), estimate, used)
 
     def telemetry(self, sample_time: float, p_bit: float) -> bool:

@@ -11,6 +11,7 @@ Per plant sample k at t_k (the same order the ROS nodes follow in lock-step):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 
@@ -96,7 +97,9 @@ class Rig:
             else:
                 est = estimator.process(s.t, s.topside.p_pump, s.topside.q_pump,
                                         [(w.sample_time, w.p_bit) for w in s.telemetry])
-                ctl = controller.process(s.t, est.estimate.p_bit, s.p_bit, s.topside.z_c)
+                e = est.estimate
+                ctl = controller.process(s.t, e.p_bit if e.valid else math.nan, s.p_bit,
+                                         s.topside.z_c)
             if ctl.command is not None:
                 plant.command(ctl.command.u_c)
             yield s, est, ctl
