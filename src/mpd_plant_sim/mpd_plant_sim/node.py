@@ -367,8 +367,7 @@ class PlantNode(Node):
                 return None
             if now > resend:
                 self.get_logger().warning(f"re-sending sample {step} (no command "
-                                          f"after {now - start:.1f} s)",
-                                          throttle_duration_sec=5.0)
+                                          f"after {now - start:.1f} s)")
                 self.pub_topside.publish(self._topside_msg)
                 resend = now + _RESEND_PERIOD
 
