@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import NamedTuple
 
 from .parameters import ParamSpec
 
@@ -27,13 +28,20 @@ def field_problem(values: Mapping[str, float], limits: Limits) -> str:
     return ""
 
 
+class Admission(NamedTuple):
+    """What :meth:`SampleGuard.admit` made of a sample."""
+
+    resent: bool  #: the last accepted sample once more: answer it again, do not process it
+    refusal: str  #: why the sample is refused ("" when it was taken)
+
+
 class SampleGuard:
     """Checks the step and time stamp of a stream of plant samples (step k at t = k · period).
 
     A sample is refused when its step does not match its stamp, when its stamp lies more than
     ``future_tolerance`` seconds ahead of the receiver's clock, or when it goes back in time
-    from the last accepted one. Samples equal to the last accepted one (re-sent) are not this
-    guard's business: the caller answers them again.
+    from the last accepted one. :meth:`admit` also tells a re-sent sample (the last accepted
+    one again, which the caller answers again) from a second, different one for that step.
     """
 
     def __init__(self, period: float, future_tolerance: float = 1.0) -> None:
@@ -55,11 +63,34 @@ class SampleGuard:
         if abs(t - expected) > 0.5 * self.period:
             return (f"step {step} does not match its stamp t = {t:.3f} s (step {step} is at "
                     f"{expected:.3f} s)")
-        if now is not None and t > now + self.future_tolerance:
-            return f"stamp t = {t:.3f} s is {t - now:.3f} s ahead of the clock"
+        ahead = self.ahead_of_clock(t, now)
+        if ahead:
+            return ahead
         if self.last_step is not None and step < self.last_step:
             return f"step {step} goes back from step {self.last_step} (t = {self.last_t:.3f} s)"
         return ""
+
+    def ahead_of_clock(self, t: float, now: float | None) -> str:
+        """Why stamp t (s) lies too far ahead of the clock ``now`` (s; None: no clock yet)."""
+        if now is not None and t > now + self.future_tolerance:
+            return f"stamp t = {t:.3f} s is {t - now:.3f} s ahead of the clock"
+        return ""
+
+    def admit(self, t: float, step: int, now: float | None = None, bad: str = "") -> Admission:
+        """Classify sample ``step`` stamped t (s) and take it if it is the next one.
+
+        ``bad`` says why its values are unusable ("" if usable): an unusable sample that is
+        the next one is still taken (the caller answers it as invalid, in order); one for the
+        step already taken is refused.
+        """
+        if step == self.last_step and t == self.last_t and not bad:
+            return Admission(True, "")
+        problem = self.problem(t, step, now)
+        if not problem and step == self.last_step:
+            problem = bad or f"a second, different sample for step {step}"
+        if not problem:
+            self.accept(t, step)
+        return Admission(False, problem)
 
     def accept(self, t: float, step: int) -> float:
         """Take the sample as the newest one; return the gap since the previous one (s)."""

@@ -64,3 +64,14 @@ def test_operating_window_clamps_and_classifies():
     assert w.violation(330.0) == ""
     with pytest.raises(ValueError, match="empty"):
         OperatingWindow(300.0, 305.0, 5.0)
+
+
+def test_sample_guard_admits_the_next_sample_and_tells_re_sends_from_second_samples():
+    g = SampleGuard(0.01)
+    assert g.admit(0.5, 50) == (False, "") and g.last_step == 50
+    assert g.admit(0.5, 50) == (True, "")  # re-sent: answer again
+    assert g.admit(0.5, 50, bad="p = nan is not finite") == (False, "p = nan is not finite")
+    assert g.admit(0.51, 51, bad="p = nan") == (False, "") and g.last_step == 51
+    assert "goes back" in g.admit(0.4, 40).refusal and g.last_step == 51
+    assert "ahead of the clock" in g.admit(9.0, 900, now=1.0).refusal
+    assert g.ahead_of_clock(9.0, None) == ""

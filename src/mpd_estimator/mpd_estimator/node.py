@@ -83,8 +83,8 @@ class EstimatorNode(Node):
         now = self.health.now()
         if not problem and not t_sample <= t:
             problem = f"taken downhole at {t_sample:.3f} s, after its arrival at {t:.3f} s"
-        if not problem and now is not None and t > now + self.guard.future_tolerance:
-            problem = f"stamp t = {t:.3f} s is {t - now:.3f} s ahead of the clock"
+        if not problem:
+            problem = self.guard.ahead_of_clock(t, now)
         announced = self._announced if self._count_base is not None else msg.sequence
         if not problem and not self._words_used <= msg.sequence <= announced + _WORDS_AHEAD:
             problem = (f"sequence {msg.sequence} is outside the expected "
@@ -101,18 +101,15 @@ class EstimatorNode(Node):
         what = f"top-side sample {msg.step}"
         bad = self.runtime.topside_problem(msg.p_pump, msg.p_choke, msg.q_pump, msg.q_choke,
                                            msg.q_back, msg.z_c)
-        if msg.step == self.guard.last_step and t == self.guard.last_t and not bad:
+        admission = self.guard.admit(t, msg.step, self.health.now(), bad)
+        if admission.resent:
             # the plant re-sends a sample it is waiting on: answer again once processed
             if not self._waiting and self._last_msg is not None:
                 self.pub.publish(self._last_msg)
             return
-        problem = self.guard.problem(t, msg.step, self.health.now())
-        if not problem and msg.step == self.guard.last_step:
-            problem = bad or f"a second, different sample for step {msg.step}"
-        if problem:
-            self.health.reject(topics.TOPSIDE.name, what, problem)
+        if admission.refusal:
+            self.health.reject(topics.TOPSIDE.name, what, admission.refusal)
             return
-        self.guard.accept(t, msg.step)
         if bad:  # the next sample, but unusable: counted, then answered invalid in order
             self.health.reject(topics.TOPSIDE.name, what, bad)
         else:

@@ -135,17 +135,15 @@ class ControllerNode(Node):
     def _on_estimate(self, msg: BottomholeEstimate) -> None:
         t = from_time_msg(msg.header.stamp)
         bad = self.runtime.feedback_problem(msg.p_bit_est) if msg.valid else ""
-        if msg.step == self.guard.last_step and t == self.guard.last_t and not bad:
+        admission = self.guard.admit(t, msg.step, self.health.now(), bad)
+        if admission.resent:
             if self._last_command is not None and not self._estimates:
                 self.pub_command.publish(self._last_command)  # a re-sent sample: answer again
             return
-        problem = self.guard.problem(t, msg.step, self.health.now())
-        if not problem and msg.step == self.guard.last_step:
-            problem = bad or f"a second, different estimate for step {msg.step}"
-        if problem:
-            self.health.reject(topics.ESTIMATE.name, f"estimate for step {msg.step}", problem)
+        if admission.refusal:
+            self.health.reject(topics.ESTIMATE.name, f"estimate for step {msg.step}",
+                               admission.refusal)
             return
-        self.guard.accept(t, msg.step)
         if bad:  # in sequence but unusable: counted, answered with a hold
             self.health.reject(topics.ESTIMATE.name, f"estimate for step {msg.step}", bad)
             msg.valid = False

@@ -32,6 +32,7 @@ from mpd_common.ros.parameters import as_parameters
 from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg, to_time_msg
 from mpd_common.schedule import TIME_EPS
+from mpd_common.validation import SampleGuard
 from mpd_interfaces.msg import (
     BottomholeTelemetry,
     BottomholeTruth,
@@ -107,7 +108,7 @@ class PlantNode(Node):
             "topside dropout": self.runtime.topside_lost})
         self._held_from: int | None = None  # lock-step: first step of a command hold
         self._last_command_wall = time.monotonic()
-        self._command_step = 0  # step of the newest accepted command
+        self.command_guard = SampleGuard(self.runtime.plant.dt)  # order of the commands
         self._topside_step = 0  # step of the newest top-side sample published
         self._telemetry_count = 0
         self._next_clock = 0.0
@@ -139,8 +140,9 @@ class PlantNode(Node):
             self.health.reject(topics.COMMAND.name, f"choke command for step {msg.step}",
                                problem)
             return
-        self.health.accept(topics.COMMAND.name, from_time_msg(msg.header.stamp))
-        self._command_step = msg.step
+        t = from_time_msg(msg.header.stamp)
+        self.health.accept(topics.COMMAND.name, t)
+        self.command_guard.accept(t, msg.step)
         if self.lockstep or self.runtime.step_index == 0:  # waited for in _wait_command
             self._command = msg
         else:
@@ -153,13 +155,8 @@ class PlantNode(Node):
             return f"u_c = {msg.u_c!r} is not an opening in [0, 1]"
         if msg.step > self.runtime.step_index:
             return f"step {msg.step} is ahead of the plant (step {self.runtime.step_index})"
-        if msg.step < self._command_step:
-            return f"step {msg.step} goes back from step {self._command_step}"
-        dt = self.runtime.plant.dt
-        t = from_time_msg(msg.header.stamp)
-        if abs(t - msg.step * dt) > 0.5 * dt:
-            return f"step {msg.step} does not match its stamp t = {t:.3f} s"
-        return ""
+        # the step must match the stamp and not go back (a re-sent command is fine)
+        return self.command_guard.problem(from_time_msg(msg.header.stamp), msg.step)
 
     def _note_next(self, msg: ChokeCommand) -> None:
         nxt = from_time_msg(msg.next_stamp)
