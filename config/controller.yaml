@@ -1,6 +1,6 @@
 # Controller node (mpd_l1_controller): eqs. (8)-(12) and Remark 2. Why these gains: README.md, 'Gains'.
-# a_m = -0.15 1/s and k = -0.08 give k*omega = 0.40 1/s at the 340 bar point (omega = -4.97 bar/s):
-# the loop is well damped without delay, loses stability with a 1 s input delay unless tau_0 is used.
+# a_m = -0.15 1/s and k = -0.0775 give k*omega = 0.385 1/s at the 340 bar point (omega = -4.97 bar/s);
+# a_r = -0.2 1/s shapes set-point steps; one gain per adaptation channel (docs/model.md, "Adaptation").
 
 controller:
   ros__parameters:
@@ -9,15 +9,19 @@ controller:
     # reference-model pole a_m (< 0) [1/s]
     a_m: -0.15
     # feedback gain k of the control law (12); negative since the input gain is [1/bar]
-    k: -0.08
-    # adaptation gain Gamma_c of (11)
-    gamma_c: 0.004
+    k: -0.0775
+    # adaptation gain of omega_hat, (11a); 0 freezes omega_hat at omega_0 [1/(bar s)]
+    gamma_omega: 2.315
+    # adaptation gain of theta_hat, (11b); 0 freezes theta_hat at 0 [1/(bar^3 s)]
+    gamma_theta: 2.6e-5
+    # adaptation gain of sigma_hat, (11c); 0 freezes sigma_hat at its start value [1/s]
+    gamma_sigma: 3.0
     # nominal and initial input gain omega_hat [bar/s per opening]
     omega_0: -4.97
     # projection lower bound on omega_hat [bar/s per opening]
-    omega_min: -9.0
+    omega_min: -8.5
     # projection upper bound on omega_hat (< 0) [bar/s per opening]
-    omega_max: -1.5
+    omega_max: -2.4
     # projection lower bound on theta_hat [1/s]
     theta_min: -1.0
     # projection upper bound on theta_hat [1/s]
@@ -40,6 +44,14 @@ controller:
     proj_eps: 0.1
     # largest fed-back pressure, for the stability check of the sampled gradient law [bar]
     p_max: 500.0
+    # pole of the reference trajectory r_d that the law (12) makes the predictor follow (a set-point prefilter); 0: the set-point r directly [1/s]
+    a_r: -0.2
+    # time constant of the lead of D(s) = d_F(s)/(wn^2 s (lead_tau s + 1)^2), which cancels the modelled actuator lag; 0: D(s) = 1/s [s]
+    lead_tau: 0.0
+    # natural frequency of the actuator model F(s) used by the lead of D(s) and by the L1-norm condition (9) [rad/s]
+    design_actuator_wn: 1.0
+    # damping of the actuator model F(s) used by the lead of D(s) and by condition (9)
+    design_actuator_zeta: 0.7
     # proportional gain of the PI baseline; negative since the input gain is (SIMC tuning, see pi.py) [opening/bar]
     pi_kp: -0.0465
     # integral time of the PI baseline [s]
@@ -58,10 +70,6 @@ controller:
     enabled: true
     # opening applied while disabled (< 0: hold the last)
     manual_opening: -1.0
-    # natural frequency of the actuator model used by the L1-norm design check [rad/s]
-    design_actuator_wn: 1.0
-    # damping of the actuator model used by the L1-norm design check
-    design_actuator_zeta: 0.7
     # period of the plant samples behind the estimates (the plant's dt), to check their step numbers against their stamps [s]
     input_period: 0.01
     # sim time without a usable estimate after which the controller enters a safe hold (alarm feedback_stale) [s]

@@ -1,5 +1,6 @@
 """The paper's Section 5 claims on the offline simulation, choke opening saturated to [0, 1]."""
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -20,13 +21,35 @@ def test_paper_claims_hold_offline(name):
     assert claims and all(c.holds for c in claims), "\n".join(map(str, claims))
 
 
+@pytest.mark.parametrize("name", sorted(CHECKS))
+def test_paper_claims_hold_at_four_times_the_duration(name):
+    # a claim about stability, not about a window: it must not depend on when the run stops
+    scenario = get_scenario(name)
+    long = simulate(dataclasses.replace(scenario, duration=4.0 * scenario.duration))
+    claims = check(name, long.data)
+    assert claims and all(c.holds for c in claims), "\n".join(map(str, claims))
+
+
+def test_unmodified_delay_check_fails_on_a_decaying_oscillation():
+    # the instability check must refuse a loop that rings down, whatever the run length
+    t = np.arange(0.0, 800.0, 0.01)
+    for tau in (200.0, 2000.0):
+        p = 340.0 + 4.0 * np.exp(-t / tau) * np.sin(0.5 * t)
+        claims = CHECKS["paper_delay_unmodified"][0]({"t": t, "p_bit": p})
+        assert not all(c.holds for c in claims)
+    steady = 340.0 + 4.0 * np.sin(0.5 * t)  # a limit cycle passes
+    assert all(c.holds for c in CHECKS["paper_delay_unmodified"][0]({"t": t, "p_bit": steady}))
+
+
 @pytest.mark.parametrize("name", ["paper_integrated", "paper_decoupled"])
 def test_choke_saturates_and_settles_near_the_physical_limit(name):
     res = run(name)
     assert np.all((res["u_c"] >= 0.0) & (res["u_c"] <= 1.0))
     assert res["u_c"].min() == 0.0  # the choke really closes fully on the way up
-    # about 17.5 s to +/-1 bar; the physics allow about 13 s for +20 bar at 600 l/min
-    assert 13.0 < settle_time(res["t"], res["p_bit"], 340.0, 1.0) < 20.0
+    # the physics allow about 13 s for +20 bar at 600 l/min; the paper shows about 15 s
+    # measured 15.3 s (paper_integrated): the 15 s target is missed by 0.3 s (the PI: 14.5 s)
+    assert 13.0 < settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.5
+    assert res["p_bit"].max() - 340.0 <= 0.5
 
 
 def test_pump_drop_starts_at_1000_and_drops_to_250_lpm():

@@ -40,3 +40,24 @@ class LowPass:
     def step(self, y, u):
         """Return the next filter output given the current output y and held input u."""
         return self.alpha * y + (1.0 - self.alpha) * u
+
+
+def zoh(a, b, T: float):
+    """(A_d, B_d) of ẋ = A x + B u with u held over T (s): A_d = e^{AT}, B_d = ∫₀ᵀ e^{Aτ} dτ B.
+
+    Computed from the augmented matrix exponential exp([[A, B], [0, 0]] T) (Van Loan), exact for
+    any A, singular ones included. Example: A = [[0]], B = [[1]] gives A_d = 1, B_d = T.
+    """
+    import numpy as np
+    from scipy.linalg import expm
+
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    b = np.asarray(b, dtype=float).reshape(a.shape[0], -1)
+    if not (T > 0.0 and math.isfinite(T)):
+        raise ValueError(f"sample time T must be positive and finite, got {T}")
+    n, m = b.shape
+    aug = np.zeros((n + m, n + m))
+    aug[:n, :n] = a
+    aug[:n, n:] = b
+    e = expm(aug * T)
+    return e[:n, :n], e[:n, n:]

@@ -77,8 +77,10 @@ class ParamSpec:
 class ParamTable:
     """Current values of a set of specs; every change is validated against its spec."""
 
-    def __init__(self, specs: Iterable[ParamSpec], overrides: Mapping[str, object] = ()):
+    def __init__(self, specs: Iterable[ParamSpec], overrides: Mapping[str, object] = (),
+                 renamed: Mapping[str, str] = ()):
         self.specs = {s.name: s for s in specs}
+        self.renamed = dict(renamed)  #: former parameter name -> what replaced it (refused)
         self.values: dict[str, Value] = {n: s.default for n, s in self.specs.items()}
         for name, value in dict(overrides).items():
             self.values[name] = self.spec(name).validate(value)
@@ -88,6 +90,9 @@ class ParamTable:
         try:
             return self.specs[name]
         except KeyError:
+            if name in self.renamed:
+                raise KeyError(f"parameter {name!r} no longer exists: {self.renamed[name]}"
+                               ) from None
             raise KeyError(f"unknown parameter {name!r}; known: {sorted(self.specs)}") from None
 
     def __getitem__(self, name: str) -> Value:

@@ -28,8 +28,8 @@ class RuntimeBase:
     node = ""
 
     def __init__(self, specs: Iterable[ParamSpec], overrides: Mapping[str, object],
-                 batch: Mapping[str, object] = ()) -> None:
-        self.params = ParamTable(specs, overrides)
+                 batch: Mapping[str, object] = (), renamed: Mapping[str, str] = ()) -> None:
+        self.params = ParamTable(specs, overrides, renamed)
         self.batch = {n: np.asarray(v, dtype=float) for n, v in dict(batch).items()}
         for name, values in self.batch.items():
             spec = self.params.spec(name)

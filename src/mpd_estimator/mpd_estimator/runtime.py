@@ -57,7 +57,8 @@ class EstimatorRuntime(RuntimeBase):
         self.T = float(self.params["sample_time"])
         self.estimator = BottomholeEstimator(self._core_params(self.params.values), self.T)
         self.corrector = TelemetryBiasCorrector(self.T, float(self.params["telemetry_blend_time"]),
-                                                float(self.params["telemetry_history"]))
+                                                float(self.params["telemetry_history"]),
+                                                bool(self.params["telemetry_correction"]))
 
     @property
     def t(self) -> float:
@@ -73,7 +74,8 @@ class EstimatorRuntime(RuntimeBase):
         """Validate and apply a change now; raise (nothing changed) if refused.
 
         Gain, filter and bound changes keep the estimator's state (no transient); a set that
-        would make the sampled estimator unstable is refused with the reason. ``reset``
+        would make the sampled estimator unstable is refused with the reason. Switching
+        ``telemetry_correction`` blends the correction in or out (no step in p̄_bit). ``reset``
         re-initialises the estimator from the next measurement.
         """
         if ramp_time:
@@ -88,8 +90,8 @@ class EstimatorRuntime(RuntimeBase):
             self.estimator.set_params(core)
         elif name == "telemetry_blend_time":
             self.corrector.set_blend_time(float(new))
-        elif name == "telemetry_correction" and not new:
-            self.corrector.target = self.corrector.correction = 0.0
+        elif name == "telemetry_correction":  # blended in or out over telemetry_blend_time
+            self.corrector.enabled = bool(new)
         elif name in ("p_envelope_min", "p_envelope_max"):
             check_input_limits({**self.params.values, name: new})
         elif name == "reset" and new:
@@ -152,8 +154,6 @@ class EstimatorRuntime(RuntimeBase):
         used = tuple(self.telemetry(sample_time, p_bit) for sample_time, p_bit in telemetry)
         raw = self.estimator.step(p_pump, q_pump)
         correction = self.corrector.record(t, raw.p_bit)
-        if not self.params["telemetry_correction"]:
-            correction = 0.0
         age = t - self.corrector.last_sample_time
         estimate = CorrectedEstimate(t, raw.p_bit + correction, raw.q_bit, correction, age, raw,
                                      t >= self._warm_until)

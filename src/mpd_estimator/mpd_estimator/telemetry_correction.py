@@ -5,7 +5,9 @@ them by design. Each telemetry word p_bit(t_s), taken downhole at t_s and arrivi
 later, is compared with the *uncorrected* estimate at t_s (not at arrival); the difference
 is the bias. The applied correction follows the latest bias through a first-order blend
 (time constant ``blend_time``), since a step in the fed-back pressure would excite the
-lightly damped adaptation loop of the controller.
+lightly damped adaptation loop of the controller. For the same reason switching the
+correction on or off does not step it: switched off, the applied correction blends out to
+zero (the bias is still tracked), switched on it blends in again from where it is.
 """
 
 from __future__ import annotations
@@ -18,13 +20,15 @@ from collections import deque
 class TelemetryBiasCorrector:
     """Keeps a history of p̄_bit and blends in bias corrections from telemetry."""
 
-    def __init__(self, T: float, blend_time: float, history: float) -> None:
+    def __init__(self, T: float, blend_time: float, history: float,
+                 enabled: bool = True) -> None:
         self.T = T
+        self.enabled = enabled  #: False: the applied correction blends to zero
         self.set_blend_time(blend_time)
         self._times: deque[float] = deque(maxlen=max(2, int(history / T) + 1))
         self._values: deque[float] = deque(maxlen=self._times.maxlen)
-        self.target = 0.0
-        self.correction = 0.0
+        self.target = 0.0  #: the latest bias (bar)
+        self.correction = 0.0  #: the applied correction (bar)
         self.last_sample_time = math.nan
         self.used = 0
         self.rejected = 0
@@ -37,10 +41,12 @@ class TelemetryBiasCorrector:
         self._alpha = 1.0 - math.exp(-self.T / blend_time)
 
     def record(self, t: float, p_bit_raw: float) -> float:
-        """Store the uncorrected estimate at t (s), advance the blend; return the correction."""
+        """Store the uncorrected estimate at t (s), advance the blend towards the bias (towards
+        zero when disabled); return the applied correction (bar)."""
         self._times.append(t)
         self._values.append(p_bit_raw)
-        self.correction += self._alpha * (self.target - self.correction)
+        goal = self.target if self.enabled else 0.0
+        self.correction += self._alpha * (goal - self.correction)
         return self.correction
 
     def estimate_at(self, t: float) -> float | None:

@@ -1,11 +1,13 @@
 """Sampled-data adaptive laws of the L1 controller, both writing the same predictor state.
 
-* :class:`GradientLaw`: the paper's projection gradient laws (11a-c) with the predictor (10)
-  or its delay-aware form (Remark 2). Semi-implicit: the estimates are updated first from the
-  current prediction error, then the predictor is stepped exactly over T with them held. The
-  (θ̃, p̃) loop then has discrete poles with product e^{a_m T} and trace
-  1 + e^{a_m T} − Φ T Γ R (R = p² + u² + 1, the regressor norm), so it is stable exactly when
-  Φ(a_m, T) T Γ R < 2 (1 + e^{a_m T}), i.e. Γ ≲ (2/(p_bit T))²; see :func:`gradient_gamma_max`.
+* :class:`GradientLaw`: the paper's projection gradient laws (11a-c), one gain per channel
+  (Γ_ω, Γ_θ, Γ_σ), with the predictor (10) or its delay-aware form (Remark 2). Semi-implicit:
+  the estimates are updated first from the current prediction error, then the predictor is
+  stepped exactly over T with them held. For a frozen regressor x = (u, p, 1) the (x·θ̃, p̃)
+  loop then has discrete poles with product e^{a_m T} and trace 1 + e^{a_m T} − Φ T R_Γ,
+  R_Γ = Γ_ω u² + Γ_θ p² + Γ_σ (the Γ-weighted regressor norm), so it is stable exactly when
+  Φ(a_m, T) T R_Γ < 2 (1 + e^{a_m T}); :func:`gradient_loop_number` is the left side over the
+  right side at the largest regressor (u_max, p_max), and must stay below 1.
 * :class:`PiecewiseConstantLaw`: the piecewise-constant law of Hovakimyan and Cao (2010,
   Sec. 3.3), σ̂(kT) = −Φ(T)⁻¹ e^{a_m T} p̃(kT), with ω̂ = ω_0 and θ̂ = 0 fixed, stable for
   any T. Its predictor is written around the reference, p̂' = a_m (p̂ − r) + ω_0 u + σ̂, so
@@ -23,11 +25,16 @@ from mpd_common.projection import proj_step
 from .params import L1Params
 
 
-def gradient_gamma_max(params: L1Params, T: float) -> float:
-    """Largest Γ_c for which the semi-implicit gradient law is stable at T (s) up to p_max."""
+def gradient_loop_number(params: L1Params, T: float) -> float:
+    """Φ(a_m, T) T R_Γ / (2 (1 + e^{a_m T})) at u = u_max, p = p_max: < 1 is stable at T (s).
+
+    R_Γ = Γ_ω u_max² + Γ_θ p_max² + Γ_σ. Each channel's share of the number is its term of
+    R_Γ; the adaptation frequency of the loop is about sqrt(R_Γ) (rad/s).
+    """
     e = math.exp(params.a_m * T)
-    regressor = params.p_max ** 2 + params.u_max ** 2 + 1.0
-    return 2.0 * (1.0 + e) / (phi(params.a_m, T) * T * regressor)
+    r_gamma = (params.gamma_omega * params.u_max ** 2 + params.gamma_theta * params.p_max ** 2
+               + params.gamma_sigma)
+    return phi(params.a_m, T) * T * r_gamma / (2.0 * (1.0 + e))
 
 
 class _SampledLaw:
@@ -50,12 +57,14 @@ class GradientLaw(_SampledLaw):
     name = "gradient"
 
     def __init__(self, params: L1Params, T: float) -> None:
-        gamma_max = gradient_gamma_max(params, T)
-        if params.gamma_c >= gamma_max:
+        number = gradient_loop_number(params, T)
+        if number >= 1.0:
             raise ValueError(
-                f"gamma_c = {params.gamma_c} makes the sampled gradient law unstable at "
-                f"T = {T} s (limit {gamma_max:.3g} for p_bit up to p_max = {params.p_max} bar); "
-                f"lower gamma_c or use law = piecewise_constant")
+                f"gamma_omega = {params.gamma_omega}, gamma_theta = {params.gamma_theta}, "
+                f"gamma_sigma = {params.gamma_sigma} make the sampled gradient law unstable at "
+                f"T = {T} s: Phi T (G_w u_max^2 + G_t p_max^2 + G_s) / (2 (1 + e^(a_m T))) = "
+                f"{number:.3g} >= 1 (p_max = {params.p_max} bar); lower the gains or use "
+                f"law = piecewise_constant")
         super().__init__(params, T)
 
     def reset(self, p_fb: float, u_c: float, r: float) -> None:
@@ -71,13 +80,12 @@ class GradientLaw(_SampledLaw):
         """(11a-c) from the prediction error p̃ = p̂ − p_fb at this sample."""
         p, T = self.params, self.T
         err = self.p_hat - p_fb
-        gdt = p.gamma_c * T
-        self.omega_hat = proj_step(self.omega_hat, -err * u_delayed, gdt,
-                                   p.omega_min, p.omega_max, p.proj_eps)
-        self.theta_hat = proj_step(self.theta_hat, -err * p_fb, gdt,
-                                   p.theta_min, p.theta_max, p.proj_eps)
-        self.sigma_hat = proj_step(self.sigma_hat, -err, gdt,
-                                   p.sigma_min, p.sigma_max, p.proj_eps)
+        self.omega_hat = proj_step(self.omega_hat, -err * u_delayed, p.gamma_omega * T,
+                                   p.omega_min, p.omega_max, p.proj_eps)  # (11a)
+        self.theta_hat = proj_step(self.theta_hat, -err * p_fb, p.gamma_theta * T,
+                                   p.theta_min, p.theta_max, p.proj_eps)  # (11b)
+        self.sigma_hat = proj_step(self.sigma_hat, -err, p.gamma_sigma * T,
+                                   p.sigma_min, p.sigma_max, p.proj_eps)  # (11c)
 
     def control_terms(self, p_fb: float, r: float) -> tuple[float, float]:
         """(ω_u, rest) with η̂ − k_g r = ω_u u_c + rest for the control law (12)."""

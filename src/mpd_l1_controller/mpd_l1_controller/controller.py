@@ -10,6 +10,7 @@ import numpy as np
 from mpd_common.batch import clip, exp, is_batch
 
 from .adaptive_laws import make_law
+from .lead import Lead
 from .limits import limit_command
 from .params import L1Params
 
@@ -35,9 +36,11 @@ class L1Controller:
 
     Control law (12) with D(s) = 1/s: u̇_c = −k (η̂ − k_g r), η̂ = ω̂ u_c + θ̂ p̄_bit + σ̂.
     η̂ is affine in u_c, so the law is a first-order system in u_c that is stepped exactly
-    over T (pole k ω̂ > 0). The integrator state *is* the command: it is clamped to
-    [u_min, u_max] and rate limited before it is stored, so it never winds up, and the
-    predictor sees the opening actually commanded. With τ_0 > 0 the predictor and ω̂'s
+    over T (pole k ω̂ > 0). With ``lead_tau`` > 0, D(s) = L(s)/s with the lead L of
+    :mod:`.lead`: u̇_c = −k L[η̂ − k_g r], the lead stepped exactly with its input held and
+    the integrator advanced by T times its output. The integrator state *is* the command: it
+    is clamped to [u_min, u_max] and rate limited before it is stored, so it never winds up,
+    and the predictor sees the opening actually commanded. With τ_0 > 0 the predictor and ω̂'s
     regressor use u_c(t − τ_0) (Remark 2) while η̂ uses u_c(t): the predictor then models the
     delay and the loop through η̂ sees the undelayed command, as a Smith predictor does.
     Fed arrays (a batch of runs), it steps every run at once; τ_0 may then be an array too.
@@ -57,6 +60,10 @@ class L1Controller:
             self.n_delay = n_max = round(params.tau_0 / T)
             self._lag = None
         self._n_max = n_max
+        self.lead = (Lead(params.lead_tau, params.design_actuator_wn,
+                          params.design_actuator_zeta, T) if params.lead_tau > 0.0 else None)
+        self._e_r = math.exp(params.a_r * T) if params.a_r < 0.0 else 0.0
+        self.r_d = 0.0
         self.u_c = 0.0
         self._history: deque = deque(maxlen=n_max + 1)
         self.initialised = False
@@ -68,7 +75,10 @@ class L1Controller:
         if self._lag is not None:
             self.u_c = np.broadcast_to(self.u_c, self._lag[1].shape).astype(float)
         self._history = deque([self.u_c] * (self._n_max + 1), maxlen=self._n_max + 1)
-        self.law.reset(p_fb, self.u_c, r)
+        if self.lead is not None:
+            self.lead.reset(np.shape(self.u_c))
+        self.r_d = p_fb if self.params.a_r < 0.0 else r
+        self.law.reset(p_fb, self.u_c, self.r_d)
         self.initialised = True
 
     def _delayed(self):
@@ -77,18 +87,32 @@ class L1Controller:
             return self._history[0]
         return np.array(self._history)[self._lag]
 
+    def _reference(self, r: float) -> float:
+        """The set-point the law (12) drives η̂ to, as k_g r: r itself, or with a_r < 0 the
+        reference trajectory r_d' = a_r (r_d − r) plus its slope, r_d + ṙ_d / k_g, so that the
+        predictor's equilibrium p̂' = a_m (p̂ − r_d) + ṙ_d follows r_d (a prefilter K_g(s))."""
+        if self.params.a_r >= 0.0:
+            return r
+        r_next = r + self._e_r * (self.r_d - r)
+        slope = (r_next - self.r_d) / self.T
+        self.r_d = r_next
+        return r_next + slope / self.params.k_g
+
     def step(self, p_fb: float, r: float) -> ControlOutput:
         """One control step from the fed-back bottomhole pressure p_fb and set-point r (bar)."""
         if not self.initialised:
             raise RuntimeError("L1Controller.step called before reset()")
         p, T, law = self.params, self.T, self.law
+        r = self._reference(r)
         # (11): adaptive laws from p̃ at this sample, regressor u_c(t − τ_0)
         law.update(p_fb, self._delayed(), r)
-        # (12): u̇ = −k (ω u + rest), exact over T, then saturation and rate limit
+        # (12): u̇ = −k D-filtered (ω u + rest), then saturation and rate limit
         omega_u, rest = law.control_terms(p_fb, r)
-        lam = p.k * omega_u
-        u_inf = -rest / omega_u
-        u_wanted = u_inf + (self.u_c - u_inf) * exp(-lam * T)
+        if self.lead is None:  # D = 1/s: exact over T
+            u_inf = -rest / omega_u
+            u_wanted = u_inf + (self.u_c - u_inf) * exp(-p.k * omega_u * T)
+        else:
+            u_wanted = self.u_c - p.k * T * self.lead.step(omega_u * self.u_c + rest)
         u_new, saturated, rate_limited = limit_command(u_wanted, self.u_c, p.u_min, p.u_max,
                                                        p.rate_limit * T)
         self.u_c = u_new

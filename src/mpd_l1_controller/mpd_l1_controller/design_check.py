@@ -1,7 +1,9 @@
 """The L1-norm condition (9) of the controller design: ||G(s)||_L1 · L < 1.
 
-G(s) = (1 − C(s)) (s − a_m)⁻¹ and C(s) = kωF(s)D(s) / (1 + kωF(s)D(s)) with D(s) = 1/s and
-the actuator model F(s) = wn²/(s² + 2ζ wn s + wn²); then 1 − C(s) = s d_F(s)/(s d_F(s) + kω wn²).
+G(s) = (1 − C(s)) (s − a_m)⁻¹ and C(s) = kωF(s)D(s) / (1 + kωF(s)D(s)) with the actuator model
+F(s) = wn²/d_F(s), d_F(s) = s² + 2ζ wn s + wn². With D(s) = 1/s, 1/(F D) = P(s) = s d_F(s)/wn²;
+with the lead of :mod:`.lead` (lead_tau = τ > 0), P(s) = s (τs + 1)². Then C = kω/(P + kω) and
+1 − C(s) = P(s)/(P(s) + kω).
 ω is the plant's unknown input gain, so the condition is evaluated at every ω given (the
 bounds of ω̂ and the nominal value). L is the bound Θ on |θ|. The condition is sufficient,
 not necessary: a design that fails it is not necessarily unstable, and the report says so.
@@ -40,20 +42,27 @@ class DesignPoint:
         return self.c_stable and self.product < 1.0
 
 
-def condition_9(params: L1Params, omegas: Iterable[float], L: float | None = None,
-                actuator_wn: float = 1.0, actuator_zeta: float = 0.7) -> list[DesignPoint]:
-    """Evaluate (9) for each ω in ``omegas``; L defaults to Θ of the θ̂ projection bounds."""
+def condition_9(params: L1Params, omegas: Iterable[float], L: float | None = None
+                ) -> list[DesignPoint]:
+    """Evaluate (9) for each ω in ``omegas``; L defaults to Θ of the θ̂ projection bounds.
+
+    The actuator model is the design's (``design_actuator_wn``, ``design_actuator_zeta``).
+    """
     L = params.theta_bound if L is None else L
-    d_f = np.array([1.0, 2.0 * actuator_zeta * actuator_wn, actuator_wn ** 2])
-    s_df = np.polymul([1.0, 0.0], d_f)
+    wn, zeta = params.design_actuator_wn, params.design_actuator_zeta
+    if params.lead_tau > 0.0:
+        tau = params.lead_tau
+        loop = np.polymul([1.0, 0.0], np.polymul([tau, 1.0], [tau, 1.0]))
+    else:
+        loop = np.polymul([1.0, 0.0], np.array([1.0, 2.0 * zeta * wn, wn ** 2]) / wn ** 2)
     points = []
     for omega in omegas:
         k_omega = params.k * omega
-        c_den = np.polyadd(s_df, [k_omega * actuator_wn ** 2])
+        c_den = np.polyadd(loop, [k_omega])
         stable = bool(np.all(np.roots(c_den).real < 0.0))
         if stable:
-            c_norm = l1_norm([k_omega * actuator_wn ** 2], c_den)
-            g_norm = l1_norm(s_df, np.polymul(c_den, [1.0, -params.a_m]))
+            c_norm = l1_norm([k_omega], c_den)
+            g_norm = l1_norm(loop, np.polymul(c_den, [1.0, -params.a_m]))
         else:
             c_norm = g_norm = float("nan")
         points.append(DesignPoint(float(omega), k_omega, stable, c_norm, g_norm, L))

@@ -6,7 +6,7 @@ from __future__ import annotations
 from mpd_common.parameters import ParamSpec
 from mpd_common.validation import INPUT_SPECS
 
-from .params import LAWS, L1Params
+from .params import LAWS, RENAMED, L1Params
 from .pi import PIParams
 
 _D = L1Params()
@@ -17,7 +17,12 @@ CORE = (
     ParamSpec("a_m", _D.a_m, "reference-model pole a_m (< 0)", "1/s", -10.0, -0.001),
     ParamSpec("k", _D.k, "feedback gain k of the control law (12); negative since the input "
               "gain is", "1/bar", -10.0, -1e-6),
-    ParamSpec("gamma_c", _D.gamma_c, "adaptation gain Gamma_c of (11)", "", 1e-9, 1e3),
+    ParamSpec("gamma_omega", _D.gamma_omega, "adaptation gain of omega_hat, (11a); 0 freezes "
+              "omega_hat at omega_0", "1/(bar s)", 0.0, 1e4),
+    ParamSpec("gamma_theta", _D.gamma_theta, "adaptation gain of theta_hat, (11b); 0 freezes "
+              "theta_hat at 0", "1/(bar^3 s)", 0.0, 1.0),
+    ParamSpec("gamma_sigma", _D.gamma_sigma, "adaptation gain of sigma_hat, (11c); 0 freezes "
+              "sigma_hat at its start value", "1/s", 0.0, 1e4),
     ParamSpec("omega_0", _D.omega_0, "nominal and initial input gain omega_hat",
               "bar/s per opening", -100.0, -0.01),
     ParamSpec("omega_min", _D.omega_min, "projection lower bound on omega_hat",
@@ -43,6 +48,17 @@ CORE = (
               0.01, 0.99),
     ParamSpec("p_max", _D.p_max, "largest fed-back pressure, for the stability check of the "
               "sampled gradient law", "bar", 10.0, 2000.0),
+    ParamSpec("a_r", _D.a_r, "pole of the reference trajectory r_d that the law (12) makes "
+              "the predictor follow (a set-point prefilter); 0: the set-point r directly",
+              "1/s", -10.0, 0.0),
+    ParamSpec("lead_tau", _D.lead_tau, "time constant of the lead of D(s) = d_F(s)/(wn^2 s "
+              "(lead_tau s + 1)^2), which cancels the modelled actuator lag; 0: D(s) = 1/s",
+              "s", 0.0, 10.0),
+    ParamSpec("design_actuator_wn", _D.design_actuator_wn, "natural frequency of the actuator "
+              "model F(s) used by the lead of D(s) and by the L1-norm condition (9)", "rad/s",
+              0.01, 100.0),
+    ParamSpec("design_actuator_zeta", _D.design_actuator_zeta, "damping of the actuator model "
+              "F(s) used by the lead of D(s) and by condition (9)", "", 0.01, 10.0),
 )
 
 PI = (
@@ -65,10 +81,6 @@ OTHER = (
               "manual_opening"),
     ParamSpec("manual_opening", -1.0, "opening applied while disabled (< 0: hold the last)",
               "", -1.0, 1.0),
-    ParamSpec("design_actuator_wn", 1.0, "natural frequency of the actuator model used by the "
-              "L1-norm design check", "rad/s", 0.01, 100.0),
-    ParamSpec("design_actuator_zeta", 0.7, "damping of the actuator model used by the "
-              "L1-norm design check", "", 0.01, 10.0),
 )
 
 #: safety: input checks, stale feedback, the operating window (see docs/model.md)
@@ -85,6 +97,8 @@ SAFETY = (
     ParamSpec("window_margin", 5.0, "the set-point is clamped into [p_pore + margin, p_frac - "
               "margin]", "bar", 0.0, 100.0),
 )
+
+__all__ = ["CORE", "CORE_NAMES", "PI_NAMES", "RENAMED", "SPECS"]
 
 SPECS = {s.name: s for s in CORE + PI + OTHER + SAFETY + INPUT_SPECS}
 CORE_NAMES = tuple(s.name for s in CORE)

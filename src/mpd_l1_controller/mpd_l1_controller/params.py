@@ -7,6 +7,10 @@ from dataclasses import dataclass, fields, replace
 from mpd_common.batch import all_finite, smallest
 
 LAWS = ("gradient", "piecewise_constant")
+GAMMAS = ("gamma_omega", "gamma_theta", "gamma_sigma")  #: one adaptation gain per channel
+#: parameters that were replaced, and by what (a set of one is refused with this text)
+RENAMED = {"gamma_c": "the single gain gamma_c was replaced by one gain per channel: "
+                      "gamma_omega, gamma_theta, gamma_sigma (see docs/model.md, 'Adaptation')"}
 
 
 @dataclass(frozen=True)
@@ -20,11 +24,13 @@ class L1Params:
     """
 
     a_m: float = -0.15  #: reference-model pole (1/s), < 0
-    k: float = -0.08  #: feedback gain of u_c = −k D(s)(η̂ − k_g r), D(s) = 1/s (1/bar)
-    gamma_c: float = 0.004  #: adaptation gain Γ_c of (11)
+    k: float = -0.0775  #: feedback gain of u_c = −k D(s)(η̂ − k_g r), D(s) = 1/s (1/bar)
+    gamma_omega: float = 2.315  #: adaptation gain of ω̂, (11a); 0 freezes ω̂ at omega_0
+    gamma_theta: float = 2.6e-5  #: adaptation gain of θ̂, (11b); 0 freezes θ̂ at 0
+    gamma_sigma: float = 3.0  #: adaptation gain of σ̂, (11c); 0 freezes σ̂ at its start value
     omega_0: float = -4.97  #: nominal / initial ω̂ at 340 bar, 600 l/min (bar/s per opening)
-    omega_min: float = -9.0
-    omega_max: float = -1.5
+    omega_min: float = -8.5
+    omega_max: float = -2.4
     theta_min: float = -1.0  #: projection bounds on θ̂ (1/s); Θ = max(|min|, |max|)
     theta_max: float = 1.0
     sigma_min: float = -500.0  #: projection bounds on σ̂ (bar/s)
@@ -36,6 +42,10 @@ class L1Params:
     rate_limit: float = 1.0  #: maximum command rate (opening per s)
     proj_eps: float = 0.1
     p_max: float = 500.0  #: largest p_bit fed back (bar), for the sampled-law stability check
+    a_r: float = -0.2  #: pole of the reference trajectory r_d (1/s, < 0); 0: r is used as is
+    lead_tau: float = 0.0  #: 0: D(s) = 1/s, else d_F(s)/(wn² s (lead_tau s + 1)²) (s), lead.py
+    design_actuator_wn: float = 1.0  #: actuator model F(s) of the lead and of condition (9) (rad/s)
+    design_actuator_zeta: float = 0.7  #: its damping
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -55,14 +65,22 @@ class L1Params:
             raise ValueError(f"k must be negative so that k·ω > 0 with ω < 0, got {self.k}")
         if not self.theta_min < self.theta_max or not self.sigma_min < self.sigma_max:
             raise ValueError("theta and sigma bounds must satisfy min < max")
-        if self.gamma_c <= 0.0:
-            raise ValueError(f"gamma_c must be positive, got {self.gamma_c}")
+        for name in GAMMAS:
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"{name} must be >= 0 (0 freezes that channel), "
+                                 f"got {getattr(self, name)}")
         if smallest(self.tau_0) < 0.0:
             raise ValueError(f"tau_0 must be >= 0, got {self.tau_0}")
         if not 0.0 <= self.u_min < self.u_max <= 1.0:
             raise ValueError("command limits must satisfy 0 <= u_min < u_max <= 1")
         if self.rate_limit <= 0.0:
             raise ValueError(f"rate_limit must be positive, got {self.rate_limit}")
+        if self.a_r > 0.0:
+            raise ValueError(f"a_r must be <= 0 (0: no reference trajectory), got {self.a_r}")
+        if self.lead_tau < 0.0:
+            raise ValueError(f"lead_tau must be >= 0 (0: D(s) = 1/s), got {self.lead_tau}")
+        if self.design_actuator_wn <= 0.0 or self.design_actuator_zeta <= 0.0:
+            raise ValueError("the design actuator model needs wn > 0 and zeta > 0")
         if not 0.0 < self.proj_eps < 1.0:
             raise ValueError(f"proj_eps must be in (0, 1), got {self.proj_eps}")
 

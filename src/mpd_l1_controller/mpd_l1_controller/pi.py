@@ -5,7 +5,11 @@ is advanced by forward Euler with the current error, then the command is saturat
 [u_min, u_max] and rate limited exactly as the L1 command (:func:`limits.limit_command`).
 Anti-windup by conditional integration (clamping): when the limits cut the command and the
 integral step would push further into the limit, the integral is held. k_p < 0 (opening per
-bar), like the L1 gain k: opening the choke lowers the pressure.
+bar), like the L1 gain k: opening the choke lowers the pressure. A (re)start is bumpless at
+any error: the integral starts at u_c − k_p e, so the first command continues from the
+current opening u_c (moved only by the one integral step (k_p T / T_i) e). The runtime starts
+it at rest (e = 0) at the rig's start only, so that the set-point in force then steps the
+proportional term as any later set-point change does (the response measured below).
 
 Tuning rule (SIMC, Skogestad 2003, for a lag-dominant plant treated as an integrator):
 k_p = 1 / (k' (τ_c + θ)), T_i = min(τ_1, 4 (τ_c + θ)). The plant numbers come from an open-loop
@@ -70,14 +74,15 @@ class PIController:
         self.initialised = False
 
     def reset(self, p_fb, u_c, r: float) -> None:
-        """Bumpless (re)start: the integral takes the current opening u_c.
+        """Bumpless (re)start at the fed-back p_fb, set-point r (bar) and opening u_c.
 
-        The command therefore continues from u_c; a standing error e = r − p_fb then moves it
-        through the proportional term at most rate_limit·T per sample.
+        The integral takes u_I = u_c − k_p e with e = r − p_fb, so that u_I + k_p e = u_c:
+        a standing error does not jump the command through the proportional term, the first
+        command is u_c + (k_p T / T_i) e. p_fb and u_c may be arrays (a batch of runs).
         """
         p = self.params
         self.u_c = clip(u_c, p.u_min, p.u_max)
-        self.u_i = self.u_c
+        self.u_i = self.u_c - p.kp * (r - p_fb)
         self.initialised = True
 
     def step(self, p_fb, r: float) -> ControlOutput:

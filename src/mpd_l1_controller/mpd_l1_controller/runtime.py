@@ -2,7 +2,10 @@
 
 Shared by the ROS controller node and the offline simulation. :meth:`ControllerRuntime.process`
 is called for every plant sample; it applies the changes due at its time and returns a
-command at control instants only (t = t_first + n · control_period).
+command at control instants only: the first sample at or after each point t_0 + n · T of an
+absolute grid (t_0 the first instant, T = control_period, samples at least once per T).
+After a gap (samples not processed for a whole period or more) it resumes at the first grid
+point at or after the current sample, so the core always steps on the grid it assumes.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from mpd_common.window import OperatingWindow
 
 from .controller import ControlOutput, L1Controller
 from .design_check import DesignPoint, condition_9
-from .parameters import CORE_NAMES, PI_NAMES, SPECS
+from .parameters import CORE_NAMES, PI_NAMES, RENAMED, SPECS
 from .params import L1Params
 from .pi import PIController, PIParams
 
@@ -57,7 +60,7 @@ class ControllerRuntime(RuntimeBase):
 
     def __init__(self, overrides: Mapping[str, object] = (),
                  batch: Mapping[str, object] = ()) -> None:
-        super().__init__(SPECS.values(), overrides, batch)
+        super().__init__(SPECS.values(), overrides, batch, RENAMED)
         if set(self.batch) - {"tau_0"}:
             raise ValueError(f"only tau_0 can vary per run, got {sorted(self.batch)}")
         self._t = 0.0
@@ -68,8 +71,8 @@ class ControllerRuntime(RuntimeBase):
         self._t_feedback: float | None = None  # sim time of the last usable feedback
         self.u_c: float | None = None
         self.p_fb = float("nan")
-        self._t_first: float | None = None
-        self._n = 0
+        self._t_0: float | None = None  # sim time of the first control instant: the grid's origin
+        self._next: float | None = None  # the grid point the next command answers (s)
 
     @property
     def t(self) -> float:
@@ -96,16 +99,15 @@ class ControllerRuntime(RuntimeBase):
     def design_check(self) -> list[DesignPoint]:
         """Condition (9) of the L1 design at omega_min, omega_0 and omega_max with L = Θ."""
         p = self._core_params(self.params.values)
-        return condition_9(p, (p.omega_min, p.omega_0, p.omega_max),
-                           actuator_wn=float(self.params["design_actuator_wn"]),
-                           actuator_zeta=float(self.params["design_actuator_zeta"]))
+        return condition_9(p, (p.omega_min, p.omega_0, p.omega_max))
 
     def set_parameter(self, name: str, value: object, ramp_time: float | None = None,
                       source: str = "") -> AppliedChange:
         """Validate and apply a change now; raise (nothing changed) if refused.
 
         Retuning a controller parameter or switching ``controller_type`` re-initialises the
-        controller bumplessly at the current pressure and opening. Re-enabling does the same.
+        controller bumplessly at the current pressure and opening. Re-enabling does the same
+        at the next control instant with usable feedback.
         """
         if ramp_time:
             raise ValueError(f"controller parameter {name} cannot be ramped; use r_rate_limit")
@@ -123,20 +125,30 @@ class ControllerRuntime(RuntimeBase):
             self.window = self._window({**self.params.values, name: new})
         elif name in ("p_envelope_min", "p_envelope_max"):
             check_input_limits({**self.params.values, name: new})
-        elif name == "enabled" and new and not old and self.u_c is not None:
-            self.controller.reset(self.p_fb, self.u_c, self.r_eff)
+        elif name == "enabled" and new and not old:  # restarts at the next usable feedback
+            self.controller.initialised = False
         self.params.values[name] = new
         return AppliedChange(self.t, self.node, name, old, new, 0.0, source)
 
+    def _grid_point(self, t: float) -> float:
+        """The latest grid point t_0 + n·T at or before t (s), to TIME_EPS."""
+        return self._t_0 + math.floor((t - self._t_0 + TIME_EPS) / self.T) * self.T
+
+    def _due(self, t: float) -> float:
+        """The grid point (s) a sample at t (s) may answer: the pending one, or after a gap
+        (a whole period past the pending one) the first one at or after t."""
+        if t < self._next + self.T - TIME_EPS:
+            return self._next
+        g = self._grid_point(t)
+        return g if t <= g + TIME_EPS else g + self.T
+
     def is_control_instant(self, t: float) -> bool:
         """True if a command is due at sample time t (s)."""
-        if self._t_first is None:
-            return True
-        return t >= self._t_first + self._n * self.T - TIME_EPS
+        return self._next is None or t >= self._due(t) - TIME_EPS
 
     def next_control_time(self) -> float | None:
         """Sim time of the next control instant, once the first has happened."""
-        return None if self._t_first is None else self._t_first + self._n * self.T
+        return self._next
 
     def feedback_problem(self, p_fb: float) -> str:
         """Why a fed-back pressure (bar) must be refused ("" if it can be used)."""
@@ -166,6 +178,8 @@ class ControllerRuntime(RuntimeBase):
         """
         self._t = t
         applied = tuple(self.apply_due(t))
+        if self._next is not None:
+            self._next = self._due(t)  # re-anchored on the grid after a gap
         if not self.is_control_instant(t):
             return ControllerStep(applied, None)
         if self.params["feedback"] == "truth":
@@ -183,17 +197,19 @@ class ControllerRuntime(RuntimeBase):
 
     def _hold(self, t: float, z_c: float) -> Command:
         """No usable feedback at a control instant: hold the last opening."""
-        if self._t_first is None:
-            self._t_first = t
-        self._n += 1
+        self._advance(t)
         if self.u_c is None:
             self.u_c = z_c
         return self.hold(t)
 
+    def _advance(self, t: float) -> None:
+        """A command at control instant t (s): the next one answers the following grid point."""
+        if self._t_0 is None:
+            self._t_0 = t
+        self._next = self._grid_point(t) + self.T
+
     def _control(self, t: float, p_fb: float, z_c: float) -> Command:
-        if self._t_first is None:
-            self._t_first = t
-        self._n += 1
+        self._advance(t)
         p = self.params
         self.p_fb = p_fb
         r_set = self.window.clamp(float(p["r"]))
@@ -203,10 +219,15 @@ class ControllerRuntime(RuntimeBase):
             self.r_eff = min(max(r_set, self.r_eff - step), self.r_eff + step)
         else:
             self.r_eff = r_set
+        at_rest = self.u_c is None and not t > 0.0  # the rig's start, not a start mid-run
         if self.u_c is None:
             self.u_c = z_c
         if not self.controller.initialised:
-            self.controller.reset(p_fb, self.u_c, self.r_eff)
+            # bumpless at the standing error, except a PI at the rig's start: that starts at
+            # rest (e = 0), so the set-point in force steps its proportional term as any later
+            # set-point change does (the L1 starts as in the paper either way)
+            r_0 = p_fb if at_rest and p["controller_type"] == "pi" else self.r_eff
+            self.controller.reset(p_fb, self.u_c, r_0)
         if not p["enabled"]:
             manual = float(p["manual_opening"])
             mode = MODE_MANUAL if manual >= 0.0 else MODE_HOLD

@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-from mpd_l1_controller.adaptive_laws import gradient_gamma_max
 from mpd_l1_controller.controller import L1Controller
 from mpd_l1_controller.design_check import condition_9, format_report
 from mpd_l1_controller.l1_norm import l1_norm
@@ -41,20 +40,13 @@ def test_condition_9_is_computed_and_reported():
     ({"k": 0.08}, "k must be negative"),
     ({"omega_max": 1.0}, "omega bounds"),
     ({"law": "euler"}, "law must be one of"),
-    ({"gamma_c": -1.0}, "gamma_c must be positive"),
+    ({"gamma_omega": -1.0}, "gamma_omega must be >= 0"),
+    ({"a_r": 0.1}, "a_r must be <= 0"),
+    ({"lead_tau": -0.1}, "lead_tau must be >= 0"),
 ])
 def test_invalid_designs_are_refused(change, message):
     with pytest.raises(ValueError, match=message):
         L1Params().replace(**change)
-
-
-def test_gradient_gamma_above_sampled_stability_bound_is_refused():
-    p = L1Params()
-    bound = gradient_gamma_max(p, 0.05)
-    assert bound == pytest.approx(4 / (0.05 ** 2 * 500 ** 2), rel=0.02)  # ~ (2/(p T))²
-    with pytest.raises(ValueError, match="unstable"):
-        L1Controller(p.replace(gamma_c=bound * 1.01), 0.05)
-    L1Controller(p.replace(gamma_c=bound * 0.99), 0.05)
 
 
 def _ideal_loop(params, sigma_d, seconds=120.0, T=0.05, omega=-4.97, r=340.0, p0=320.0):
@@ -78,7 +70,8 @@ def test_sigma_hat_converges_to_a_constant_disturbance(law):
     # ω known and θ frozen (tight bounds): σ̂ must learn the disturbance alone
     sigma_d = 52.0 + 3.0  # bar/s; the plant at u = 0.36 needs σ = -a_m p - ω u
     params = L1Params(law=law, omega_min=-4.9701, omega_max=-4.9699, theta_min=-1e-9,
-                      theta_max=1e-9, gamma_c=0.004)
+                      theta_max=1e-9, gamma_omega=0.004, gamma_theta=0.004,
+                      gamma_sigma=0.004, a_r=0.0)
     out = _ideal_loop(params, sigma_d, seconds=600.0)
     late = out[-200:]
     if law == "gradient":

@@ -28,13 +28,14 @@ def test_saturation_rate_limit_and_no_windup():
     p = PIParams(rate_limit=0.2)
     pi = PIController(p, 0.05)
     pi.reset(320.0, 0.36, 340.0)
+    u_i = pi.u_i  # 0.36 - k_p (340 - 320): bumpless at the standing error
     prev = 0.36
     for _ in range(1200):  # an impossible set-point for 60 s: closed, integral held
         o = pi.step(320.0, 600.0)
         assert p.u_min <= o.u_c <= p.u_max and abs(o.u_c - prev) <= 0.2 * 0.05 + 1e-12
         prev = o.u_c
     assert o.u_c == 0.0 and o.saturated
-    assert pi.u_i == 0.36  # the limits cut every command: the integral never wound up
+    assert pi.u_i == u_i  # the limits cut every command: the integral never wound up
     steps = 0
     while pi.step(320.0, 300.0).u_c == 0.0:  # the set-point comes back below the pressure
         steps += 1

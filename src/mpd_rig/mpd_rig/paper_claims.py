@@ -65,15 +65,23 @@ def set_point_340(d: Data) -> list[Claim]:
 
 
 def delay_unmodified(d: Data) -> list[Claim]:
-    """Does not settle: peak-to-peak > 1 bar over the last 20 s."""
-    last = d["t"] >= d["t"][-1] - 20.0
-    ptp = float(np.ptp(d["p_bit"][last]))
-    return [Claim("p_bit peak-to-peak over the last 20 s (bar), must exceed", ptp, 1.0,
-                  ptp > 1.0)]
+    """Unstable: an oscillation of more than 1 bar that does not decay. The peak-to-peak over
+    the last 100 s is at least that over the 100 s before mid-run (0.1 % for the sampling of
+    the peaks), so the check means the same at any run length of 400 s or more."""
+    t, p = d["t"], d["p_bit"]
+    end = float(t[-1])
+    if end < 400.0:
+        raise ValueError(f"delay_unmodified needs a run of at least 400 s, got {end:g} s")
+    late = float(np.ptp(p[t >= end - 100.0]))
+    mid = float(np.ptp(p[(t >= end / 2.0 - 100.0) & (t < end / 2.0)]))
+    return [Claim("p_bit peak-to-peak over the last 100 s (bar), must exceed", late, 1.0,
+                  late > 1.0),
+            Claim("last 100 s over the 100 s before mid-run, peak-to-peak ratio, at least",
+                  late / mid if mid > 0.0 else float("inf"), 0.999, late >= 0.999 * mid)]
 
 
 def delay_compensated(d: Data) -> list[Claim]:
-    """Within ±1 bar of 340 from 40 s on."""
+    """Within ±1 bar of 340 from 40 s to the end of the run."""
     e = _max_abs(d["p_bit"][d["t"] >= 40.0] - 340.0)
     return [Claim("max |p_bit - 340| from 40 s (bar)", e, 1.0, e <= 1.0)]
 

@@ -23,9 +23,11 @@ def test_every_numeric_parameter_has_a_range_and_every_text_one_choices(node):
 @pytest.mark.parametrize(("node", "name", "value", "reason"), [
     ("controller", "a_m", 0.0, "above its maximum"),
     ("controller", "a_m", 0.5, "above its maximum"),
-    ("controller", "gamma_c", -1.0, "below its minimum"),
+    ("controller", "gamma_omega", -1.0, "below its minimum"),
+    ("controller", "gamma_c", 0.004, "gamma_omega, gamma_theta, gamma_sigma"),
     ("controller", "k", 0.5, "above its maximum"),
-    ("controller", "gamma_c", 10.0, "makes the sampled gradient law unstable"),
+    ("controller", "gamma_sigma", 5000.0, "make the sampled gradient law unstable"),
+    ("controller", "gamma_theta", 0.02, "make the sampled gradient law unstable"),
     ("controller", "omega_max", -10.0, "omega bounds"),
     ("controller", "p_pore", 500.0, "is empty"),
     ("controller", "window_margin", 90.0, "is empty"),
@@ -46,7 +48,7 @@ def test_unsafe_sets_are_refused_with_the_reason_and_change_nothing(node, name, 
     assert rt.params.values == before
 
 
-@pytest.mark.parametrize("overrides", [{"control_period": 1.0}, {"control_period": 0.5}])
+@pytest.mark.parametrize("overrides", [{"control_period": 1.0}, {"control_period": 0.7}])
 def test_a_control_period_the_adaptive_law_cannot_handle_is_refused(overrides):
     with pytest.raises(ValueError, match="unstable at T"):
         ControllerRuntime(overrides)

@@ -36,17 +36,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"mpd-l1-check: error: {exc}", file=sys.stderr)
         return 2
     p = runtime.controller.params
-    print(f"controller: a_m = {p.a_m}, k = {p.k}, Gamma_c = {p.gamma_c}, law = {p.law}, "
-          f"T = {runtime.T} s  ({path if path.exists() else 'defaults'})")
+    print(f"controller: a_m = {p.a_m}, k = {p.k}, Gamma = ({p.gamma_omega}, {p.gamma_theta}, "
+          f"{p.gamma_sigma}) for (omega, theta, sigma), a_r = {p.a_r}, lead_tau = {p.lead_tau}, "
+          f"law = {p.law}, T = {runtime.T} s  ({path if path.exists() else 'defaults'})")
     print("\nWith the design bounds (omega_hat projection bounds, L = Theta of theta_hat):")
     print(format_report(runtime.design_check()))
     env = envelope(p.a_m)
     print(f"\nPlant envelope (250-1000 l/min, 300-400 bar, beta_a and F_a +/-30 %, "
           f"{env.points} points): omega in [{env.omega_min:.2f}, {env.omega_max:.2f}], "
           f"theta in [{env.theta_min:.3f}, {env.theta_max:.3f}]")
-    points = condition_9(p, (env.omega_min, p.omega_0, env.omega_max), L=env.theta_bound,
-                         actuator_wn=float(runtime.params["design_actuator_wn"]),
-                         actuator_zeta=float(runtime.params["design_actuator_zeta"]))
+    points = condition_9(p, (env.omega_min, p.omega_0, env.omega_max), L=env.theta_bound)
     print(format_report(points))
     if not all(pt.satisfied for pt in points):
         print("\nCondition (9) is sufficient only; where it is not met, stability rests on the "

@@ -1,0 +1,34 @@
+"""Each adaptation channel of the L1 controller earns its place on the offline rig: frozen,
+a stated scenario gets measurably worse (IAE at least 5 % higher)."""
+
+import functools
+
+import numpy as np
+import pytest
+from mpd_rig.scenarios import get_scenario
+from mpd_rig.simulation import simulate
+
+#: a stiff annulus (β_a +30 %, F_a −30 %): a plant the adaptation must work for
+STIFF = {"beta_a": 14000.0 * 1.3, "F_a": 20800.0 * 0.7}
+
+
+@functools.cache
+def _iae(name: str, frozen: str = "", stiff: bool = False) -> float:
+    controller = {frozen: 0.0} if frozen else {}
+    res = simulate(get_scenario(name), {"controller": controller,
+                                        "plant": STIFF if stiff else {}})
+    return float(np.trapezoid(np.abs(res["p_bit"] - res["r"]), res["t"]))
+
+
+def test_frozen_omega_loses_the_delay_compensation():
+    # ω̂ carries the Smith-predictor correction ω̂ (u(t) − u(t − τ_0)) of Remark 2; frozen at
+    # ω_0 the 1 s delay loop loses its stability (measured: IAE ×20)
+    assert _iae("paper_delay_compensated", "gamma_omega") > 1.05 * _iae("paper_delay_compensated")
+
+
+@pytest.mark.parametrize("frozen", ["gamma_theta", "gamma_sigma"])
+@pytest.mark.parametrize("name", ["kick", "loss"])
+def test_frozen_theta_or_sigma_rejects_a_reservoir_flow_worse(name, frozen):
+    # on the stiff annulus half the adaptation rate is lost with either channel (measured:
+    # kick +12 % / +18 %, loss +20 % / +29 % IAE)
+    assert _iae(name, frozen, stiff=True) > 1.05 * _iae(name, stiff=True)
