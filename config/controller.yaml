@@ -11,11 +11,11 @@ controller:
     # feedback gain k of the control law (12); negative since the input gain is [1/bar]
     k: -0.0775
     # adaptation gain of omega_hat, (11a); 0 freezes omega_hat at omega_0 [1/(bar s)]
-    gamma_omega: 2.315
+    gamma_omega: 1.157
     # adaptation gain of theta_hat, (11b); 0 freezes theta_hat at 0 [1/(bar^3 s)]
-    gamma_theta: 2.6e-5
+    gamma_theta: 1.3e-5
     # adaptation gain of sigma_hat, (11c); 0 freezes sigma_hat at its start value [1/s]
-    gamma_sigma: 3.0
+    gamma_sigma: 1.5
     # nominal and initial input gain omega_hat [bar/s per opening]
     omega_0: -4.97
     # projection lower bound on omega_hat [bar/s per opening]

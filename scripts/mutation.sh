@@ -214,7 +214,8 @@ for group in "${GROUPS_TO_RUN[@]}"; do
         after="$(hash_modules "${modules[@]}")"
         [ "$before" != "$after" ] || break
         runs=$((runs + 1))
-        changed="$(diff <(echo "$before") <(echo "$after") | sed -n 's/^> [0-9a-f]* *//p' | tr '\n' ' ')"
+        changed="$( (diff <(echo "$before") <(echo "$after") || true) \
+            | sed -n 's/^> [0-9a-f]* *//p' | tr '\n' ' ')"
         if [ "$runs" -gt "$MAX_RERUNS" ]; then
             log "WARNING: $changed changed in the working tree during the run again; reporting the last snapshot"
             break

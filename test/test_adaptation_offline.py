@@ -20,15 +20,16 @@ def _iae(name: str, frozen: str = "", stiff: bool = False) -> float:
     return float(np.trapezoid(np.abs(res["p_bit"] - res["r"]), res["t"]))
 
 
-def test_frozen_omega_loses_the_delay_compensation():
-    # ω̂ carries the Smith-predictor correction ω̂ (u(t) − u(t − τ_0)) of Remark 2; frozen at
-    # ω_0 the 1 s delay loop loses its stability (measured: IAE ×20)
-    assert _iae("paper_delay_compensated", "gamma_omega") > 1.05 * _iae("paper_delay_compensated")
+def test_frozen_omega_compensates_the_delay_worse_on_a_stiff_annulus():
+    # ω̂ carries the Smith-predictor correction ω̂ (u(t) − u(t − τ_0)) of Remark 2: where the
+    # plant's input gain is off ω_0 (β_a +30 %) a frozen ω̂ leaves it wrong (measured +16 %)
+    frozen = _iae("paper_delay_compensated", "gamma_omega", stiff=True)
+    assert frozen > 1.05 * _iae("paper_delay_compensated", stiff=True)
 
 
 @pytest.mark.parametrize("frozen", ["gamma_theta", "gamma_sigma"])
 @pytest.mark.parametrize("name", ["kick", "loss"])
 def test_frozen_theta_or_sigma_rejects_a_reservoir_flow_worse(name, frozen):
     # on the stiff annulus half the adaptation rate is lost with either channel (measured:
-    # kick +12 % / +18 %, loss +20 % / +29 % IAE)
+    # kick x2.5 / x4.0, loss x5.5 / x9.5 IAE)
     assert _iae(name, frozen, stiff=True) > 1.05 * _iae(name, stiff=True)

@@ -36,7 +36,7 @@ def compare(ros, offline):
 def test_lockstep_run_reproduces_paper_and_matches_offline(rig, name):
     ros, _ = ros_run(rig, name)
     offline = simulate(get_scenario(name)).data
-    assert compare(ros, offline) < 0.05
+    assert compare(ros, offline) == 0.0  # bit-identical: float64 survives CDR and the CSV
     for column in ("p_bit_est", "u_c", "q_bit"):
         assert not np.isnan(ros[column]).any(), f"{column} has gaps: samples were lost"
     claims = check(name, ros)
@@ -59,13 +59,13 @@ def test_telemetry_correction_removes_bias_end_to_end(rig):
     last = corrected["t"] >= 180.0
     assert np.max(np.abs(corrected["p_bit"][last] - 340.0)) < 0.3
     offline = simulate(get_scenario("telemetry_bias")).data
-    assert compare(corrected, offline) < 0.05
+    assert compare(corrected, offline) == 0.0
 
 
 def test_lockstep_pi_baseline_matches_offline(rig):
     ros, _ = ros_run(rig, "pi_integrated")
     offline = simulate(get_scenario("pi_integrated")).data
-    assert compare(ros, offline) < 1e-9
+    assert compare(ros, offline) == 0.0
     assert np.all(ros["mode"][~np.isnan(ros["mode"])] == 3.0)  # ChokeCommand.MODE_PI
     assert np.isnan(ros["omega_hat"]).all()  # the L1 fields of ControllerState carry NaN
     assert np.max(np.abs(ros["p_bit"][ros["t"] >= 60.0] - 340.0)) < 0.1

@@ -105,8 +105,17 @@ def test_mpd_param_and_mpd_event_command_line(idle_rig):
     out = cli("mpd-param", "get", "/plant", "no_such")
     assert out.returncode == 1 and "no parameter" in out.stderr
     out = cli("mpd-param", "list", "/controller")
-    assert "  gamma_c" in out.stdout.splitlines()
+    assert "  gamma_sigma" in out.stdout.splitlines()
     out = cli("mpd-event", "plant", "q_pmp", "0.01")
     assert out.returncode == 1 and "unknown parameter" in out.stderr, out.stdout + out.stderr
     out = cli("mpd-event", "controller", "r", "350.0", "--at", "30")
     assert out.returncode == 0 and "at t = 30 s" in out.stdout, out.stderr
+
+
+def test_a_parameter_file_with_the_replaced_gamma_c_is_refused_at_start(rig):
+    # rclpy would ignore an undeclared parameter silently; the node refuses to start instead
+    r = rig(params={"controller": {"gamma_c": 0.004}})
+    r.start_node("controller")
+    assert r.wait("controller", TIMEOUT) != 0
+    log = r.log("controller")
+    assert "gamma_c" in log and "gamma_omega, gamma_theta, gamma_sigma" in log, log

@@ -72,7 +72,10 @@ def test_steps_follow_the_sampled_equations(state):
 
 def test_reset_starts_at_the_implied_equilibrium():
     est = BottomholeEstimator(ODD, T)
-    assert not est.initialised
+    assert est.initialised is False
+    # before the first measurement every state reads 0.0 (a float, e.g. for diagnostics)
+    states = (est.xi_1, est.xi_2, est.q_bit_hat, est.zeta_hat, est.q_bit_bar, est.zeta_bar)
+    assert all(type(v) is float and v == 0.0 for v in states)
     est.reset(90.0, 0.012)
     rho_gh = ODD.rho_d * ODD.g * ODD.h_bit
     assert est.initialised
@@ -140,6 +143,18 @@ def test_stability_check_names_the_loop_and_the_sample_time():
         check_stable(EstimatorParams.from_bandwidth(20.0, 400.0), 0.01)
     with pytest.raises(ValueError, match="unstable"):
         BottomholeEstimator(EstimatorParams.from_bandwidth(20.0, 400.0), 0.01)
+
+
+def test_gains_just_past_the_stability_boundary_are_refused():
+    # loop 1 gets a real pole at -1 when T² b Γ₁ = 2 (1 + e^{−k1 b T}): 5 % inside and outside
+    p, dt = EstimatorParams(), 0.01
+    b = p.beta_d / p.V_d
+    boundary = 2.0 * (1.0 + math.exp(-p.k1 * b * dt)) / (dt * dt * b)
+    check_stable(p.replace(gamma_1=0.95 * boundary), dt)
+    outside = p.replace(gamma_1=1.05 * boundary)
+    assert 1.0 < np.max(np.abs(error_poles(outside, dt)[0])) < 2.0
+    with pytest.raises(ValueError, match="loop 1 .* unstable"):
+        check_stable(outside, dt)
 
 
 def test_batch_of_runs_equals_single_runs():

@@ -84,3 +84,24 @@ def test_reset_forgets_history_and_correction():
     assert c.target == 0.0 and c.correction == 0.0 and math.isnan(c.last_sample_time)
     assert c.estimate_at(0.1) is None
     assert c.record(0.3, 20.0) == 0.0
+
+
+def test_history_ends_are_inclusive_to_the_1_ns_tolerance():
+    c = _filled([(0.5, 10.0), (0.6, 20.0), (0.7, 40.0)])
+    assert c.estimate_at(0.5 - 1e-9) == 10.0  # the same expression as the check: on the edge
+    assert c.estimate_at(0.7 + 1e-9) == pytest.approx(40.0, abs=1e-6)
+
+
+def test_a_hair_off_a_sample_interpolates_on_the_right_segment():
+    # 1.5 ns is beyond the tolerance: linear interpolation, on the segment that contains t
+    c = _filled([(0.0, 10.0), (0.1, 20.0), (0.2, 40.0)])
+    assert c.estimate_at(0.1 + 1.5e-9) == pytest.approx(20.0 + 200.0 * 1.5e-9, rel=1e-13)
+    assert c.estimate_at(0.2 - 1.5e-9) == pytest.approx(40.0 - 200.0 * 1.5e-9, rel=1e-13)
+
+
+def test_used_and_rejected_words_are_counted():
+    c = _filled([(0.0, 10.0), (0.1, 20.0)])
+    for _ in range(3):
+        assert c.telemetry(0.05, 16.0)
+        assert not c.telemetry(5.0, 16.0)
+    assert (c.used, c.rejected) == (3, 3)

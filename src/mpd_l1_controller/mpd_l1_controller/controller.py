@@ -81,6 +81,24 @@ class L1Controller:
         self.law.reset(p_fb, self.u_c, self.r_d)
         self.initialised = True
 
+    def state_vector(self) -> list[float]:
+        """The controller's whole state (one run): u_c, r_d, p̂, ω̂, θ̂, σ̂, the lead's two
+        states (0 without a lead) and the past commands of Remark 2, oldest first."""
+        law = self.law
+        lead = (self.lead.x0, self.lead.x1) if self.lead is not None else (0.0, 0.0)
+        return [self.u_c, self.r_d, law.p_hat, law.omega_hat, law.theta_hat, law.sigma_hat,
+                *lead, *self._history]
+
+    def load_state_vector(self, x) -> None:
+        """Set the state from :meth:`state_vector`'s layout (for linearisation)."""
+        x = [float(v) for v in x]
+        law = self.law
+        self.u_c, self.r_d, law.p_hat, law.omega_hat, law.theta_hat, law.sigma_hat = x[:6]
+        if self.lead is not None:
+            self.lead.x0, self.lead.x1 = x[6:8]
+        self._history = deque(x[8:], maxlen=self._n_max + 1)
+        self.initialised = True
+
     def _delayed(self):
         """u_c(t − τ_0): the command n_delay samples ago (each run's own in a batch)."""
         if self._lag is None:

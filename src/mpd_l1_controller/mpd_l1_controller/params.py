@@ -25,9 +25,9 @@ class L1Params:
 
     a_m: float = -0.15  #: reference-model pole (1/s), < 0
     k: float = -0.0775  #: feedback gain of u_c = −k D(s)(η̂ − k_g r), D(s) = 1/s (1/bar)
-    gamma_omega: float = 2.315  #: adaptation gain of ω̂, (11a); 0 freezes ω̂ at omega_0
-    gamma_theta: float = 2.6e-5  #: adaptation gain of θ̂, (11b); 0 freezes θ̂ at 0
-    gamma_sigma: float = 3.0  #: adaptation gain of σ̂, (11c); 0 freezes σ̂ at its start value
+    gamma_omega: float = 1.157  #: adaptation gain of ω̂, (11a); 0 freezes ω̂ at omega_0
+    gamma_theta: float = 1.3e-5  #: adaptation gain of θ̂, (11b); 0 freezes θ̂ at 0
+    gamma_sigma: float = 1.5  #: adaptation gain of σ̂, (11c); 0 freezes σ̂ at its start value
     omega_0: float = -4.97  #: nominal / initial ω̂ at 340 bar, 600 l/min (bar/s per opening)
     omega_min: float = -8.5
     omega_max: float = -2.4

@@ -161,3 +161,28 @@ def test_configuration_checks():
     tel = MudPulseTelemetry()
     tel.configure(5.0, 1.0, 0.003, False)
     assert (tel.period, tel.latency, tel.min_flow, tel.enabled) == (5.0, 1.0, 0.003, False)
+
+
+def test_the_1_ns_tolerance_is_inclusive():
+    tel = MudPulseTelemetry(period=10.0, latency=3.0)
+    tel.update(0.0, 300.0, 0.01, 0.01)
+    # 3 − 1e-9 + 1e-9 == 3 and 10 − 1e-9 + 1e-9 == 10 exactly: on the tolerance's edge
+    assert [w.sample_time for w in tel.update(3.0 - 1e-9, 300.0, 0.01, 0.01)] == [0.0]
+    assert tel.update(10.0 - 1e-9, 300.0, 0.01, 0.01) == []
+    assert [w.sequence for w in tel.update(13.0, 300.0, 0.01, 0.01)] == [1]
+
+
+def test_lost_words_add_up_over_several_stops():
+    tel = MudPulseTelemetry(period=1.0, latency=0.5)
+    for t_stop in (0.0, 1.0, 2.0):
+        tel.update(t_stop, 300.0, 0.01, 0.01)  # sampled ...
+        tel.update(t_stop + 0.2, 300.0, 0.01, 0.0)  # ... and lost in transit
+    assert tel.lost == 3
+
+
+def test_default_settings_and_words_are_immutable():
+    tel = MudPulseTelemetry()
+    assert (tel.period, tel.latency, tel.min_flow, tel.enabled) == (10.0, 3.0, 0.002, True)
+    (word,) = MudPulseTelemetry(latency=0.0).update(0.0, 300.0, 0.01, 0.01)
+    with pytest.raises(AttributeError):
+        word.p_bit = 0.0

@@ -72,6 +72,16 @@ def test_state_that_blows_up_raises():
             plant.step()
 
 
+def test_defaults_and_immutable_state():
+    plant = Plant(P, Inputs())
+    assert (plant.dt, plant.substeps, plant.delay.tau) == (0.01, 1, 0.0)
+    assert plant.t0 == plant.t == 0.0
+    with pytest.raises(AttributeError):
+        plant.state.p_pump = 0.0
+    with pytest.raises(AttributeError):
+        plant.state.z_c = 0.0
+
+
 def test_time_counts_samples_from_t0():
     plant = Plant(P, Inputs(), dt=0.02, t0=5.0)
     assert plant.t == 5.0

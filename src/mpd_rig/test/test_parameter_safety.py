@@ -48,7 +48,7 @@ def test_unsafe_sets_are_refused_with_the_reason_and_change_nothing(node, name, 
     assert rt.params.values == before
 
 
-@pytest.mark.parametrize("overrides", [{"control_period": 1.0}, {"control_period": 0.7}])
+@pytest.mark.parametrize("overrides", [{"control_period": 1.0}, {"control_period": 0.9}])
 def test_a_control_period_the_adaptive_law_cannot_handle_is_refused(overrides):
     with pytest.raises(ValueError, match="unstable at T"):
         ControllerRuntime(overrides)

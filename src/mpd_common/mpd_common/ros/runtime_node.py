@@ -9,7 +9,9 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from ..parameters import ParamSpec
 from ..runtime import RuntimeBase
@@ -17,6 +19,18 @@ from ..scenario import node_section
 from .changes import ChangeReporter
 from .events import EventListener
 from .parameters import RuntimeBridge, as_parameters, declare
+
+
+def refuse_renamed(node: Node, renamed: Mapping[str, str]) -> None:
+    """Raise ValueError if a parameter file or ``-p`` sets a parameter that was replaced
+    (rclpy would otherwise ignore it silently)."""
+    for name, why in renamed.items():
+        param = node.declare_parameter(name, None,
+                                       ParameterDescriptor(dynamic_typing=True))
+        was_set = param.type_ != Parameter.Type.NOT_SET
+        node.undeclare_parameter(name)
+        if was_set:
+            raise ValueError(f"parameter {name!r} no longer exists: {why}")
 
 
 def attach_runtime(node: Node, name: str, specs: Mapping[str, ParamSpec],
@@ -36,6 +50,7 @@ def attach_runtime(node: Node, name: str, specs: Mapping[str, ParamSpec],
         node.set_parameters(as_parameters(initial))
         values.update(initial)
     runtime = make_runtime(values)
+    refuse_renamed(node, runtime.params.renamed)
     for e in events:
         runtime.schedule.add(e.t, name, e.parameter, e.value, e.ramp_time, "scenario")
     bridge = RuntimeBridge(node, runtime, ChangeReporter(node))

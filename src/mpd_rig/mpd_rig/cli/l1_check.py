@@ -11,6 +11,7 @@ from mpd_l1_controller.design_check import condition_9, format_report
 from mpd_l1_controller.runtime import ControllerRuntime
 
 from ..design import envelope
+from ..linear_loop import loop_poles
 from ..scenarios import config_dir
 
 
@@ -47,6 +48,11 @@ def main(argv: list[str] | None = None) -> int:
           f"theta in [{env.theta_min:.3f}, {env.theta_max:.3f}]")
     points = condition_9(p, (env.omega_min, p.omega_0, env.omega_max), L=env.theta_bound)
     print(format_report(points))
+    print("\nLinearised sampled loop at 340 bar, 600 l/min (plant, estimator, controller, "
+          "T = 50 ms), its dominant pole:")
+    for tau, tau_0 in ((0.0, 0.0), (1.0, 0.0), (1.0, 0.9)):
+        poles = loop_poles(p.replace(tau_0=tau_0), tau, T=runtime.T)
+        print(f"  input delay {tau:.1f} s, tau_0 = {tau_0:.1f} s: {poles}")
     if not all(pt.satisfied for pt in points):
         print("\nCondition (9) is sufficient only; where it is not met, stability rests on the "
               "simulated envelope (tests and Monte Carlo), not on Theorem 3.")

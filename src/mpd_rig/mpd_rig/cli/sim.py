@@ -9,6 +9,7 @@ from pathlib import Path
 
 from mpd_common.scenario import ScenarioError
 
+from ..paper_claims import check
 from ..plotting import plot_run
 from ..scenarios import get_scenario, scenario_names
 from ..simulation import simulate
@@ -72,6 +73,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{scenario.name}: {scenario.duration:g} s simulated in {wall:.3f} s wall "
           f"(x{scenario.duration / wall:.0f}); final p_bit {p[-1]:.3f} bar, "
           f"r {result['r'][-1]:.1f} bar")
+    for claim in check(scenario.name, result.data):  # the paper's claims, for its scenarios
+        print(claim)
     print(f"wrote {out / 'timeseries.csv'}" + ("" if args.no_plot else
                                                 f" and {out / 'figures.png'}"))
     return 0

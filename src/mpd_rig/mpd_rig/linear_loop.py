@@ -1,0 +1,123 @@
+"""The linearised sampled loop: plant (eq. 1, F(s), input delay) and L1 controller, exactly as
+the cores step them, linearised numerically around an equilibrium.
+
+One control period T maps the loop's state z_k to z_{k+1}, in the rig's step order: at each
+10 ms plant sample the estimator (eqs. 2-5) steps on the top-side measurement; at the first
+sample of the period the controller steps on p̄_bit (or, with ``estimator=None``, on the
+true p_bit: decoupled feedback); its command enters the plant through a shift register of
+τ/T periods (the input delay, a whole number of periods), and the plant integrates the
+period with the delayed command held. The Jacobian of that map, by central differences on
+the cores themselves, has the loop's discrete poles as eigenvalues: the loop is locally
+stable when all lie inside the unit circle. Two poles sit at z = 1 exactly: at an
+equilibrium the prediction error is zero, and the combinations of ω̂, θ̂, σ̂ that leave η̂ unchanged (u δω̂ + p δθ̂ + δσ̂ = 0) are
+neutral; they are reported apart and left out of the stability verdict.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from mpd_estimator.estimator import BottomholeEstimator
+from mpd_estimator.params import EstimatorParams
+from mpd_l1_controller.controller import L1Controller
+from mpd_l1_controller.params import L1Params
+from mpd_plant_sim.params import Inputs, PlantParams
+from mpd_plant_sim.plant import Plant, PlantState
+
+
+@dataclass(frozen=True)
+class LoopPoles:
+    """The discrete poles of the linearised sampled loop at one operating point."""
+
+    poles: np.ndarray  #: eigenvalues of the one-period map (complex)
+    T: float  #: control period (s)
+
+    @property
+    def neutral(self) -> int:
+        """How many poles sit at z = 1 (the adaptive parameters' neutral directions)."""
+        return int(np.sum(np.abs(self.poles - 1.0) < _NEUTRAL))
+
+    @property
+    def _active(self) -> np.ndarray:
+        return self.poles[np.abs(self.poles - 1.0) >= _NEUTRAL]
+
+    @property
+    def radius(self) -> float:
+        """Largest |z| of the other poles: above 1 the loop is unstable."""
+        return float(np.max(np.abs(self._active)))
+
+    @property
+    def dominant(self) -> complex:
+        """The pole of largest modulus (neutral ones left out)."""
+        active = self._active
+        return complex(active[np.argmax(np.abs(active))])
+
+    @property
+    def frequency(self) -> float:
+        """Its frequency (rad/s): arg(z)/T."""
+        return abs(float(np.angle(self.dominant))) / self.T
+
+    def __str__(self) -> str:
+        z = self.dominant
+        verdict = "unstable" if self.radius > 1.0 else "stable"
+        return (f"|z| = {self.radius:.5f} at {self.frequency:.3f} rad/s ({z.real:.5f} "
+                f"{z.imag:+.5f}j), {verdict}; {self.neutral} neutral poles at z = 1")
+
+
+_NOMINAL_ESTIMATOR = EstimatorParams()
+_NEUTRAL = 1e-6  #: |z − 1| below which a pole counts as neutral
+_ESTIMATOR_STATE = ("xi_1", "xi_2", "q_bit_hat", "zeta_hat", "q_bit_bar", "zeta_bar")
+
+
+def loop_poles(controller: L1Params, tau: float, p_bit: float = 340.0, T: float = 0.05,
+               plant: PlantParams | None = None, inputs: Inputs | None = None,
+               estimator: EstimatorParams | None = _NOMINAL_ESTIMATOR, dt: float = 0.01
+               ) -> LoopPoles:
+    """Poles of the loop with input delay tau (s, a multiple of T) at the equilibrium p_bit
+    (bar); the estimator in the feedback path unless ``estimator`` is None."""
+    plant, inputs = plant or PlantParams(), inputs or Inputs()
+    n_delay = round(tau / T)
+    if abs(n_delay * T - tau) > 1e-9:
+        raise ValueError(f"the input delay {tau} s must be a whole number of periods T = {T} s")
+    steps = round(T / dt)
+    eq = Plant.equilibrium(p_bit, plant, inputs)
+    ctl = L1Controller(controller, T)
+    ctl.reset(p_bit, eq.z_c, p_bit)
+    est = BottomholeEstimator(estimator, dt) if estimator is not None else None
+    x_est: list[float] = []
+    if est is not None:
+        est.reset(eq.p_pump, inputs.q_pump)
+        x_est = [getattr(est, name) for name in _ESTIMATOR_STATE]
+    x_plant = [eq.p_pump, eq.p_choke, eq.q_bit, eq.z_c, eq.z_c_dot]
+    z0 = np.array(x_plant + x_est + [eq.z_c] * n_delay + ctl.state_vector(), dtype=float)
+    n_p, n_e = len(x_plant), len(x_est)
+
+    def step(z: np.ndarray) -> np.ndarray:
+        model = Plant(plant, inputs, state=PlantState(*z[:n_p]), dt=dt)
+        for name, value in zip(_ESTIMATOR_STATE, z[n_p:n_p + n_e], strict=False):
+            setattr(est, name, float(value))
+        queue = list(z[n_p + n_e:n_p + n_e + n_delay])  # past commands, oldest first
+        ctl.load_state_vector(z[n_p + n_e + n_delay:])
+        for j in range(steps):
+            p_fb = (est.step(model.state.p_pump, inputs.q_pump).p_bit if est is not None
+                    else model.p_bit)
+            if j == 0:
+                queue.append(ctl.step(p_fb, p_bit).u_c)
+                model.set_command(queue.pop(0))  # the command of τ ago
+            model.step()
+        x = model.state
+        x_est_new = [getattr(est, name) for name in _ESTIMATOR_STATE] if est is not None else []
+        return np.array([x.p_pump, x.p_choke, x.q_bit, x.z_c, x.z_c_dot] + x_est_new + queue
+                        + ctl.state_vector(), dtype=float)
+
+    if np.max(np.abs(step(z0) - z0)) > 1e-6:
+        raise ValueError("the operating point is not an equilibrium of the sampled loop")
+    jac = np.empty((len(z0), len(z0)))
+    for i in range(len(z0)):
+        h = 1e-6 * max(1.0, abs(z0[i]))
+        up, down = z0.copy(), z0.copy()
+        up[i] += h
+        down[i] -= h
+        jac[:, i] = (step(up) - step(down)) / (2.0 * h)
+    return LoopPoles(np.linalg.eigvals(jac), T)

@@ -1,0 +1,41 @@
+"""The linearised sampled loop (mpd_rig.linear_loop): the delay claim as a pole, checked
+against the simulated loop it linearises."""
+
+import numpy as np
+import pytest
+from mpd_l1_controller.params import L1Params
+from mpd_rig.linear_loop import loop_poles
+from mpd_rig.scenarios import get_scenario
+from mpd_rig.simulation import simulate
+
+
+@pytest.mark.parametrize(("tau", "tau_0", "unstable"), [(0.0, 0.0, False), (1.0, 0.0, True),
+                                                        (1.0, 0.9, False)])
+def test_default_design_is_unstable_with_the_unmodified_delay_only(tau, tau_0, unstable):
+    poles = loop_poles(L1Params(tau_0=tau_0), tau)
+    assert (poles.radius > 1.0) == unstable, str(poles)
+    assert poles.neutral == 2  # u δω̂ + p δθ̂ + δσ̂ = 0 leaves the loop unchanged
+
+
+def test_unstable_pole_is_the_simulated_limit_cycle():
+    # the pole outside the unit circle has the frequency of the oscillation the rig shows
+    poles = loop_poles(L1Params(), 1.0)
+    res = simulate(get_scenario("paper_delay_unmodified"))
+    t, p = res["t"], res["p_bit"]
+    late = t >= 300.0
+    x = p[late] - np.mean(p[late])
+    ups = t[late][1:][(x[:-1] < 0.0) & (x[1:] >= 0.0)]
+    omega = 2.0 * np.pi / np.mean(np.diff(ups))
+    assert poles.frequency == pytest.approx(omega, rel=0.05)
+
+
+def test_estimator_in_the_loop_lowers_the_delay_margin():
+    # the estimator's lag adds to the delay (|z| 1.00004 with the true p_bit fed back, 1.0009
+    # with p̄_bit), so the analysis keeps it in the loop
+    assert loop_poles(L1Params(), 1.0, estimator=None).radius < loop_poles(
+        L1Params(), 1.0).radius
+
+
+def test_a_delay_that_is_not_whole_periods_is_refused():
+    with pytest.raises(ValueError, match="whole number of periods"):
+        loop_poles(L1Params(), 0.33)
