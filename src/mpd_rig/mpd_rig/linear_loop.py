@@ -9,8 +9,9 @@ true p_bit: decoupled feedback); its command enters the plant through a shift re
 period with the delayed command held. The Jacobian of that map, by central differences on
 the cores themselves, has the loop's discrete poles as eigenvalues: the loop is locally
 stable when all lie inside the unit circle. Two poles sit at z = 1 exactly: at an
-equilibrium the prediction error is zero, and the combinations of ω̂, θ̂, σ̂ that leave η̂ unchanged (u δω̂ + p δθ̂ + δσ̂ = 0) are
-neutral; they are reported apart and left out of the stability verdict.
+equilibrium the prediction error is zero, and the combinations of ω̂, θ̂, σ̂ that leave η̂
+unchanged (u δω̂ + p δθ̂ + δσ̂ = 0) are neutral; they are reported apart and left out of the
+stability verdict.
 """
 
 from __future__ import annotations
