@@ -8,8 +8,8 @@
 #     GROUP: numerics   src/mpd_common/mpd_common/{projection,discretize,batch}.py
 #            plant      src/mpd_plant_sim/mpd_plant_sim/{hydraulics,plant,delay,telemetry}.py
 #            estimator  src/mpd_estimator/mpd_estimator/{estimator,telemetry_correction}.py
-#            controller src/mpd_l1_controller/mpd_l1_controller/{controller,adaptive_laws,pi,
-#                       limits,l1_norm,design_check}.py
+#            controller src/mpd_l1_controller/mpd_l1_controller/{controller,adaptive_laws,lead,
+#                       pi,limits,l1_norm,design_check,params}.py
 #            all        the four above, one after the other
 #     --incremental  keep mutmut's cache of the previous run of the group (mutants of unchanged
 #                    lines are not re-tested while the tests are unchanged); default: fresh run
@@ -69,7 +69,7 @@ group_modules() {
         # telemetry_correction.py last: it is the module most likely to change during a run
         estimator) printf 'src/mpd_estimator/mpd_estimator/%s.py\n' estimator telemetry_correction ;;
         controller) printf 'src/mpd_l1_controller/mpd_l1_controller/%s.py\n' \
-            controller adaptive_laws pi limits l1_norm design_check ;;
+            controller adaptive_laws lead pi limits l1_norm design_check params ;;
     esac
 }
 
