@@ -43,6 +43,9 @@ def test_mpd_sim_writes_timeseries_and_figure(tmp_path):
     (("paper_integrated", "--set", "plant.q_pump=0.5"), "above its maximum"),
     (("paper_integrated", "--set", "plant.q_pmp=0.01"), "unknown parameter"),
     (("paper_integrated", "--set", "controller.a_m=0.2"), "a_m"),
+    # 1e9 is a number (YAML 1.2, as rcl reads parameter files), just out of range
+    (("paper_integrated", "--set", "controller.r=1e9"), "r = 1000000000.0 is above its maximum"),
+    (("paper_integrated", "--set", "controller.gamma_c=0.004"), "gamma_omega, gamma_theta"),
 ])
 def test_mpd_sim_rejects_bad_input_with_reason(tmp_path, args, message):
     out = cli("mpd-sim", *args, "--out", str(tmp_path / "x"))
@@ -60,10 +63,37 @@ def test_mpd_scenario_check_reports_file_line_and_key(tmp_path):
     assert cli("mpd-scenario", "check", "paper_pump_drop").returncode == 0
 
 
-def test_mpd_l1_check_reports_condition_9():
+def test_mpd_scenario_check_lists_every_error(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nduration: 10\ninitial:\n  plant: {q_pump: 0.5, q_pmp: 1}\n"
+                   "events:\n  - {t: 1, node: plant, parameter: q_pump, value: -1}\n"
+                   "  - {t: 20, node: controller, parameter: r, value: 340.0}\n"
+                   "  - {t: 2, node: controller, parameter: r, value: 2e9}\n")
+    out = cli("mpd-scenario", "check", str(bad))
+    assert out.returncode == 2
+    for where, why in (("4: initial.plant.q_pump", "above its maximum"),
+                       ("4: initial.plant.q_pmp", "unknown parameter"),
+                       ("6: events[0].value", "below its minimum"),
+                       ("7: events[1].t", "outside the run"),
+                       ("8: events[2].value", "above its maximum")):
+        assert f"{bad}:{where}: " in out.stderr and why in out.stderr, out.stderr
+
+
+def test_bag_tools_refuse_a_file_that_is_not_a_bag(tmp_path):
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"not an mcap file")
+    for tool in ("mpd-kpi", "mpd-plot", "mpd-replay"):
+        out = cli(tool, str(junk))
+        assert out.returncode != 0 and "not a readable MCAP bag" in out.stderr, out.stderr
+        assert "Traceback" not in out.stderr
+
+
+def test_mpd_l1_check_reports_condition_9_and_the_loop_poles():
     out = cli("mpd-l1-check")
     assert out.returncode == 0, out.stderr
     assert "L1-norm condition (9)" in out.stdout and "Plant envelope" in out.stdout
+    assert "input delay 1.0 s, tau_0 = 0.0 s: |z| = 1.0009" in out.stdout
+    assert "unstable" in out.stdout.split("tau_0 = 0.0 s: |z| = 1.0009")[1].splitlines()[0]
 
 
 def test_python_is_the_venv_python():

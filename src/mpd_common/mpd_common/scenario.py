@@ -23,6 +23,7 @@ from pathlib import Path
 
 import yaml
 
+from . import yamlio
 from .parameters import ParamSpec, Value
 
 NODES = ("plant", "estimator", "controller")
@@ -68,14 +69,14 @@ def _plain(node: yaml.Node, lines: dict[tuple, int], path: tuple) -> object:
     if isinstance(node, yaml.MappingNode):
         out = {}
         for key_node, value_node in node.value:
-            key = yaml.safe_load(yaml.serialize(key_node))
+            key = yamlio.load(yaml.serialize(key_node))
             if key in out:
                 raise ScenarioError(f"line {key_node.start_mark.line + 1}: duplicate key {key!r}")
             out[key] = _plain(value_node, lines, (*path, key))
         return out
     if isinstance(node, yaml.SequenceNode):
         return [_plain(v, lines, (*path, i)) for i, v in enumerate(node.value)]
-    return yaml.safe_load(yaml.serialize(node))
+    return yamlio.load(yaml.serialize(node))
 
 
 def _where(source: str, lines: dict[tuple, int], path: tuple) -> str:
@@ -96,7 +97,7 @@ def parse_scenario(text: str, source: str = "<scenario>",
     """Parse and validate scenario text; ``specs`` (node → name → spec) checks the values."""
     lines: dict[tuple, int] = {}
     try:
-        root = yaml.compose(text)
+        root = yamlio.compose(text)
     except yaml.YAMLError as exc:
         raise ScenarioError(f"{source}: not valid YAML: {exc}") from None
     if root is None:
@@ -146,21 +147,30 @@ def parse_scenario(text: str, source: str = "<scenario>",
     initial_raw = data.get("initial") or {}
     if not isinstance(initial_raw, dict):
         raise fail(("initial",), "expected a mapping node -> {parameter: value}")
+    errors: list[str] = []  # every problem of the initial values and the events, in order
     initial: dict[str, dict[str, Value]] = {}
     for node, params in initial_raw.items():
         if node not in NODES:
-            raise fail(("initial", node), f"unknown node; expected one of {list(NODES)}")
+            errors.append(str(fail(("initial", node),
+                                   f"unknown node; expected one of {list(NODES)}")))
+            continue
         if not isinstance(params, dict):
-            raise fail(("initial", node), "expected a mapping parameter -> value")
-        initial[node] = {p: check_value(("initial", node, p), node, p, v, True)
-                         for p, v in params.items()}
+            errors.append(str(fail(("initial", node), "expected a mapping parameter -> value")))
+            continue
+        initial[node] = {}
+        for p, v in params.items():
+            try:
+                initial[node][p] = check_value(("initial", node, p), node, p, v, True)
+            except ScenarioError as exc:
+                errors.append(str(exc))
 
     events_raw = data.get("events") or []
     if not isinstance(events_raw, list):
         raise fail(("events",), "expected a list of events")
     events = []
     last_t = 0.0
-    for i, ev in enumerate(events_raw):
+
+    def event(i: int, ev: object) -> ScenarioEvent:
         path = ("events", i)
         if not isinstance(ev, dict):
             raise fail(path, "expected a mapping with t, node, parameter, value")
@@ -188,9 +198,17 @@ def parse_scenario(text: str, source: str = "<scenario>",
         if not isinstance(parameter, str):
             raise fail((*path, "parameter"), "expected a parameter name")
         value = check_value((*path, "value"), node, parameter, ev["value"], False)
-        note = ev.get("note", "")
-        events.append(ScenarioEvent(t, node, parameter, value, ramp, str(note)))
-        last_t = t
+        return ScenarioEvent(t, node, parameter, value, ramp, str(ev.get("note", "")))
+
+    for i, ev in enumerate(events_raw):
+        try:
+            events.append(event(i, ev))
+        except ScenarioError as exc:
+            errors.append(str(exc))
+            continue
+        last_t = events[-1].t
+    if errors:
+        raise ScenarioError("\n".join(errors))
     return Scenario(name, description, duration, initial, tuple(events), source)
 
 

@@ -206,15 +206,29 @@ class RawMessage:
     data: bytes
 
 
+class BagError(ValueError):
+    """A file that is not a readable MCAP bag."""
+
+
 def read_messages(bag: str | Path, topics: Sequence[str] | None = None
                   ) -> Iterator[RawMessage]:
-    """Messages of a complete bag in log-time order (optionally only some topics)."""
-    with mcap_file(bag).open("rb") as f:
-        reader = make_reader(f)
-        for schema, channel, message in reader.iter_messages(topics=topics,
-                                                             log_time_order=True):
-            yield RawMessage(channel.topic, schema.name if schema else "", message.log_time,
-                             bytes(message.data))
+    """Messages of a complete bag in log-time order (optionally only some topics).
+
+    Raises :class:`BagError` with the file's name for a file that is not MCAP or is cut short
+    (``mpd-bag recover`` repairs a bag whose writer died).
+    """
+    path = mcap_file(bag)
+    with path.open("rb") as f:
+        try:
+            reader = make_reader(f)
+            for schema, channel, message in reader.iter_messages(topics=topics,
+                                                                 log_time_order=True):
+                yield RawMessage(channel.topic, schema.name if schema else "",
+                                 message.log_time, bytes(message.data))
+        except (McapError, struct.error, EOFError) as exc:
+            raise BagError(f"{path}: not a readable MCAP bag ({type(exc).__name__}: {exc}); "
+                           f"a bag whose recorder died can be repaired with mpd-bag recover"
+                           ) from None
 
 
 def recover(bag: str | Path) -> dict:

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import yaml
+from mpd_common import yamlio
 from mpd_common.scenario import Scenario, ScenarioError, load_scenario
 from mpd_estimator.parameters import SPECS as ESTIMATOR_SPECS
 from mpd_l1_controller.parameters import SPECS as CONTROLLER_SPECS
@@ -49,7 +50,7 @@ def node_parameters(node: str, path: str | Path | None = None) -> dict[str, obje
     """A node's parameter file (``config/<node>.yaml``, ROS form), validated against its specs."""
     path = Path(path) if path else config_dir() / f"{node}.yaml"
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        data = yamlio.load(path.read_text(encoding="utf-8")) or {}
     except (OSError, yaml.YAMLError) as exc:
         raise ScenarioError(f"{path}: cannot read parameter file: {exc}") from None
     try:

@@ -14,6 +14,7 @@ import yaml
 from mpd_interfaces.msg import ScenarioEvent
 from rclpy.node import Node
 
+from .. import yamlio
 from ..changes import AppliedChange
 from ..scenario import NODES
 from . import topics
@@ -41,7 +42,7 @@ class EventListener:
                 self._refuse(msg, f"unknown node {msg.node!r}; expected one of {list(NODES)}")
             return
         try:
-            value = yaml.safe_load(msg.value) if msg.value.strip() else None
+            value = yamlio.load(msg.value) if msg.value.strip() else None
         except yaml.YAMLError as exc:
             self._refuse(msg, f"value {msg.value!r} is not a YAML scalar: {exc}")
             return

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-import yaml
+from mpd_common import yamlio
 from mpd_l1_controller.design_check import condition_9, format_report
 from mpd_l1_controller.runtime import ControllerRuntime
 
@@ -16,7 +16,7 @@ from ..scenarios import config_dir
 
 
 def _controller_overrides(path: Path) -> dict[str, object]:
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    data = yamlio.load(path.read_text(encoding="utf-8")) or {}
     try:
         return dict(data["controller"]["ros__parameters"])
     except (KeyError, TypeError):

@@ -12,6 +12,7 @@ import argparse
 import sys
 
 import yaml
+from mpd_common import yamlio
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
@@ -78,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{_TYPE_NAMES.get(value.type, '?').capitalize()} value is: "
                       f"{parameter_value_to_python(value)}")
                 return 0
-            value = yaml.safe_load(args.value)
+            value = yamlio.load(args.value)
             if d.type == ParameterType.PARAMETER_DOUBLE and isinstance(value, int) \
                     and not isinstance(value, bool):
                 value = float(value)

@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from mpd_common import yamlio
 from mpd_common.scenario import ScenarioError
 
 from ..paper_claims import check
@@ -18,13 +19,12 @@ from ..timeseries import write_csv
 
 def _override(text: str) -> tuple[str, str, object]:
     """Parse NODE.PARAM=VALUE (VALUE as YAML scalar)."""
-    import yaml
 
     key, sep, value = text.partition("=")
     node, dot, name = key.partition(".")
     if not sep or not dot or not node or not name:
         raise argparse.ArgumentTypeError(f"expected NODE.PARAM=VALUE, got {text!r}")
-    return node, name, yaml.safe_load(value)
+    return node, name, yamlio.load(value)
 
 
 def main(argv: list[str] | None = None) -> int:
