@@ -1,6 +1,8 @@
 """Scenario events on every path into a running multi-process rig: parameters, the event
 topic and scenario files, and the refusals of bad ones."""
 
+import math
+import re
 import time
 
 import numpy as np
@@ -36,8 +38,9 @@ class RigProbe:
         self.changes = []
         self.node.create_subscription(RigStatus, topics.RIG_STATUS.name, self._status,
                                       topics.RIG_STATUS.qos)
-        self.node.create_subscription(AppliedChange, topics.APPLIED.name, self.changes.append,
-                                      topics.APPLIED.qos)
+        for topic in (topics.APPLIED, topics.REFUSED):  # applied and refused, in arrival order
+            self.node.create_subscription(AppliedChange, topic.name, self.changes.append,
+                                          topic.qos)
         # subscribing to the top-side stream makes the plant wait for this node
         self.node.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, lambda m: None,
                                       topics.TOPSIDE.qos)
@@ -173,3 +176,41 @@ def test_node_refuses_an_invalid_scenario_file(rig, tmp_path):
                       f"scenario_file:={bad}"])
     assert r.wait("plant", 60.0) == 2
     assert f"{bad}:4: initial.plant.q_pump: q_pump = 0.5 is above its maximum" in r.log("plant")
+
+
+def test_a_flood_of_refused_events_keeps_the_applied_history_and_the_log(rig, ros):
+    tester = RigProbe(ros)
+    r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "tester"),
+            params={"plant": {"pause_at": 5.0, "duration": 8.0}})
+    for node in ("estimator", "controller", "plant"):
+        r.start_node(node)
+    tester.wait_paused()
+    assert tester.set("controller", r=350.0)[0].successful  # one real change in the history
+    tester.spin_until(lambda: any(c.accepted and c.parameter == "r" for c in tester.changes),
+                      "the applied change")
+    flood = 300  # more refusals than the applied topic's transient-local depth (100)
+    for i in range(flood):  # in bursts of 50, within the event and refusal queue depths
+        tester.publish("plant", "q_pump", "0.01", ramp=float("nan"), source=f"flood-{i}")
+        if i % 50 == 49:
+            tester.spin_until(lambda n=i + 1: sum(c.source.startswith("flood")
+                                                  for c in tester.changes) == n,
+                              "the refusals of a burst")
+    refused = [c for c in tester.changes if c.source.startswith("flood")]
+    assert all(not c.accepted and "ramp_time must be finite" in c.reason for c in refused)
+    assert all(math.isfinite(c.ramp_time) for c in refused)  # nothing non-finite goes out
+    late = []  # a subscriber that joins after the flood still gets the applied history
+    tester.node.create_subscription(AppliedChange, topics.APPLIED.name, late.append,
+                                    topics.APPLIED.qos)
+    tester.spin_until(lambda: any(c.parameter == "r" and c.new_value == "350.0" for c in late),
+                      "the applied change after the flood")
+    assert not any(c.source.startswith("flood") for c in late)
+    end = time.monotonic() + 1.2  # past the 1 s log throttle: the next refusal is logged ...
+    while time.monotonic() < end:
+        tester.executor.spin_once(timeout_sec=0.05)
+    tester.publish("plant", "q_pmp", "0.01", source="after")
+    tester.change("after")
+    tester.spin_until(lambda: "refused plant.q_pmp" in r.log("plant"), "the logged refusal")
+    log = r.log("plant")
+    lines = log.count("refused plant.q_pump")
+    left_out = sum(int(n) for n in re.findall(r"\((\d+) more refused since", log))
+    assert 1 <= lines <= 10 and lines + left_out == flood, log  # each one logged or counted

@@ -1,6 +1,9 @@
-"""Publishing and logging applied parameter changes."""
+"""Publishing and logging applied and refused parameter changes."""
 
 from __future__ import annotations
+
+import math
+import time
 
 import yaml
 from mpd_interfaces.msg import AppliedChange as AppliedChangeMsg
@@ -25,26 +28,45 @@ def to_msg(change: AppliedChange) -> AppliedChangeMsg:
     msg.parameter = change.parameter
     msg.old_value = _text(change.old)
     msg.new_value = _text(change.new)
-    msg.ramp_time = float(change.ramp_time)
+    ramp = float(change.ramp_time)
+    msg.ramp_time = ramp if math.isfinite(ramp) else 0.0  # a refused NaN: the reason says it
     msg.accepted = change.accepted
     msg.reason = change.reason
     msg.source = change.source
     return msg
 
 
+_LOG_PERIOD = 1.0  #: s wall: at most one refusal logged per period, the rest counted
+
+
 class ChangeReporter:
-    """Logs every applied or refused change and publishes it on the applied-changes topic."""
+    """Logs every applied change and publishes it on the applied-changes topic; publishes
+    every refused one on the refused-changes topic and logs refusals throttled (the first
+    at once, then at most one a second with the number left out)."""
 
     def __init__(self, node: Node) -> None:
         self.node = node
-        self.publisher = node.create_publisher(AppliedChangeMsg, topics.APPLIED.name,
-                                               topics.APPLIED.qos)
+        self.applied = node.create_publisher(AppliedChangeMsg, topics.APPLIED.name,
+                                             topics.APPLIED.qos)
+        self.refused = node.create_publisher(AppliedChangeMsg, topics.REFUSED.name,
+                                             topics.REFUSED.qos)
+        self._next_log = 0.0
+        self._unlogged = 0
 
     def __call__(self, change: AppliedChange) -> None:
         msg = to_msg(change)
         if msg.accepted:
             self.node.get_logger().info(f"applied {change}")
-        else:
+            self.applied.publish(msg)
+            return
+        now = time.monotonic()
+        if now >= self._next_log:
+            more = f" ({self._unlogged} more refused since the last one logged)" \
+                if self._unlogged else ""
             self.node.get_logger().warning(
-                f"refused {change.node}.{change.parameter} at t={change.t:.3f}s: {msg.reason}")
-        self.publisher.publish(msg)
+                f"refused {change.node}.{change.parameter} at t={change.t:.3f}s: "
+                f"{msg.reason}{more}")
+            self._next_log, self._unlogged = now + _LOG_PERIOD, 0
+        else:
+            self._unlogged += 1
+        self.refused.publish(msg)

@@ -12,6 +12,8 @@ Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choi
   loses none. Only observers read the state, so its history harms nobody.
 * Status and applied changes: RELIABLE, TRANSIENT_LOCAL, so a late subscriber (a monitor, the
   recorder) gets the latest status and the recent history of changes.
+* Refused changes: RELIABLE, VOLATILE, depth 100, on a topic of their own, so that a flood of
+  refused events cannot evict the applied history from the transient-local queue.
 * Events: RELIABLE, TRANSIENT_LOCAL, depth 100, so scheduled events published before a node
   starts still reach it.
 * Alarms: RELIABLE, TRANSIENT_LOCAL, depth 100 (raised and cleared on change), so a late
@@ -66,7 +68,9 @@ RIG_STATUS = Topic("mpd/rig_status", "mpd_interfaces/msg/RigStatus", 1, True,
 EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, True,
                "scenario events: parameter changes, optionally scheduled for a sim time")
 APPLIED = Topic("mpd/applied_changes", "mpd_interfaces/msg/AppliedChange", 100, True,
-                "every parameter change applied or refused by any node, on any path")
+                "every parameter change applied by any node, on any path")
+REFUSED = Topic("mpd/refused_changes", "mpd_interfaces/msg/AppliedChange", 100, False,
+                "every parameter change refused by any node, on any path, with the reason")
 ALARMS = Topic("mpd/alarms", "mpd_interfaces/msg/Alarm", 100, True,
                "alarms raised and cleared: stale inputs, operating window, safe hold")
 DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", 100, False,
@@ -78,4 +82,4 @@ CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", 10000, False,
 
 #: what the recorder records (observer progress is the observers' own chatter, not the rig's)
 ALL = (TOPSIDE, TELEMETRY, TRUTH, ESTIMATE, COMMAND, CONTROLLER_STATE, RIG_STATUS, EVENTS,
-       APPLIED, ALARMS, DIAGNOSTICS, CLOCK)
+       APPLIED, REFUSED, ALARMS, DIAGNOSTICS, CLOCK)

@@ -5,7 +5,7 @@ Equivalent on a full ROS 2 install::
     ros2 topic pub --once /mpd/events mpd_interfaces/msg/ScenarioEvent \\
       "{node: plant, parameter: q_pump, value: '0.0041667', ramp_time: 2.0, stamp_apply: {sec: 40}}"
 
-It then listens on /mpd/applied_changes for a moment and reports a refusal (exit 1).
+It then listens on /mpd/refused_changes for a moment and reports a refusal (exit 1).
 """
 
 from __future__ import annotations
@@ -49,8 +49,8 @@ def main(argv: list[str] | None = None) -> int:
             if msg.source == tag and not msg.accepted:
                 refusals.append(msg)
 
-        node.create_subscription(AppliedChange, topics.APPLIED.name, on_change,
-                                 topics.APPLIED.qos)
+        node.create_subscription(AppliedChange, topics.REFUSED.name, on_change,
+                                 topics.REFUSED.qos)
         deadline = time.monotonic() + args.timeout
         while pub.get_subscription_count() == 0:
             if time.monotonic() > deadline:
