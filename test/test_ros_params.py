@@ -4,6 +4,7 @@ import pytest
 from mpd_estimator.parameters import SPECS as ESTIMATOR_SPECS
 from mpd_l1_controller.parameters import SPECS as CONTROLLER_SPECS
 from mpd_plant_sim.parameters import SPECS as PLANT_SPECS
+from mpd_rig.launcher import executable
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -119,3 +120,15 @@ def test_a_parameter_file_with_the_replaced_gamma_c_is_refused_at_start(rig):
     assert r.wait("controller", TIMEOUT) != 0
     log = r.log("controller")
     assert "gamma_c" in log and "gamma_omega, gamma_theta, gamma_sigma" in log, log
+
+
+def test_a_node_started_without_use_sim_time_sets_it(idle_rig, ros):
+    # the stale-data timers must run on the plant's clock; a wall-clock node would flap alarms
+    node, executor = ros
+    idle_rig.start("estimator2", [executable("estimator_node"), "--ros-args", "-r",
+                                  "__node:=estimator2", "-p", "use_sim_time:=false"])
+    client = AsyncParameterClient(node, "estimator2")
+    assert client.wait_for_services(timeout_sec=TIMEOUT)
+    (value,) = call(executor, client.get_parameters(["use_sim_time"])).values
+    assert value.bool_value is True
+    assert "use_sim_time was false: set to true" in idle_rig.log("estimator2")

@@ -19,6 +19,7 @@ from ..scenario import node_section
 from .changes import ChangeReporter
 from .events import EventListener
 from .parameters import RuntimeBridge, as_parameters, declare
+from .time import require_sim_time
 
 
 def refuse_renamed(node: Node, renamed: Mapping[str, str]) -> None:
@@ -42,6 +43,7 @@ def attach_runtime(node: Node, name: str, specs: Mapping[str, ParamSpec],
     ``node_specs`` must contain ``scenario_file``. Events addressed to unknown nodes are
     refused by the plant (the node named "plant").
     """
+    require_sim_time(node)
     values = declare(node, specs.values())
     cfg = declare(node, node_specs.values())
     events = []
