@@ -2,7 +2,8 @@
 # a_m = -0.15 1/s and k = -0.0775 give k*omega = 0.385 1/s at the 340 bar point (omega = -4.97 bar/s);
 # a_r = -0.2 1/s shapes set-point steps; one gain per adaptation channel (docs/model.md, "Adaptation").
 
-controller:
+# "/**/controller": the section applies to a controller node in any namespace (e.g. /rig1/controller)
+/**/controller:
   ros__parameters:
     # follow the plant's /clock (the plant is the only time source)
     use_sim_time: true

@@ -2,7 +2,8 @@
 # error loops at 20 rad/s (q_bit) and 10 rad/s (zeta), both well damped; filters C_1, C_2 at 20 rad/s.
 # The drill-string data are trusted, as the paper's Remark 1 requires.
 
-estimator:
+# "/**/estimator": the section applies to a estimator node in any namespace (e.g. /rig1/estimator)
+/**/estimator:
   ros__parameters:
     # follow the plant's /clock (the plant is the only time source)
     use_sim_time: true

@@ -1,7 +1,8 @@
 # Plant node (mpd_plant_sim): the paper's Section 5 well, initialised at the 320 bar steady state.
 # Units: bar, m^3, m^3/s, s. Every parameter is described by `ros2 param describe /plant NAME`.
 
-plant:
+# "/**/plant": the section applies to a plant node in any namespace (e.g. /rig1/plant)
+/**/plant:
   ros__parameters:
     # follow the plant's /clock (the plant is the only time source)
     use_sim_time: true

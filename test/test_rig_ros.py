@@ -69,3 +69,25 @@ def test_lockstep_pi_baseline_matches_offline(rig):
     assert np.all(ros["mode"][~np.isnan(ros["mode"])] == 3.0)  # ChokeCommand.MODE_PI
     assert np.isnan(ros["omega_hat"]).all()  # the L1 fields of ControllerState carry NaN
     assert np.max(np.abs(ros["p_bit"][ros["t"] >= 60.0] - 340.0)) < 0.1
+
+
+def test_two_namespaced_rigs_in_one_domain_run_without_crosstalk(rig):
+    # /rig1 and /rig2 share the DDS domain; each has its own topics and its own /clock, and
+    # the parameter files' /**/node sections apply under either namespace
+    duration = float(get_scenario("paper_integrated").duration)
+    rigs = {}
+    designs = {"rig1": {}, "rig2": {"a_r": -0.3}}  # two different loops: crosstalk would show
+    for ns, controller in designs.items():
+        params = {"plant": {"time_mode": "lockstep", "duration": duration},
+                  "controller": controller}
+        rigs[ns] = rig(sub=ns, scenario="paper_integrated", params=params, namespace=ns)
+    for r in rigs.values():
+        r.start_rig()
+    for ns, r in rigs.items():
+        assert r.wait("plant", RUN_TIMEOUT) == 0, r.log("plant")[-3000:]
+        assert r.wait("monitor", 60.0) == 0, r.log("monitor")[-3000:]
+    runs = {ns: read_csv(rigs[ns].workdir / "timeseries.csv") for ns in designs}
+    assert compare(runs["rig1"], runs["rig2"]) > 0.01  # the two designs do differ
+    for ns, controller in designs.items():
+        offline = simulate(get_scenario("paper_integrated"), {"controller": controller}).data
+        assert compare(runs[ns], offline) == 0.0, ns  # bit-identical: nothing of the other rig

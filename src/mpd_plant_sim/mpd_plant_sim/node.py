@@ -166,7 +166,8 @@ class PlantNode(Node):
     # ----- start-up
     def _ready(self) -> bool:
         wanted = [n.strip() for n in str(self.cfg["wait_for"]).split(",") if n.strip()]
-        names = set(self.get_node_names())
+        ns = self.get_namespace()  # nodes of this rig only: another rig may share the domain
+        names = {n for n, n_ns in self.get_node_names_and_namespaces() if n_ns == ns}
         if any(n not in names for n in wanted):
             return False
         if self.pub_topside.get_subscription_count() < len(wanted):

@@ -38,7 +38,8 @@ class RigProcesses:
 
     def __init__(self, workdir: str | Path, domain_id: int, scenario: str | None = None,
                  params: Mapping[str, Mapping[str, object]] | None = None,
-                 wait_for: Sequence[str] = ("estimator", "controller", "monitor")) -> None:
+                 wait_for: Sequence[str] = ("estimator", "controller", "monitor"),
+                 namespace: str = "") -> None:
         self.workdir = Path(workdir)
         (self.workdir / "logs").mkdir(parents=True, exist_ok=True)
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
@@ -46,10 +47,19 @@ class RigProcesses:
         self.scenario_file = str(scenario_path(scenario).resolve()) if scenario else ""
         self.params = {k: dict(v) for k, v in (params or {}).items()}
         self.wait_for = ",".join(wait_for)
+        self.namespace = "/" + namespace.strip("/") if namespace.strip("/") else ""
         self.procs: dict[str, subprocess.Popen] = {}
 
+    def ros_args(self) -> list[str]:
+        """Remappings that put a process into this rig's namespace, its own /clock included
+        (/clock is an absolute name: two rigs in one domain must not share it)."""
+        if not self.namespace:
+            return []
+        return ["-r", f"__ns:={self.namespace}", "-r", f"/clock:={self.namespace}/clock"]
+
     def _node_args(self, node: str) -> list[str]:
-        args = ["--ros-args", "--params-file", str(config_dir() / f"{node}.yaml")]
+        args = ["--ros-args", *self.ros_args(), "--params-file",
+                str(config_dir() / f"{node}.yaml")]
         values = dict(self.params.get(node, {}))
         if self.scenario_file:
             values.setdefault("scenario_file", self.scenario_file)
@@ -81,6 +91,8 @@ class RigProcesses:
         argv = [executable("mpd-record"), bag, "--name", name]
         if topics:
             argv += ["--topics", *topics]
+        if self.namespace:
+            argv += ["--ros-args", *self.ros_args()]
         self.start(name, argv)
 
     def start_rig(self, monitor_csv: str | None = "timeseries.csv",
@@ -90,7 +102,10 @@ class RigProcesses:
         self.start_node("estimator")
         self.start_node("controller")
         if monitor_csv:
-            self.start("monitor", [executable("mpd-monitor"), "--quiet", "--csv", monitor_csv])
+            argv = [executable("mpd-monitor"), "--quiet", "--csv", monitor_csv]
+            if self.namespace:
+                argv += ["--ros-args", *self.ros_args()]
+            self.start("monitor", argv)
         if bag:
             self.start_recorder(bag)
         self.start_node("plant")

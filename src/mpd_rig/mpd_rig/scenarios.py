@@ -47,16 +47,20 @@ def scenario_path(name_or_path: str) -> Path:
 
 
 def node_parameters(node: str, path: str | Path | None = None) -> dict[str, object]:
-    """A node's parameter file (``config/<node>.yaml``, ROS form), validated against its specs."""
+    """A node's parameter file (``config/<node>.yaml``, ROS form), validated against its specs.
+
+    The section is ``/**/<node>`` (any namespace, as the shipped files write it) or ``<node>``.
+    """
     path = Path(path) if path else config_dir() / f"{node}.yaml"
     try:
         data = yamlio.load(path.read_text(encoding="utf-8")) or {}
     except (OSError, yaml.YAMLError) as exc:
         raise ScenarioError(f"{path}: cannot read parameter file: {exc}") from None
     try:
-        params = dict(data[node]["ros__parameters"])
-    except (KeyError, TypeError):
-        raise ScenarioError(f"{path}: expected {node}: ros__parameters: {{...}}") from None
+        key = next(k for k in (f"/**/{node}", node, f"/{node}") if k in data)
+        params = dict(data[key]["ros__parameters"])
+    except (StopIteration, KeyError, TypeError):
+        raise ScenarioError(f"{path}: expected /**/{node}: ros__parameters: {{...}}") from None
     specs = NODE_SPECS[node]
     out = {}
     for name, value in params.items():

@@ -6,21 +6,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from mpd_common import yamlio
 from mpd_l1_controller.design_check import condition_9, format_report
 from mpd_l1_controller.runtime import ControllerRuntime
 
 from ..design import envelope
 from ..linear_loop import loop_poles
-from ..scenarios import config_dir
-
-
-def _controller_overrides(path: Path) -> dict[str, object]:
-    data = yamlio.load(path.read_text(encoding="utf-8")) or {}
-    try:
-        return dict(data["controller"]["ros__parameters"])
-    except (KeyError, TypeError):
-        raise ValueError(f"{path}: expected controller: ros__parameters: {{...}}") from None
+from ..scenarios import config_dir, node_parameters
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,9 +21,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     path = args.params or config_dir() / "controller.yaml"
     try:
-        overrides = _controller_overrides(path) if path.exists() else {}
-        runtime = ControllerRuntime({k: v for k, v in overrides.items()
-                                     if k != "use_sim_time"})
+        overrides = node_parameters("controller", path) if path.exists() else {}
+        runtime = ControllerRuntime(overrides)
     except (OSError, ValueError, KeyError) as exc:
         print(f"mpd-l1-check: error: {exc}", file=sys.stderr)
         return 2
