@@ -8,6 +8,7 @@
 #   --scale N              free-running speed, sim seconds per wall second (default 1)
 #   --duration S           sim seconds to run (default: the scenario's duration)
 #   --domain ID            ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else a random one in 1..100)
+#   --namespace NS         run the rig under /NS with its own /NS/clock (two rigs, one domain)
 #   --out DIR              run folder (default runs/<date>_<scenario>)
 #   --plant-params FILE    parameter files (default config/<node>.yaml)
 #   --estimator-params FILE
@@ -25,6 +26,7 @@ SCALE=1.0
 DURATION=""
 DOMAIN="${ROS_DOMAIN_ID:-}"
 OUT=""
+NAMESPACE=""
 QUIET=""
 RECORD=1
 declare -A PARAMS=([plant]="$ROOT/config/plant.yaml" [estimator]="$ROOT/config/estimator.yaml"
@@ -40,6 +42,7 @@ while [[ $# -gt 0 ]]; do
         --duration) DURATION="${2:?}"; shift 2 ;;
         --domain) DOMAIN="${2:?}"; shift 2 ;;
         --out) OUT="${2:?}"; shift 2 ;;
+        --namespace) NAMESPACE="${2:?}"; shift 2 ;;
         --plant-params) PARAMS[plant]="${2:?}"; shift 2 ;;
         --estimator-params) PARAMS[estimator]="${2:?}"; shift 2 ;;
         --controller-params) PARAMS[controller]="${2:?}"; shift 2 ;;
@@ -101,14 +104,22 @@ INTERRUPTED=0
 trap 'INTERRUPTED=1' INT TERM
 trap 'stop_all' EXIT
 
-ROS=(--ros-args -p "scenario_file:=$SCENARIO_FILE")
+NS=()  # remappings into the namespace; /clock is absolute and must move with it
+if [[ -n "$NAMESPACE" ]]; then
+    NAMESPACE="/${NAMESPACE#/}"
+    [[ "$NAMESPACE" =~ ^/[A-Za-z][A-Za-z0-9_/]*$ ]] || die "--namespace must be a ROS name, got $NAMESPACE"
+    NS=(-r "__ns:=$NAMESPACE" -r "/clock:=$NAMESPACE/clock")
+fi
+ROS=(--ros-args "${NS[@]}" -p "scenario_file:=$SCENARIO_FILE")
+OBS=()  # the observers take the same remappings
+[[ ${#NS[@]} -eq 0 ]] || OBS=(--ros-args "${NS[@]}")
 WAIT_FOR=estimator,controller
 start estimator estimator_node "${ROS[@]}" --params-file "${PARAMS[estimator]}"
 start controller controller_node "${ROS[@]}" --params-file "${PARAMS[controller]}"
-start monitor mpd-monitor --csv "$OUT/timeseries.csv" $QUIET
+start monitor mpd-monitor --csv "$OUT/timeseries.csv" $QUIET "${OBS[@]}"
 WAIT_FOR+=,monitor
 if [[ $RECORD -eq 1 ]]; then
-    start recorder mpd-record "$OUT/bag"
+    start recorder mpd-record "$OUT/bag" "${OBS[@]}"
     WAIT_FOR+=,recorder
     echo "run_rig: recording to $OUT/bag"
 fi
