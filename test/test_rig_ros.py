@@ -83,7 +83,7 @@ def test_two_namespaced_rigs_in_one_domain_run_without_crosstalk(rig):
         rigs[ns] = rig(sub=ns, scenario="paper_integrated", params=params, namespace=ns)
     for r in rigs.values():
         r.start_rig()
-    for ns, r in rigs.items():
+    for r in rigs.values():
         assert r.wait("plant", RUN_TIMEOUT) == 0, r.log("plant")[-3000:]
         assert r.wait("monitor", 60.0) == 0, r.log("monitor")[-3000:]
     runs = {ns: read_csv(rigs[ns].workdir / "timeseries.csv") for ns in designs}

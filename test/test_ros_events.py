@@ -214,3 +214,47 @@ def test_a_flood_of_refused_events_keeps_the_applied_history_and_the_log(rig, ro
     lines = log.count("refused plant.q_pump")
     left_out = sum(int(n) for n in re.findall(r"\((\d+) more refused since", log))
     assert 1 <= lines <= 10 and lines + left_out == flood, log  # each one logged or counted
+
+
+def _ros2_topic_pub_once(node, executor, msg, wait_matches=1, durability="volatile",
+                         keep_alive=0.1):
+    """What `ros2 topic pub --once [-w N] [--qos-durability D] [--keep-alive S]` does
+    (ros2cli 0.36): reliable, keep last 10, wait for N matches, publish, stay S seconds."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability ==
+                                 "transient_local" else DurabilityPolicy.VOLATILE))
+    pub = node.create_publisher(ScenarioEvent, topics.EVENTS.name, qos)
+    deadline = time.monotonic() + TIMEOUT
+    while pub.get_subscription_count() < wait_matches:
+        assert time.monotonic() < deadline, "no subscriber matched"
+        executor.spin_once(timeout_sec=0.01)
+    pub.publish(msg)
+    end = time.monotonic() + keep_alive
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.01)
+    node.destroy_publisher(pub)
+
+
+def test_the_readme_ros2_topic_pub_command_reaches_its_node(rig, ros):
+    tester = RigProbe(ros)
+    r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "tester"),
+            params={"plant": {"pause_at": 5.0, "duration": 8.0}})
+    for node in ("estimator", "controller", "plant"):
+        r.start_node(node)
+    tester.wait_paused()
+    # (the rig is paused: an event is checked at once and applied at the next sample, so a
+    # refusal, reported at once, shows that it arrived)
+    # the stock default profile (volatile) is compatible with the nodes' subscriptions
+    msg = ScenarioEvent(node="controller", parameter="r", value="5000.0", source="stock-once")
+    _ros2_topic_pub_once(tester.node, tester.executor, msg, wait_matches=3)
+    assert "above its maximum" in tester.change("stock-once").reason
+    # the README's form: -w 3, transient-local, kept alive 3 s
+    msg = ScenarioEvent(node="estimator", parameter="gamma_1", value="900.0", source="readme")
+    _ros2_topic_pub_once(tester.node, tester.executor, msg, wait_matches=3,
+                         durability="transient_local", keep_alive=3.0)
+    assert "unstable" in tester.change("readme").reason
+    # each event applied once, although the transient-local one matched both subscriptions
+    assert [c.source for c in tester.changes].count("readme") == 1
+    assert "incompatible QoS" not in r.log("controller") + r.log("estimator")

@@ -12,6 +12,7 @@ import math
 
 import yaml
 from mpd_interfaces.msg import ScenarioEvent
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from .. import yamlio
@@ -22,14 +23,49 @@ from .parameters import RuntimeBridge
 from .time import from_time_msg
 
 
+def _key(msg: ScenarioEvent) -> tuple:
+    """What makes two deliveries the same event."""
+    return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.stamp_apply.sec,
+            msg.stamp_apply.nanosec, msg.node, msg.parameter, msg.value, msg.ramp_time,
+            msg.source, msg.note)
+
+
 class EventListener:
-    """Subscribes to the event topic and schedules this node's events."""
+    """Subscribes to the event topic and schedules this node's events.
+
+    Two subscriptions: a volatile one, which the stock ``ros2 topic pub`` (volatile) matches,
+    and a transient-local one, which delivers the recent history of a transient-local
+    publisher (``mpd-event``) to a node that starts late. A transient-local publisher
+    matches both, so an event that arrives on one of them while an identical one from the
+    other is still unpaired is the second copy and is dropped.
+    """
 
     def __init__(self, node: Node, bridge: RuntimeBridge, check_nodes: bool = False) -> None:
         self.bridge = bridge
         self.check_nodes = check_nodes
-        node.create_subscription(ScenarioEvent, topics.EVENTS.name, self._on_event,
-                                 topics.EVENTS.qos)
+        self._unpaired: dict[str, dict[tuple, int]] = {"volatile": {}, "latched": {}}
+        for kind, topic in (("volatile", topics.EVENTS), ("latched", topics.EVENTS_LATCHED)):
+            # a volatile publisher cannot match the transient-local subscription, by design:
+            # it reaches the volatile one, so rclpy's incompatible-QoS warning is not wanted
+            quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _e: None) \
+                if kind == "latched" else None
+            node.create_subscription(ScenarioEvent, topic.name,
+                                     lambda msg, kind=kind: self._on_copy(kind, msg),
+                                     topic.qos, event_callbacks=quiet)
+
+    def _on_copy(self, kind: str, msg: ScenarioEvent) -> None:
+        other = self._unpaired["latched" if kind == "volatile" else "volatile"]
+        key = _key(msg)
+        if other.get(key):  # the copy of one already handled
+            other[key] -= 1
+            if not other[key]:
+                del other[key]
+            return
+        mine = self._unpaired[kind]
+        mine[key] = mine.get(key, 0) + 1
+        while len(mine) > 10 * topics.EVENTS.depth:  # a volatile-only publisher never pairs
+            del mine[next(iter(mine))]
+        self._on_event(msg)
 
     def _refuse(self, msg: ScenarioEvent, reason: str) -> None:
         rt = self.bridge.runtime

@@ -14,8 +14,11 @@ Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choi
   recorder) gets the latest status and the recent history of changes.
 * Refused changes: RELIABLE, VOLATILE, depth 100, on a topic of their own, so that a flood of
   refused events cannot evict the applied history from the transient-local queue.
-* Events: RELIABLE, TRANSIENT_LOCAL, depth 100, so scheduled events published before a node
-  starts still reach it.
+* Events: the topic's profile is RELIABLE, VOLATILE, depth 100, what ``ros2 topic pub``
+  offers by default, so the stock tools' events arrive. The rig's own event publisher
+  (``mpd-event``) is TRANSIENT_LOCAL (:data:`EVENTS_LATCHED`), and every node subscribes
+  twice, volatile and transient-local, so that events published before a node starts
+  still reach it (the node drops the second copy of an event it got on both).
 * Alarms: RELIABLE, TRANSIENT_LOCAL, depth 100 (raised and cleared on change), so a late
   subscriber sees the recent alarms.
 * Diagnostics (the standard ``/diagnostics``, diagnostic_msgs): RELIABLE, VOLATILE, depth 100,
@@ -65,8 +68,11 @@ CONTROLLER_STATE = Topic("mpd/controller_state", "mpd_interfaces/msg/ControllerS
                          True, "L1 controller internals at each control instant")
 RIG_STATUS = Topic("mpd/rig_status", "mpd_interfaces/msg/RigStatus", 1, True,
                    "plant time mode, sim time and achieved real-time factor (1 Hz wall)")
-EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, True,
+EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, False,
                "scenario events: parameter changes, optionally scheduled for a sim time")
+#: the event topic's transient-local profile: mpd-event's publisher and the nodes' second
+#: subscription (history for a late-joining node)
+EVENTS_LATCHED = Topic(EVENTS.name, EVENTS.type_name, EVENTS.depth, True, EVENTS.doc)
 APPLIED = Topic("mpd/applied_changes", "mpd_interfaces/msg/AppliedChange", 100, True,
                 "every parameter change applied by any node, on any path")
 REFUSED = Topic("mpd/refused_changes", "mpd_interfaces/msg/AppliedChange", 100, False,

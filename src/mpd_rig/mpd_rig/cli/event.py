@@ -41,7 +41,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--at and --ramp must be >= 0")
     refusals: list[AppliedChange] = []
     with client_node("mpd_event") as (node, executor):
-        pub = node.create_publisher(ScenarioEvent, topics.EVENTS.name, topics.EVENTS.qos)
+        pub = node.create_publisher(ScenarioEvent, topics.EVENTS.name,
+                                    topics.EVENTS_LATCHED.qos)
 
         tag = f"mpd-event:{os.getpid()}:{time.monotonic_ns()}"
 
