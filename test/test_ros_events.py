@@ -88,6 +88,17 @@ class RigProbe:
         return next(c for c in self.changes if c.source == source)
 
 
+def paused_rig(rig, ros):
+    """(probe, rig): paper_integrated paused at 5 s, the probe's subscriptions matched."""
+    tester = RigProbe(ros)
+    r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "tester"),
+            params={"plant": {"pause_at": 5.0, "duration": 8.0}})
+    for node in ("estimator", "controller", "plant"):
+        r.start_node(node)
+    tester.wait_paused()
+    return tester, r
+
+
 def finish(r, probe):
     probe.spin_until(lambda: not r.alive("plant"), "the end of the run", 240.0)
     assert r.wait("plant", 1.0) == 0, r.log("plant")[-3000:]
@@ -132,12 +143,7 @@ def test_pump_drop_by_parameter_and_by_event_equal_the_scenario_file(rig, ros, t
 
 
 def test_bad_events_are_refused_with_reasons_and_good_ones_applied(rig, ros):
-    tester = RigProbe(ros)
-    r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "tester"),
-            params={"plant": {"pause_at": 5.0, "duration": 8.0}})
-    for node in ("estimator", "controller", "plant"):
-        r.start_node(node)
-    tester.wait_paused()
+    tester, r = paused_rig(rig, ros)
     cases = {
         "unknown-param": ("plant", "q_pmp", "0.01", 0.0, "unknown parameter 'q_pmp'"),
         "past": ("controller", "r", "350.0", 1.0, "in the past"),
@@ -179,12 +185,7 @@ def test_node_refuses_an_invalid_scenario_file(rig, tmp_path):
 
 
 def test_a_flood_of_refused_events_keeps_the_applied_history_and_the_log(rig, ros):
-    tester = RigProbe(ros)
-    r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "tester"),
-            params={"plant": {"pause_at": 5.0, "duration": 8.0}})
-    for node in ("estimator", "controller", "plant"):
-        r.start_node(node)
-    tester.wait_paused()
+    tester, r = paused_rig(rig, ros)
     assert tester.set("controller", r=350.0)[0].successful  # one real change in the history
     tester.spin_until(lambda: any(c.accepted and c.parameter == "r" for c in tester.changes),
                       "the applied change")
@@ -238,12 +239,7 @@ def _ros2_topic_pub_once(node, executor, msg, wait_matches=1, durability="volati
 
 
 def test_the_readme_ros2_topic_pub_command_reaches_its_node(rig, ros):
-    tester = RigProbe(ros)
-    r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "tester"),
-            params={"plant": {"pause_at": 5.0, "duration": 8.0}})
-    for node in ("estimator", "controller", "plant"):
-        r.start_node(node)
-    tester.wait_paused()
+    tester, r = paused_rig(rig, ros)
     # (the rig is paused: an event is checked at once and applied at the next sample, so a
     # refusal, reported at once, shows that it arrived)
     # the stock default profile (volatile) is compatible with the nodes' subscriptions

@@ -1,37 +1,13 @@
 """Setup script of the ament_python package mpd_common."""
 
-import os
-
 from setuptools import find_packages, setup
 
 package_name = 'mpd_common'
-
-
-def _tree_data_files(src_root, dest_root, patterns=('.yaml', '.yml')):
-    """Return data_files entries for every matching file under src_root (relative paths).
-
-    setuptools wants paths relative to the directory of this setup.py, which is the working
-    directory of pip and colcon when they build the package.
-    """
-    entries = []
-    if not os.path.isdir(src_root):
-        return entries
-    for dirpath, dirnames, filenames in os.walk(src_root):
-        dirnames.sort()
-        files = sorted(os.path.join(dirpath, f) for f in filenames if f.endswith(patterns))
-        if files:
-            rel = os.path.relpath(dirpath, src_root)
-            dest = dest_root if rel == '.' else os.path.join(dest_root, rel)
-            entries.append((dest, files))
-    return entries
-
 
 data_files = [
     ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
     ('share/' + package_name, ['package.xml']),
 ]
-# The package's own config/ (if any) goes to share/<package>/config like a ROS package's.
-data_files += _tree_data_files('config', 'share/' + package_name + '/config')
 
 setup(
     name=package_name,
