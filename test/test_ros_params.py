@@ -1,5 +1,7 @@
 """Node parameters through the standard parameter services, as `ros2 param` uses them."""
 
+import time
+
 import pytest
 from mpd_estimator.parameters import SPECS as ESTIMATOR_SPECS
 from mpd_l1_controller.parameters import SPECS as CONTROLLER_SPECS
@@ -132,3 +134,20 @@ def test_a_node_started_without_use_sim_time_sets_it(idle_rig, ros):
     (value,) = call(executor, client.get_parameters(["use_sim_time"])).values
     assert value.bool_value is True
     assert "use_sim_time was false: set to true" in idle_rig.log("estimator2")
+
+
+def test_the_plant_takes_no_command_history(idle_rig, ros):
+    # a plant started again must not receive the (up to 2000) commands of an earlier run: its
+    # command subscription is volatile, as `ros2 topic info -v /mpd/choke_command` shows
+    from rclpy.qos import DurabilityPolicy
+
+    node, executor = ros
+    deadline = time.monotonic() + TIMEOUT
+    while True:
+        subs = {i.node_name: i for i in node.get_subscriptions_info_by_topic(
+            "/mpd/choke_command")}
+        if "plant" in subs:
+            break
+        assert time.monotonic() < deadline, "the plant's command subscription never appeared"
+        executor.spin_once(timeout_sec=0.1)
+    assert subs["plant"].qos_profile.durability == DurabilityPolicy.VOLATILE

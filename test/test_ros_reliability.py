@@ -108,9 +108,10 @@ def test_topside_outage_holds_the_choke_and_recovers_bumplessly(rig, ros, spin_u
     last_valid = [c for c in watch.commands if from_time_msg(c.header.stamp) < 60.0][-1]
     held = [c for c in watch.commands if c.mode == HOLD]
     assert len(held) >= 4 and {c.u_c for c in held} == {last_valid.u_c}
-    # no bump: p_bit stays at the set-point throughout, as in the offline run of the scenario
-    late = ros_data["t"] >= 40.0
-    assert np.max(np.abs(ros_data["p_bit"][late] - 340.0)) < 0.05
+    # no bump: p_bit stays at the set-point through the outage (settled to 0.006 bar from
+    # 55 s), as in the offline run of the scenario
+    late = ros_data["t"] >= 55.0
+    assert np.max(np.abs(ros_data["p_bit"][late] - 340.0)) < 0.02
     offline = simulate(get_scenario("topside_dropout")).data
     assert np.max(np.abs(ros_data["p_bit"] - offline["p_bit"])) < 0.05
     assert "command_stale" not in {a.code for a in watch.alarms}

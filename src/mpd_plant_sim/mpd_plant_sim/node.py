@@ -97,7 +97,8 @@ class PlantNode(Node):
         self.pub_status = self.create_publisher(RigStatus, topics.RIG_STATUS.name,
                                                 topics.RIG_STATUS.qos)
         self.sub_command = self.create_subscription(ChokeCommand, topics.COMMAND.name,
-                                                    self._on_command, topics.COMMAND.qos)
+                                                    self._on_command,
+                                                    topics.COMMAND.live_qos)  # no history
         self.lockstep = self.cfg["time_mode"] == "lockstep"
         self.pacer = ObserverPacer(self)
         self.running = False

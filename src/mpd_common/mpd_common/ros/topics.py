@@ -9,7 +9,9 @@ Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choi
 * The choke command and the controller state: RELIABLE, TRANSIENT_LOCAL, depth 2000 (100 s
   at 20 Hz): an observer (monitor, recorder) whose subscription the controller's writer has
   not matched yet when the first ones go out still gets them on matching, and one that lags
-  loses none. Only observers read the state, so its history harms nobody.
+  loses none. Only observers read the state, so its history harms nobody. The plant
+  subscribes to the command VOLATILE (:attr:`Topic.live_qos`): a plant started again would
+  otherwise receive up to 2000 stale commands of an earlier run.
 * Status and applied changes: RELIABLE, TRANSIENT_LOCAL, so a late subscriber (a monitor, the
   recorder) gets the latest status and the recent history of changes.
 * Refused changes: RELIABLE, VOLATILE, depth 100, on a topic of their own, so that a flood of
@@ -52,6 +54,14 @@ class Topic:
             reliability=ReliabilityPolicy.RELIABLE,
             durability=(DurabilityPolicy.TRANSIENT_LOCAL if self.latched
                         else DurabilityPolicy.VOLATILE))
+
+    @property
+    def live_qos(self) -> QoSProfile:
+        """The profile without history, for a consumer that must see only what is sent after
+        it joined (it still matches a transient-local publisher)."""
+        qos = self.qos
+        qos.durability = DurabilityPolicy.VOLATILE
+        return qos
 
 
 TOPSIDE = Topic("mpd/topside", "mpd_interfaces/msg/TopsideMeasurement", 10000, False,
