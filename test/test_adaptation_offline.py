@@ -33,3 +33,17 @@ def test_frozen_theta_or_sigma_rejects_a_reservoir_flow_worse(name, frozen):
     # on the stiff annulus half the adaptation rate is lost with either channel (measured:
     # kick x2.5 / x4.0, loss x5.5 / x9.5 IAE)
     assert _iae(name, frozen, stiff=True) > 1.05 * _iae(name, stiff=True)
+
+
+@pytest.mark.parametrize(("a_r", "largest"), [(-0.2, 0.7), (-0.3, None)])
+def test_reference_trajectory_pole_trades_speed_for_overshoot_on_downward_steps(a_r, largest):
+    from mpd_rig.kpi import compute_kpis
+
+    scenario = get_scenario("setpoint_steps")
+    data = simulate(scenario, {"controller": {"a_r": a_r}}).data
+    steps = compute_kpis(data, [e.t for e in scenario.events]).steps
+    worst = max(s.overshoot for s in steps if s.step < 0)
+    if largest is None:
+        assert worst > 1.5  # the faster trajectory overshoots a 10 bar downward step by 2 bar
+    else:
+        assert worst <= largest
