@@ -16,6 +16,7 @@ from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import read_csv
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 TIMEOUT = 60.0
 DROP = 0.0041666667  # 250 l/min
@@ -221,8 +222,6 @@ def _ros2_topic_pub_once(node, executor, msg, wait_matches=1, durability="volati
                          keep_alive=0.1):
     """What `ros2 topic pub --once [-w N] [--qos-durability D] [--keep-alive S]` does
     (ros2cli 0.36): reliable, keep last 10, wait for N matches, publish, stay S seconds."""
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability ==
                                  "transient_local" else DurabilityPolicy.VOLATILE))
@@ -240,12 +239,16 @@ def _ros2_topic_pub_once(node, executor, msg, wait_matches=1, durability="volati
 
 def test_the_readme_ros2_topic_pub_command_reaches_its_node(rig, ros):
     tester, r = paused_rig(rig, ros)
+    # the stock default profile (reliable, volatile, depth 10) matches every node's volatile
+    # subscription; whether a bare `--once` (alive 0.1 s) is delivered to a given node is a
+    # race, which is why README adds -w, transient-local and --keep-alive
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.VOLATILE)
+    stock = tester.node.create_publisher(ScenarioEvent, topics.EVENTS.name, qos)
+    tester.spin_until(lambda: stock.get_subscription_count() >= 3, "three volatile matches")
+    tester.node.destroy_publisher(stock)
     # (the rig is paused: an event is checked at once and applied at the next sample, so a
     # refusal, reported at once, shows that it arrived)
-    # the stock default profile (volatile) is compatible with the nodes' subscriptions
-    msg = ScenarioEvent(node="controller", parameter="r", value="5000.0", source="stock-once")
-    _ros2_topic_pub_once(tester.node, tester.executor, msg, wait_matches=3)
-    assert "above its maximum" in tester.change("stock-once").reason
     # the README's form: -w 3, transient-local, kept alive 3 s
     msg = ScenarioEvent(node="estimator", parameter="gamma_1", value="900.0", source="readme")
     _ros2_topic_pub_once(tester.node, tester.executor, msg, wait_matches=3,

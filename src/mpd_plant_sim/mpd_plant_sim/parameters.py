@@ -4,34 +4,41 @@ from __future__ import annotations
 
 from mpd_common.parameters import ParamSpec
 
+from .params import Inputs, PlantParams
+
+_P = PlantParams()  # the defaults are the core's, as in the estimator's and controller's tables
+_I = Inputs()
+
 PHYSICS = (
-    ParamSpec("beta_d", 14000.0, "drill-string bulk modulus", "bar", 1000.0, 50000.0),
-    ParamSpec("beta_a", 14000.0, "annulus bulk modulus", "bar", 1000.0, 50000.0),
-    ParamSpec("V_d", 28.3, "drill-string volume", "m^3", 1.0, 500.0),
-    ParamSpec("V_a", 96.1, "annulus volume", "m^3", 1.0, 1000.0),
-    ParamSpec("M_d", 5700.0, "drill-string density per metre", "bar s^2/m^3", 100.0, 1e5),
-    ParamSpec("M_a", 1700.0, "annulus density per metre", "bar s^2/m^3", 100.0, 1e5),
-    ParamSpec("F_d", 165000.0, "drill-string friction factor", "bar s^2/m^6", 1000.0, 1e7),
-    ParamSpec("F_a", 20800.0, "annulus friction factor", "bar s^2/m^6", 100.0, 1e7),
-    ParamSpec("rho_d", 1250e-5, "drill-string mud density", "bar s^2/m^2", 0.005, 0.025),
-    ParamSpec("rho_a", 1250e-5, "annulus mud density", "bar s^2/m^2", 0.005, 0.025),
-    ParamSpec("h_bit", 2000.0, "true vertical depth of the bit", "m", 100.0, 10000.0),
-    ParamSpec("g", 9.8, "gravitational acceleration", "m/s^2", 9.7, 9.9, read_only=True),
-    ParamSpec("p_0", 1.0, "pressure downstream of the choke", "bar", 0.0, 50.0),
-    ParamSpec("K_c", 4.63e-3, "choke valve constant (a plugging choke lowers it)",
+    ParamSpec("beta_d", _P.beta_d, "drill-string bulk modulus", "bar", 1000.0, 50000.0),
+    ParamSpec("beta_a", _P.beta_a, "annulus bulk modulus", "bar", 1000.0, 50000.0),
+    ParamSpec("V_d", _P.V_d, "drill-string volume", "m^3", 1.0, 500.0),
+    ParamSpec("V_a", _P.V_a, "annulus volume", "m^3", 1.0, 1000.0),
+    ParamSpec("M_d", _P.M_d, "drill-string density per metre", "bar s^2/m^3", 100.0, 1e5),
+    ParamSpec("M_a", _P.M_a, "annulus density per metre", "bar s^2/m^3", 100.0, 1e5),
+    ParamSpec("F_d", _P.F_d, "drill-string friction factor", "bar s^2/m^6", 1000.0, 1e7),
+    ParamSpec("F_a", _P.F_a, "annulus friction factor", "bar s^2/m^6", 100.0, 1e7),
+    ParamSpec("rho_d", _P.rho_d, "drill-string mud density", "bar s^2/m^2", 0.005, 0.025),
+    ParamSpec("rho_a", _P.rho_a, "annulus mud density", "bar s^2/m^2", 0.005, 0.025),
+    ParamSpec("h_bit", _P.h_bit, "true vertical depth of the bit", "m", 100.0, 10000.0),
+    ParamSpec("g", _P.g, "gravitational acceleration", "m/s^2", 9.7, 9.9, read_only=True),
+    ParamSpec("p_0", _P.p_0, "pressure downstream of the choke", "bar", 0.0, 50.0),
+    ParamSpec("K_c", _P.K_c, "choke valve constant (a plugging choke lowers it)",
               "m^3/s/sqrt(bar)", 1e-5, 0.1),
-    ParamSpec("actuator_wn", 1.0, "natural frequency of the choke actuator F(s)", "rad/s",
-              0.05, 50.0),
-    ParamSpec("actuator_zeta", 0.7, "damping ratio of the choke actuator F(s)", "", 0.05, 5.0),
+    ParamSpec("actuator_wn", _P.actuator_wn, "natural frequency of the choke actuator F(s)",
+              "rad/s", 0.05, 50.0),
+    ParamSpec("actuator_zeta", _P.actuator_zeta, "damping ratio of the choke actuator F(s)", "",
+              0.05, 5.0),
 )
 
 INPUTS = (
-    ParamSpec("q_pump", 0.01, "main pump flow (ramped over flow_ramp_time)", "m^3/s", 0.0, 0.1),
-    ParamSpec("q_back", 0.003, "back-pressure pump flow (ramped over flow_ramp_time)", "m^3/s",
+    ParamSpec("q_pump", _I.q_pump, "main pump flow (ramped over flow_ramp_time)", "m^3/s", 0.0,
+              0.1),
+    ParamSpec("q_back", _I.q_back, "back-pressure pump flow (ramped over flow_ramp_time)", "m^3/s",
               0.0, 0.05),
-    ParamSpec("q_res", 0.001, "reservoir flow into the annulus: > 0 kick, < 0 losses",
+    ParamSpec("q_res", _I.q_res, "reservoir flow into the annulus: > 0 kick, < 0 losses",
               "m^3/s", -0.02, 0.02),
-    ParamSpec("Va_dot", 0.0, "rate of change of the annulus volume", "m^3/s", -0.01, 0.01),
+    ParamSpec("Va_dot", _I.Va_dot, "rate of change of the annulus volume", "m^3/s", -0.01, 0.01),
     ParamSpec("flow_ramp_time", 0.0, "time over which later q_pump / q_back changes ramp "
               "linearly (0 = step)", "s", 0.0, 600.0),
 )
