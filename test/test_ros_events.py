@@ -14,6 +14,7 @@ from mpd_rig.launcher import executable
 from mpd_rig.scenarios import get_scenario, scenario_path
 from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import read_csv
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -244,9 +245,13 @@ def test_the_readme_ros2_topic_pub_command_reaches_its_node(rig, ros):
     # race, which is why README adds -w, transient-local and --keep-alive
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
-    stock = tester.node.create_publisher(ScenarioEvent, topics.EVENTS.name, qos)
+    # (its incompatible-QoS events with the nodes' transient-local subscriptions are
+    # expected; it is kept to the end: destroying it with such events pending breaks the
+    # EventsExecutor of this rclpy)
+    stock = tester.node.create_publisher(
+        ScenarioEvent, topics.EVENTS.name, qos,
+        event_callbacks=PublisherEventCallbacks(incompatible_qos=lambda _e: None))
     tester.spin_until(lambda: stock.get_subscription_count() >= 3, "three volatile matches")
-    tester.node.destroy_publisher(stock)
     # (the rig is paused: an event is checked at once and applied at the next sample, so a
     # refusal, reported at once, shows that it arrived)
     # the README's form: -w 3, transient-local, kept alive 3 s
