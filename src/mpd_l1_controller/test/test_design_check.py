@@ -1,0 +1,112 @@
+"""||G||_L1 (l1_norm) on its documented grid, and condition (9) ||G||_L1 · L < 1 (design_check)."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from mpd_l1_controller.design_check import DesignPoint, condition_9, format_report
+from mpd_l1_controller.l1_norm import l1_norm
+from mpd_l1_controller.params import L1Params
+
+
+def _trapezoid_on_the_documented_grid(g, slowest, fastest):
+    """∫|g| by the trapezoid rule over 40 time constants of the slowest pole, with the step
+    min(horizon / 2e5, 0.02 / fastest) (the grid of l1_norm), g the exact impulse response."""
+    horizon = 40.0 / slowest
+    h = min(horizon / 2e5, 0.02 / fastest)
+    t = h * np.arange(int(np.ceil(horizon / h)) + 1)
+    return float(np.trapezoid(np.abs(g(t)), dx=h))
+
+
+def test_l1_norm_is_the_trapezoid_integral_on_a_grid_set_by_the_horizon():
+    # one slow pole: the step is horizon / 2e5
+    value = l1_norm([1.0], [1.0, 2.0])
+    expected = _trapezoid_on_the_documented_grid(lambda t: np.exp(-2.0 * t), 2.0, 2.0)
+    assert value == pytest.approx(expected, rel=1e-11)
+    assert value == pytest.approx(0.5, rel=1e-8)
+
+
+def test_l1_norm_grid_resolves_the_fastest_pole():
+    # poles -1 and -200: the step is 0.02 / 200; a non-negative response, norm = DC gain
+    value = l1_norm([1.0], np.polymul([1.0, 1.0], [1.0, 200.0]))
+    expected = _trapezoid_on_the_documented_grid(
+        lambda t: (np.exp(-t) - np.exp(-200.0 * t)) / 199.0, 1.0, 200.0)
+    assert value == pytest.approx(expected, rel=1e-10)
+    assert value == pytest.approx(1.0 / 200.0, rel=1e-6)
+
+
+def test_l1_norm_of_a_sign_changing_response_with_padded_coefficients():
+    # s / ((s + 1)(s + 2)): g = 2e^{-2t} − e^{-t} changes sign at ln 2; ∫|g| = 1/4 + 1/4
+    assert l1_norm([1.0, 0.0], [1.0, 3.0, 2.0]) == pytest.approx(0.5, rel=1e-6)
+    # leading zeros are no degree: the same functions written with them
+    assert l1_norm([0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 3.0, 2.0]) == pytest.approx(0.5, rel=1e-6)
+    assert l1_norm(6.0, [1.0, 5.0, 6.0]) == pytest.approx(1.0, rel=1e-5)  # a scalar numerator
+
+
+def test_l1_norm_refuses_a_pole_on_the_imaginary_axis_and_a_proper_function():
+    with pytest.raises(ValueError) as info:
+        l1_norm([1.0], [1.0, 0.0])  # an integrator
+    assert str(info.value) == f"transfer function is not stable: poles {np.roots([1.0, 0.0])}"
+    with pytest.raises(ValueError) as info:
+        l1_norm([2.0, 1.0, 0.0], [0.0, 1.0, 3.0, 2.0])
+    assert str(info.value) == ("l1_norm needs a strictly proper transfer function "
+                               "(numerator degree 2, denominator 2)")
+
+
+@pytest.mark.parametrize("lead_tau", [0.0, 0.6])
+def test_condition_9_evaluates_the_l1_norms_of_c_and_g(lead_tau):
+    wn, zeta, k, a_m = 1.6, 0.45, -0.05, -0.3
+    params = L1Params(lead_tau=lead_tau, design_actuator_wn=wn, design_actuator_zeta=zeta,
+                      k=k, a_m=a_m, theta_min=-0.2, theta_max=0.35)
+    omegas = [-2.5, -6.0]
+    points = condition_9(params, omegas)
+    assert [p.omega for p in points] == omegas
+    for p, omega in zip(points, omegas, strict=True):
+        kw = k * omega
+        # 1/(F D) = P(s): s d_F(s) / wn² without the lead, s (τs + 1)² with it
+        if lead_tau > 0.0:
+            loop = [lead_tau ** 2, 2.0 * lead_tau, 1.0, 0.0]
+        else:
+            loop = [1.0 / wn ** 2, 2.0 * zeta / wn, 1.0, 0.0]
+        c_den = loop[:3] + [kw]
+        assert p.k_omega == kw and p.c_stable and p.L == 0.35  # L = Θ = max |θ bound|
+        assert p.c_norm == pytest.approx(l1_norm([kw], c_den), rel=1e-9)
+        g = l1_norm(loop, np.polymul(c_den, [1.0, -a_m]))
+        assert p.g_norm == pytest.approx(g, rel=1e-9)
+        assert p.product == pytest.approx(0.35 * g, rel=1e-12)
+    explicit = condition_9(params, omegas, L=0.1)
+    assert [p.L for p in explicit] == [0.1, 0.1]
+
+
+def test_condition_9_without_input_gain_has_an_unstable_c():
+    # ω = 0: kω = 0 leaves C(s) with its pole at s = 0, on the stability boundary
+    (point,) = condition_9(L1Params(), [0.0])
+    assert not point.c_stable and not point.satisfied
+    assert math.isnan(point.c_norm) and math.isnan(point.g_norm)
+
+
+def test_condition_9_is_strict_and_needs_a_stable_c():
+    assert DesignPoint(-5.0, 0.4, True, 1.0, 1.9, 0.5).satisfied
+    assert not DesignPoint(-5.0, 0.4, True, 1.0, 2.0, 0.5).satisfied  # product exactly 1
+    assert not DesignPoint(-5.0, 0.4, False, 1.0, 0.5, 0.5).satisfied  # C(s) unstable
+
+
+def test_the_report_is_a_table_with_one_verdict_per_gain():
+    points = [DesignPoint(-2.5, 0.125, True, 1.0312, 1.5, 0.5),
+              DesignPoint(-6.0, 0.3, True, 1.2, 2.5, 0.5),
+              DesignPoint(0.0, 0.0, False, math.nan, math.nan, 0.5)]
+    lines = format_report(points).split("\n")
+    assert lines[0] == "L1-norm condition (9): ||G||_L1 * L < 1  (sufficient, not necessary)"
+    assert lines[1] == ("   omega  k*omega   ||C||   ||G||      L  ||G||*L  verdict")
+    assert lines[2:] == [
+        "  -2.500    0.125   1.031   1.500  0.500    0.750  holds",
+        "  -6.000    0.300   1.200   2.500  0.500    1.250  not met",
+        "   0.000    0.000     nan     nan  0.500      nan  C(s) unstable"]
+
+
+def test_a_design_point_is_an_immutable_record():
+    point = DesignPoint(-5.0, 0.4, True, 1.0, 1.9, 0.5)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        point.L = 0.1  # a report row: a later change must not alter the verdict printed
+    assert point.product == 0.95
