@@ -24,11 +24,7 @@ class Loader(yaml.SafeLoader):
 Loader.yaml_implicit_resolvers = {k: [r for r in v if r[0] != "tag:yaml.org,2002:float"]
                                   for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12,
-                             list("-+0123456789."))
-# integers keep their own resolver, which is tried first for plain digits
-Loader.yaml_implicit_resolvers = {
-    k: sorted(v, key=lambda r: r[0] != "tag:yaml.org,2002:int")
-    for k, v in Loader.yaml_implicit_resolvers.items()}
+                             list("-+0123456789."))  # appended: the int resolver is tried first
 
 
 def load(text: str):

@@ -6,7 +6,7 @@ from __future__ import annotations
 from mpd_common.parameters import ParamSpec
 from mpd_common.validation import INPUT_SPECS
 
-from .params import LAWS, RENAMED, L1Params
+from .params import LAWS, L1Params
 from .pi import PIParams
 
 _D = L1Params()
@@ -97,8 +97,6 @@ SAFETY = (
     ParamSpec("window_margin", 5.0, "the set-point is clamped into [p_pore + margin, p_frac - "
               "margin]", "bar", 0.0, 100.0),
 )
-
-__all__ = ["CORE", "CORE_NAMES", "PI_NAMES", "RENAMED", "SPECS"]
 
 SPECS = {s.name: s for s in CORE + PI + OTHER + SAFETY + INPUT_SPECS}
 CORE_NAMES = tuple(s.name for s in CORE)

@@ -23,8 +23,8 @@ from mpd_common.window import OperatingWindow
 
 from .controller import ControlOutput, L1Controller
 from .design_check import DesignPoint, condition_9
-from .parameters import CORE_NAMES, PI_NAMES, RENAMED, SPECS
-from .params import L1Params
+from .parameters import CORE_NAMES, PI_NAMES, SPECS
+from .params import RENAMED, L1Params
 from .pi import PIController, PIParams
 
 MODE_L1, MODE_HOLD, MODE_MANUAL, MODE_PI = 0, 1, 2, 3
@@ -142,10 +142,6 @@ class ControllerRuntime(RuntimeBase):
         g = self._grid_point(t)
         return g if t <= g + TIME_EPS else g + self.T
 
-    def is_control_instant(self, t: float) -> bool:
-        """True if a command is due at sample time t (s)."""
-        return self._next is None or t >= self._due(t) - TIME_EPS
-
     def next_control_time(self) -> float | None:
         """Sim time of the next control instant, once the first has happened."""
         return self._next
@@ -180,8 +176,8 @@ class ControllerRuntime(RuntimeBase):
         applied = tuple(self.apply_due(t))
         if self._next is not None:
             self._next = self._due(t)  # re-anchored on the grid after a gap
-        if not self.is_control_instant(t):
-            return ControllerStep(applied, None)
+            if t < self._next - TIME_EPS:  # not a control instant
+                return ControllerStep(applied, None)
         if self.params["feedback"] == "truth":
             if p_true is None:
                 raise ValueError("feedback = truth needs the plant's true p_bit")

@@ -57,6 +57,10 @@ class RigProcesses:
             return []
         return ["-r", f"__ns:={self.namespace}", "-r", f"/clock:={self.namespace}/clock"]
 
+    def _observer_args(self) -> list[str]:
+        """The monitor's and the recorder's ROS arguments (only the remappings)."""
+        return ["--ros-args", *self.ros_args()] if self.namespace else []
+
     def _node_args(self, node: str) -> list[str]:
         args = ["--ros-args", *self.ros_args(), "--params-file",
                 str(config_dir() / f"{node}.yaml")]
@@ -91,9 +95,7 @@ class RigProcesses:
         argv = [executable("mpd-record"), bag, "--name", name]
         if topics:
             argv += ["--topics", *topics]
-        if self.namespace:
-            argv += ["--ros-args", *self.ros_args()]
-        self.start(name, argv)
+        self.start(name, argv + self._observer_args())
 
     def start_rig(self, monitor_csv: str | None = "timeseries.csv",
                   bag: str | None = None) -> None:
@@ -102,10 +104,8 @@ class RigProcesses:
         self.start_node("estimator")
         self.start_node("controller")
         if monitor_csv:
-            argv = [executable("mpd-monitor"), "--quiet", "--csv", monitor_csv]
-            if self.namespace:
-                argv += ["--ros-args", *self.ros_args()]
-            self.start("monitor", argv)
+            self.start("monitor", [executable("mpd-monitor"), "--quiet", "--csv", monitor_csv,
+                                   *self._observer_args()])
         if bag:
             self.start_recorder(bag)
         self.start_node("plant")

@@ -44,14 +44,15 @@ class EventListener:
         self.bridge = bridge
         self.check_nodes = check_nodes
         self._unpaired: dict[str, dict[tuple, int]] = {"volatile": {}, "latched": {}}
-        for kind, topic in (("volatile", topics.EVENTS), ("latched", topics.EVENTS_LATCHED)):
+        events = topics.EVENTS
+        for kind, qos in (("volatile", events.qos), ("latched", events.latched_qos)):
             # a volatile publisher cannot match the transient-local subscription, by design:
             # it reaches the volatile one, so rclpy's incompatible-QoS warning is not wanted
             quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _e: None) \
                 if kind == "latched" else None
-            node.create_subscription(ScenarioEvent, topic.name,
+            node.create_subscription(ScenarioEvent, events.name,
                                      lambda msg, kind=kind: self._on_copy(kind, msg),
-                                     topic.qos, event_callbacks=quiet)
+                                     qos, event_callbacks=quiet)
 
     def _on_copy(self, kind: str, msg: ScenarioEvent) -> None:
         other = self._unpaired["latched" if kind == "volatile" else "volatile"]

@@ -18,7 +18,6 @@ def from_time_msg(stamp: Time) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-
 def require_sim_time(node: Node) -> None:
     """The rig's nodes follow the plant's /clock: one started without ``use_sim_time`` sets it,
     with a warning, so that its timers and stale-data checks run on sim time."""

@@ -18,7 +18,7 @@ Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choi
   refused events cannot evict the applied history from the transient-local queue.
 * Events: the topic's profile is RELIABLE, VOLATILE, depth 100, what ``ros2 topic pub``
   offers by default, so the stock tools' events arrive. The rig's own event publisher
-  (``mpd-event``) is TRANSIENT_LOCAL (:data:`EVENTS_LATCHED`), and every node subscribes
+  (``mpd-event``) is TRANSIENT_LOCAL (:attr:`Topic.latched_qos`), and every node subscribes
   twice, volatile and transient-local, so that events published before a node starts
   still reach it (the node drops the second copy of an event it got on both).
 * Alarms: RELIABLE, TRANSIENT_LOCAL, depth 100 (raised and cleared on change), so a late
@@ -56,6 +56,14 @@ class Topic:
                         else DurabilityPolicy.VOLATILE))
 
     @property
+    def latched_qos(self) -> QoSProfile:
+        """The profile with history (TRANSIENT_LOCAL), for a topic whose plain profile has
+        none: a publisher that hands its recent samples to late subscribers."""
+        qos = self.qos
+        qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
+        return qos
+
+    @property
     def live_qos(self) -> QoSProfile:
         """The profile without history, for a consumer that must see only what is sent after
         it joined (it still matches a transient-local publisher)."""
@@ -80,9 +88,6 @@ RIG_STATUS = Topic("mpd/rig_status", "mpd_interfaces/msg/RigStatus", 1, True,
                    "plant time mode, sim time and achieved real-time factor (1 Hz wall)")
 EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, False,
                "scenario events: parameter changes, optionally scheduled for a sim time")
-#: the event topic's transient-local profile: mpd-event's publisher and the nodes' second
-#: subscription (history for a late-joining node)
-EVENTS_LATCHED = Topic(EVENTS.name, EVENTS.type_name, EVENTS.depth, True, EVENTS.doc)
 APPLIED = Topic("mpd/applied_changes", "mpd_interfaces/msg/AppliedChange", 100, True,
                 "every parameter change applied by any node, on any path")
 REFUSED = Topic("mpd/refused_changes", "mpd_interfaces/msg/AppliedChange", 100, False,

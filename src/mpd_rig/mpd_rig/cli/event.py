@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     refusals: list[AppliedChange] = []
     with client_node("mpd_event") as (node, executor):
         pub = node.create_publisher(ScenarioEvent, topics.EVENTS.name,
-                                    topics.EVENTS_LATCHED.qos)
+                                    topics.EVENTS.latched_qos)
 
         tag = f"mpd-event:{os.getpid()}:{time.monotonic_ns()}"
 
