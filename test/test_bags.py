@@ -3,6 +3,7 @@
 import os
 import signal
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from mpd_common.ros import topics
-from mpd_interfaces.msg import BottomholeEstimate, BottomholeTruth, TopsideMeasurement
+from mpd_interfaces.msg import BottomholeEstimateFrame, BottomholeTruthFrame, TopsideFrame
 from mpd_rig.bagio import read_run
 from mpd_rig.launcher import executable
 from mpd_rig.scenarios import get_scenario
@@ -40,6 +41,12 @@ def rosbags_read(bag, topic):
                 for c, ts, raw in reader.messages(connections=conns)]
 
 
+def flat(frames, *fields):
+    """(field values...) of every sample of a list of (log time, frame)."""
+    return [values for _, f in frames
+            for values in zip(*(getattr(f, n) for n in fields), strict=True)]
+
+
 def mcap_read(bag, topic):
     with (Path(bag) / "bag_0.mcap").open("rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -60,25 +67,29 @@ def test_recorded_run_reads_back_identically_with_two_readers(rig):
         md = t["topic_metadata"]
         assert md["serialization_format"] == "cdr" and "/msg/" in md["type"]
         assert md["offered_qos_profiles"] and "reliability" in md["offered_qos_profiles"][0]
+    # one frame per control period: sample 0 alone, then five samples ending at each instant
     steps, control = 15001, 3001
-    resent = r.log("plant").count("re-sending sample")  # lock-step re-sends a stalled sample
-    assert counts["/mpd/topside"] == steps + resent
-    assert counts["/mpd/truth"] == counts["/clock"] == steps
-    assert steps <= counts["/mpd/estimate"] <= steps + resent
+    resent = r.log("plant").count("re-sending the frame")  # lock-step re-sends a stalled one
+    assert counts["/mpd/topside"] == control + resent
+    assert counts["/mpd/truth"] == counts["/clock"] == control
+    assert control <= counts["/mpd/estimate"] <= control + resent
     assert control <= counts["/mpd/choke_command"] <= control + resent
     assert counts["/mpd/controller_state"] == control
     assert counts["/mpd/applied_changes"] == 2  # the two set-point steps of the scenario
     topside = rosbags_read(bag, "/mpd/topside")
-    assert counts["/mpd/telemetry"] == topside[-1][1].telemetry_count > 0
+    assert counts["/mpd/telemetry"] == topside[-1][1].telemetry_count[-1] > 0
     assert sum(counts.values()) == meta["message_count"]
 
     a = rosbags_read(bag, "/mpd/truth")
     b = mcap_read(bag, "/mpd/truth")
     assert [ts for ts, _ in a] == [ts for ts, _ in b]
-    assert [m.p_bit for _, m in a] == [m.p_bit for _, m in b]
-    assert a[5000][0] == 50_000_000_000  # log time = sim time of the sample
+    assert flat(a, "step", "p_bit") == flat(b, "step", "p_bit")
+    assert [s for s, in flat(a, "step")] == list(range(steps))
+    assert a[1000][0] == 50_000_000_000  # log time = sim time of the frame's newest sample
+    assert list(a[1000][1].step) == [4996, 4997, 4998, 4999, 5000]
     offline = simulate(get_scenario("paper_steps")).data
-    assert np.max(np.abs(np.array([m.p_bit for _, m in a]) - offline["p_bit"])) < 0.05
+    p_bit = np.array([p for p, in flat(a, "p_bit")])
+    assert np.max(np.abs(p_bit - offline["p_bit"])) == 0.0
     cmds = mcap_read(bag, "/mpd/choke_command")
     assert sorted({m.step for _, m in cmds}) == list(range(0, 15001, 5))
     data, events = read_run(bag)
@@ -90,25 +101,27 @@ def test_replay_delivers_the_recorded_sequence(rig, ros, tmp_path):
     r, bag = recorded_run(rig, "paper_integrated", sub="record")
     node, executor = ros
     got = []
-    node.create_subscription(BottomholeTruth, topics.TRUTH.name, got.append, topics.TRUTH.qos)
+    node.create_subscription(BottomholeTruthFrame, topics.TRUTH.name, got.append,
+                             topics.TRUTH.qos)
     seen = []
-    node.create_subscription(TopsideMeasurement, "replayed/topside", seen.append,
+    node.create_subscription(TopsideFrame, "replayed/topside", seen.append,
                              topics.TOPSIDE.qos)
     replay = r.start("replay", [executable("mpd-replay"), str(bag), "--rate", "20",
                                 "--topics", "/mpd/truth", "/mpd/topside",
                                 "--remap", "/mpd/topside:=/replayed/topside",
                                 "--start-offset", "10", "--wait-for", "tester"])
+    recorded = [(ts, m) for ts, m in rosbags_read(bag, "/mpd/truth") if ts >= 10_000_000_000]
     deadline = time.monotonic() + 120.0
-    while replay.poll() is None or len(got) < 9001:
+    while replay.poll() is None or len(got) < len(recorded):
         assert time.monotonic() < deadline, r.log("replay")
         executor.spin_once(timeout_sec=0.05)
         if replay.poll() is not None and replay.returncode != 0:
             break
     assert replay.wait() == 0, r.log("replay")
-    recorded = rosbags_read(bag, "/mpd/truth")[1000:]
-    assert [m.step for m in got] == [m.step for _, m in recorded]
-    assert [m.p_bit for m in got] == [m.p_bit for _, m in recorded]
-    assert len(seen) == 9001 and seen[0].step == 1000
+    got = [(None, m) for m in got]
+    assert flat(got, "step", "p_bit") == flat(recorded, "step", "p_bit")
+    topside = [m for ts, m in rosbags_read(bag, "/mpd/topside") if ts >= 10_000_000_000]
+    assert len(seen) == len(topside) and seen[0].step[-1] == 1000
 
 
 def test_replay_and_re_estimate_reproduces_the_recorded_estimate(rig, ros):
@@ -116,8 +129,8 @@ def test_replay_and_re_estimate_reproduces_the_recorded_estimate(rig, ros):
     r, bag = recorded_run(rig, "telemetry_bias", sub="record")
     node, executor = ros
     live_estimates = []
-    node.create_subscription(BottomholeEstimate, topics.ESTIMATE.name, live_estimates.append,
-                             topics.ESTIMATE.qos)
+    node.create_subscription(BottomholeEstimateFrame, topics.ESTIMATE.name,
+                             live_estimates.append, topics.ESTIMATE.qos)
     live = rig(sub="replay", scenario="telemetry_bias")
     live.start_node("estimator")
     live.start_recorder("estimate_bag", name="recorder2", topics=["/mpd/estimate"])
@@ -126,27 +139,26 @@ def test_replay_and_re_estimate_reproduces_the_recorded_estimate(rig, ros):
                                    "--wait-for", "estimator,recorder2,tester"])
     assert replay.wait(timeout=240.0) == 0, live.log("replay")
     deadline = time.monotonic() + 60.0
-    while not live_estimates or live_estimates[-1].step < 20000:
+    while not live_estimates or live_estimates[-1].step[-1] < 20000:
         assert time.monotonic() < deadline, live.log("estimator")
         executor.spin_once(timeout_sec=0.05)
     live.stop("recorder2")
 
-    def by_step(messages):  # a sample re-sent in lock-step is answered twice: keep one
-        return list({m.step: m for m in messages}.values())
+    def by_step(frames):  # a frame re-sent in lock-step is answered twice: keep one
+        samples = flat(frames, "step", "p_bit_est", "p_bit_correction")
+        return sorted({s[0]: s for s in samples}.values())
 
-    recorded = by_step(m for _, m in rosbags_read(bag, "/mpd/estimate"))
-    again = by_step(m for _, m in rosbags_read(live.workdir / "estimate_bag", "/mpd/estimate"))
+    recorded = by_step(rosbags_read(bag, "/mpd/estimate"))
+    again = by_step(rosbags_read(live.workdir / "estimate_bag", "/mpd/estimate"))
     assert len(again) == len(recorded) == 20001
-    assert [m.step for m in again] == [m.step for m in recorded]
-    assert [m.p_bit_est for m in again] == [m.p_bit_est for m in recorded]
-    assert [m.p_bit_correction for m in again] == [m.p_bit_correction for m in recorded]
-    assert recorded[-1].p_bit_correction > 1.0  # the telemetry was used
+    assert again == recorded  # step, p̄_bit and the telemetry correction, exactly
+    assert recorded[-1][2] > 1.0  # the telemetry was used
 
 
 def test_sigkilled_recorder_loses_at_most_a_second_and_recovers(rig, ros):
     node, executor = ros
     latest = []
-    node.create_subscription(TopsideMeasurement, topics.TOPSIDE.name,
+    node.create_subscription(TopsideFrame, topics.TOPSIDE.name,
                              lambda m: latest.append(m.header.stamp.sec + m.header.stamp.nanosec
                                                      * 1e-9), topics.TOPSIDE.qos)
     r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "recorder",
@@ -173,8 +185,46 @@ def test_sigkilled_recorder_loses_at_most_a_second_and_recovers(rig, ros):
            + meta["duration"]["nanoseconds"]) * 1e-9
     assert end >= t_kill - 1.0, (end, t_kill)
     truth = rosbags_read(bag, "/mpd/truth")
-    assert [m.step for _, m in truth] == list(range(len(truth)))  # nothing missing before
+    steps = [s for s, in flat(truth, "step")]
+    assert steps == list(range(len(steps)))  # nothing missing before
     assert len(mcap_read(bag, "/mpd/truth")) == len(truth)
+
+
+#: a bag recorded by the rig before the frame messages (commit 896a928, one message per
+#: sample): `run_rig.sh --scenario telemetry_bias --duration 12`
+PER_SAMPLE_BAG = Path(__file__).parent / "data" / "per_sample_bag"
+
+
+def test_a_per_sample_bag_reads_as_the_same_run(tmp_path):
+    data, events = read_run(PER_SAMPLE_BAG)
+    offline = simulate(replace(get_scenario("telemetry_bias"), duration=12.0)).data
+    assert len(data["t"]) == len(offline["t"]) == 1201
+    for column in ("p_bit", "p_bit_est", "u_c", "q_pump", "omega_hat"):
+        assert np.max(np.abs(data[column] - offline[column])) < 1e-9, column
+    for tool, args in (("mpd-kpi", []), ("mpd-plot", ["--out", str(tmp_path / "p.png")])):
+        out = __import__("subprocess").run([executable(tool), str(PER_SAMPLE_BAG), *args],
+                                           capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, out.stderr
+
+
+def test_a_per_sample_bag_replays_as_frames_into_a_live_estimator(rig):
+    """The re-estimate recipe on a bag recorded before the frames: same estimates."""
+    live = rig(sub="replay_old", scenario="telemetry_bias")
+    live.start_node("estimator")
+    live.start_recorder("estimate_bag", topics=["/mpd/estimate"])
+    replay = live.start("replay", [executable("mpd-replay"), str(PER_SAMPLE_BAG), "--rate", "5",
+                                   "--topics", "/mpd/topside", "/mpd/telemetry", "--clock",
+                                   "--wait-for", "estimator,recorder"])
+    assert replay.wait(timeout=240.0) == 0, live.log("replay")
+    live.stop("recorder")  # SIGTERM: it takes what is queued, then closes the bag
+    again = flat(rosbags_read(live.workdir / "estimate_bag", "/mpd/estimate"),
+                 "step", "p_bit_est", "p_bit_correction")
+    recorded = [(m.step, m.p_bit_est, m.p_bit_correction)
+                for _, m in rosbags_read(PER_SAMPLE_BAG, "/mpd/estimate")]
+    again = sorted({s[0]: s for s in again}.values())
+    recorded = sorted({s[0]: s for s in recorded}.values())
+    assert len(again) == len(recorded) == 1201
+    assert again == recorded
 
 
 @pytest.mark.parametrize("bad", ["missing", "empty"])

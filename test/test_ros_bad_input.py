@@ -3,8 +3,8 @@
 import math
 
 from mpd_common.ros import topics
-from mpd_common.ros.time import to_time_msg
-from mpd_interfaces.msg import ChokeCommand, ControllerState, RigStatus, TopsideMeasurement
+from mpd_common.ros.frames import make_frame
+from mpd_interfaces.msg import ChokeCommand, ControllerState, RigStatus, TopsideFrame
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
@@ -18,10 +18,10 @@ def test_nan_command_and_nan_measurement_are_rejected(rig, ros, spin_until):
                              topics.RIG_STATUS.qos)
     node.create_subscription(ControllerState, topics.CONTROLLER_STATE.name, states.append,
                              topics.CONTROLLER_STATE.qos)
-    node.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, lambda m: None,
+    node.create_subscription(TopsideFrame, topics.TOPSIDE.name, lambda m: None,
                              topics.TOPSIDE.qos)
     pub_cmd = node.create_publisher(ChokeCommand, topics.COMMAND.name, topics.COMMAND.qos)
-    pub_top = node.create_publisher(TopsideMeasurement, topics.TOPSIDE.name, topics.TOPSIDE.qos)
+    pub_top = node.create_publisher(TopsideFrame, topics.TOPSIDE.name, topics.TOPSIDE.qos)
     r = rig(scenario="paper_integrated", wait_for=("estimator", "controller", "tester"),
             params={"plant": {"pause_at": 5.0, "duration": 30.0}})
     for name in ("estimator", "controller", "plant"):
@@ -33,8 +33,9 @@ def test_nan_command_and_nan_measurement_are_rejected(rig, ros, spin_until):
     bad_cmd = ChokeCommand(step=500, u_c=math.nan)
     pub_cmd.publish(bad_cmd)
     pub_cmd.publish(ChokeCommand(step=500, u_c=1.7))
-    bad = TopsideMeasurement(step=500, p_pump=math.nan, q_pump=0.01, z_c=0.3)
-    bad.header.stamp = to_time_msg(5.0)
+    bad = make_frame(TopsideFrame, step=[500], t=[5.0], dt=0.01, p_pump=[math.nan],
+                     p_choke=[20.0], q_pump=[0.01], q_choke=[0.013], q_back=[0.003], z_c=[0.3],
+                     u_c_held=[0.3], telemetry_count=[0])
     pub_top.publish(bad)
     spin_until(lambda: "rejected choke command" in r.log("plant")
                and "rejected top-side sample 500: p_pump = nan" in r.log("estimator"),

@@ -9,7 +9,7 @@ import numpy as np
 import yaml
 from mpd_common.ros import topics
 from mpd_common.ros.time import to_time_msg
-from mpd_interfaces.msg import AppliedChange, RigStatus, ScenarioEvent, TopsideMeasurement
+from mpd_interfaces.msg import AppliedChange, RigStatus, ScenarioEvent, TopsideFrame
 from mpd_rig.launcher import executable
 from mpd_rig.scenarios import get_scenario, scenario_path
 from mpd_rig.simulation import simulate
@@ -44,7 +44,7 @@ class RigProbe:
             self.node.create_subscription(AppliedChange, topic.name, self.changes.append,
                                           topic.qos)
         # subscribing to the top-side stream makes the plant wait for this node
-        self.node.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, lambda m: None,
+        self.node.create_subscription(TopsideFrame, topics.TOPSIDE.name, lambda m: None,
                                       topics.TOPSIDE.qos)
         self.events = self.node.create_publisher(ScenarioEvent, topics.EVENTS.name,
                                                  topics.EVENTS.qos)

@@ -2,7 +2,8 @@
 
 The rig is paused at t = 5 s (the plant has published sample 499). Every generated message is
 bad in exactly one way (a non-finite or out-of-range field, a step that does not match its
-stamp, a stamp from the future or the past); each must be refused and counted once on
+stamp, a stamp from the future or the past, a frame whose arrays do not agree); each must be
+refused and counted once on
 /diagnostics, no node may exit, and nothing non-finite or out of range may be published.
 The run then goes on to its end and still reaches the set-point.
 """
@@ -15,13 +16,14 @@ from diagnostic_msgs.msg import DiagnosticArray
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mpd_common.ros import topics
+from mpd_common.ros.frames import make_frame, samples
 from mpd_common.ros.time import to_time_msg
 from mpd_interfaces.msg import (
-    BottomholeEstimate,
+    BottomholeEstimateFrame,
     BottomholeTelemetry,
     ChokeCommand,
     RigStatus,
-    TopsideMeasurement,
+    TopsideFrame,
 )
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -35,22 +37,28 @@ BAD_TIMING = st.sampled_from([(10**7, T), (100, 1.0), (100_000, 1000.0), (STEP, 
 
 
 def _topside(field, value, timing):
-    m = TopsideMeasurement(step=STEP, p_pump=200.0, p_choke=20.0, q_pump=0.01, q_choke=0.013,
-                           q_back=0.003, z_c=0.3, u_c_held=0.3)
-    if timing is None:
-        setattr(m, field, value)
-    else:
-        m.step = timing[0]
-    m.header.stamp = to_time_msg(T if timing is None else timing[1])
-    return m
+    fields = dict(p_pump=200.0, p_choke=20.0, q_pump=0.01, q_choke=0.013, q_back=0.003,
+                  z_c=0.3, u_c_held=0.3, telemetry_count=0)
+    step, t = (STEP, T) if timing is None else timing
+    if timing is None and field != "shape":
+        fields[field] = value
+    columns = {k: [v] for k, v in fields.items()}
+    if field == "shape":  # one sample too many in one array
+        columns["q_choke"] = [0.013, 0.013]
+    return make_frame(TopsideFrame, step=[step], t=[t], dt=0.01, **columns)
 
 
 def _estimate(value, timing):
-    m = BottomholeEstimate(step=STEP, p_bit_est=value, q_bit_est=0.01, valid=True, status=MARK)
-    if timing is not None:
-        m.step, m.p_bit_est = timing[0], 330.0
-    m.header.stamp = to_time_msg(T if timing is None else timing[1])
-    return m
+    step, t = (STEP, T) if timing is None else timing
+    p = value if timing is None else 330.0
+    fields = dict(p_bit_est=p, q_bit_est=0.01, zeta_est=0.0, q_bit_hat=0.01, zeta_hat=0.0,
+                  p_pump_err=0.0, q_bit_residual=0.0, p_bit_correction=0.0,
+                  telemetry_age=math.nan, valid=True)
+    columns = {k: [v] for k, v in fields.items()}
+    if not math.isfinite(value) and value < 0:  # a frame without samples
+        columns = {k: [] for k in columns}
+        return make_frame(BottomholeEstimateFrame, step=[], t=[], status=MARK, **columns)
+    return make_frame(BottomholeEstimateFrame, step=[step], t=[t], status=MARK, **columns)
 
 
 def _command(value, timing):
@@ -79,7 +87,7 @@ def bad_messages():
     timing = st.one_of(st.none(), BAD_TIMING)
     topside = st.builds(lambda f, v, tm: (topics.TOPSIDE.name, "estimator", _topside(f, v, tm)),
                         st.sampled_from(["p_pump", "p_choke", "q_pump", "q_choke", "q_back",
-                                         "z_c"]), BAD, timing)
+                                         "z_c", "shape"]), BAD, timing)
     estimate = st.builds(lambda v, tm: (topics.ESTIMATE.name, "controller", _estimate(v, tm)),
                          BAD, timing)
     command = st.builds(lambda v, tm: (topics.COMMAND.name, "plant", _command(v, tm)),
@@ -102,7 +110,7 @@ def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros, sp
     node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, on_diag,
                              topics.DIAGNOSTICS.qos)
     pubs = {t.name: node.create_publisher(m, t.name, t.qos) for t, m in (
-        (topics.TOPSIDE, TopsideMeasurement), (topics.ESTIMATE, BottomholeEstimate),
+        (topics.TOPSIDE, TopsideFrame), (topics.ESTIMATE, BottomholeEstimateFrame),
         (topics.COMMAND, ChokeCommand), (topics.TELEMETRY, BottomholeTelemetry))}
     r = rig(scenario="paper_integrated",
             params={"plant": {"pause_at": T, "duration": 30.0}})
@@ -137,7 +145,8 @@ def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros, sp
     # from here on, only the rig's own output: the fuzzing publishers go (with their history)
     for pub in pubs.values():
         node.destroy_publisher(pub)
-    node.create_subscription(BottomholeEstimate, topics.ESTIMATE.name, estimates.append,
+    node.create_subscription(BottomholeEstimateFrame, topics.ESTIMATE.name,
+                             lambda f: estimates.extend((f.status, e) for e in samples(f)),
                              topics.ESTIMATE.qos)
     node.create_subscription(ChokeCommand, topics.COMMAND.name, commands.append,
                              topics.COMMAND.qos)
@@ -148,12 +157,12 @@ def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros, sp
     spin_until(lambda: not r.alive("plant"), "the end of the run")
     assert r.wait("plant", 1.0) == 0, r.log("plant")[-2000:]
     assert r.alive("estimator") and r.alive("controller")
-    estimates = [e for e in estimates if e.status != MARK]
+    estimates = [e for status, e in estimates if status != MARK]
     commands = [c for c in commands if c.law != MARK]
     assert estimates and commands
     for e in estimates:
-        assert not e.valid or (math.isfinite(e.p_bit_est) and math.isfinite(e.q_bit_est))
+        assert not e["valid"] or (math.isfinite(e["p_bit_est"]) and math.isfinite(e["q_bit_est"]))
     for c in commands:
         assert math.isfinite(c.u_c) and 0.0 <= c.u_c <= 1.0
-    late = [e for e in estimates if e.step >= 2900 and e.valid]
-    assert late and abs(late[-1].p_bit_est - 340.0) < 1.0
+    late = [e for e in estimates if e["step"] >= 2900 and e["valid"]]
+    assert late and abs(late[-1]["p_bit_est"] - 340.0) < 1.0

@@ -30,12 +30,14 @@ def test_plant_waits_for_a_lagging_observer_and_forgets_a_silent_one(rig, ros):
         assert time.monotonic() < deadline, "the rig did not start"
         spin(0.1, report_step=0)
     spin(6.0, report_step=0)
-    held = status[-1].step  # the next step to publish: the newest out is 301, 301 steps ahead
-    assert held == 302, f"plant at step {held}; it should hold once 301 samples are out"
+    # the plant checks before each frame (5 samples, ending at the control instants 5, 10, ...):
+    # the frame starting at step 301 would put it more than 300 steps ahead of step 0
+    held = status[-1].step  # the next step to take: the newest out is 300
+    assert held == 301, f"plant at step {held}; it should hold once 301 samples are out"
     spin(3.0, report_step=0)
     assert status[-1].step == held, "the plant advanced past a lagging observer"
     spin(3.0, report_step=1000)  # the observer catches up: time goes on
-    assert status[-1].step == 1302
+    assert status[-1].step == 1301
     spin(14.0)  # silent for more than 10 s: forgotten, the run completes
     assert r.wait("plant", TIMEOUT) == 0, r.log("plant")[-2000:]
     assert "observer 'slow_observer' silent" in r.log("plant")

@@ -16,7 +16,7 @@ from mpd_interfaces.msg import (
     BottomholeTelemetry,
     ChokeCommand,
     RigStatus,
-    TopsideMeasurement,
+    TopsideFrame,
 )
 from mpd_rig.bagio import read_messages, read_run
 from mpd_rig.scenarios import get_scenario
@@ -169,8 +169,8 @@ def test_killed_and_restarted_estimator_and_controller_rejoin_during_the_pump_dr
     assert np.max(np.abs(p_bit[t >= 80.0] - 340.0)) < 1.0
     # the bag is complete: every plant sample once, in order, through both restarts
     bag = r.workdir / "bag"
-    steps = [deserialize_message(m.data, TopsideMeasurement).step
-             for m in read_messages(bag, ["/mpd/topside"])]
+    steps = [step for m in read_messages(bag, ["/mpd/topside"])
+             for step in deserialize_message(m.data, TopsideFrame).step]
     unique = sorted(set(steps))
     assert unique == list(range(len(unique))) and len(unique) == len(t)
     columns, _ = read_run(bag)

@@ -7,6 +7,9 @@ find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/TopsideFrame.msg"
+  "msg/BottomholeTruthFrame.msg"
+  "msg/BottomholeEstimateFrame.msg"
   "msg/TopsideMeasurement.msg"
   "msg/BottomholeTelemetry.msg"
   "msg/BottomholeTruth.msg"

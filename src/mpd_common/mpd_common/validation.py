@@ -8,7 +8,7 @@ node counts, logs and reports on ``/diagnostics``.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import NamedTuple
 
 from .parameters import ParamSpec
@@ -25,6 +25,22 @@ def field_problem(values: Mapping[str, float], limits: Limits) -> str:
         low, high = limits.get(name, (-math.inf, math.inf))
         if not low <= value <= high:
             return f"{name} = {value!r} is outside [{low:g}, {high:g}]"
+    return ""
+
+
+#: the most samples a frame (TopsideFrame, BottomholeEstimateFrame, ...) may hold
+MAX_FRAME = 10000
+
+
+def frame_problem(frame: object, fields: Sequence[str]) -> str:
+    """Why a frame message cannot be read at all ("" if its samples can be checked one by
+    one): 1..MAX_FRAME samples (``frame.step``), and every array in ``fields`` as long."""
+    n = len(frame.step)
+    if not 1 <= n <= MAX_FRAME:
+        return f"a frame must hold 1..{MAX_FRAME} samples, got {n}"
+    wrong = [f"{f} ({len(getattr(frame, f))})" for f in fields if len(getattr(frame, f)) != n]
+    if wrong:
+        return f"the frame has {n} steps, but {', '.join(wrong)} values"
     return ""
 
 

@@ -1,9 +1,10 @@
 """The estimator node: p̄_bit and q̄_bit from top-side measurements (eqs. 2-5).
 
 Thin ROS shell over :class:`mpd_estimator.runtime.EstimatorRuntime`. Driven by the
-measurements it receives, not by timers: every top-side sample produces one estimate. A
-sample is processed only once every telemetry word the plant published up to it has arrived
-(TopsideMeasurement.telemetry_count), so the order of the two topics cannot change results.
+measurements it receives, not by timers: every top-side sample produces one estimate, and
+every top-side frame one estimate frame (its samples in order). A sample is processed only
+once every telemetry word the plant published up to it has arrived
+(TopsideFrame.telemetry_count), so the order of the two topics cannot change results.
 
 Every message is checked before it reaches the core (:mod:`mpd_common.validation`): values
 finite and inside the configured envelope, the step matching its stamp, no stamp from the
@@ -15,9 +16,9 @@ controller holds. Without top-side samples for ``topside_timeout`` s (sim) the n
 
 from __future__ import annotations
 
-import copy
 import time
 from collections import deque
+from typing import NamedTuple
 
 from mpd_common.health import Alarms
 from mpd_common.parameters import ParamSpec
@@ -25,9 +26,9 @@ from mpd_common.ros import topics
 from mpd_common.ros.health import NodeHealth
 from mpd_common.ros.main import run
 from mpd_common.ros.runtime_node import attach_runtime
-from mpd_common.ros.time import from_time_msg
-from mpd_common.validation import SampleGuard
-from mpd_interfaces.msg import BottomholeEstimate, BottomholeTelemetry, TopsideMeasurement
+from mpd_common.ros.time import from_time_msg, to_time_msg
+from mpd_common.validation import SampleGuard, frame_problem
+from mpd_interfaces.msg import BottomholeEstimateFrame, BottomholeTelemetry, TopsideFrame
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
@@ -45,6 +46,21 @@ NODE_SPECS = {s.name: s for s in (
 )}
 
 _WORDS_AHEAD = 16  # telemetry words that may arrive before the top-side sample announcing them
+_TOPSIDE_FIELDS = ("t", "p_pump", "p_choke", "q_pump", "q_choke", "q_back", "z_c",
+                   "u_c_held", "telemetry_count")
+#: the estimate frame's per-sample fields, in the order of :meth:`EstimatorNode._row`
+_FIELDS = ("step", "t", "p_bit_est", "q_bit_est", "zeta_est", "q_bit_hat", "zeta_hat",
+           "p_pump_err", "q_bit_residual", "p_bit_correction", "telemetry_age", "valid")
+
+
+class _Sample(NamedTuple):
+    """One top-side sample of a frame, as the estimator uses it."""
+
+    step: int
+    t: float
+    p_pump: float
+    q_pump: float
+    telemetry_count: int
 
 
 class EstimatorNode(Node):
@@ -54,9 +70,9 @@ class EstimatorNode(Node):
         super().__init__("estimator")
         self.cfg, self.runtime, self.bridge = attach_runtime(self, "estimator", SPECS, NODE_SPECS,
                                                              EstimatorRuntime)
-        self.pub = self.create_publisher(BottomholeEstimate, topics.ESTIMATE.name,
+        self.pub = self.create_publisher(BottomholeEstimateFrame, topics.ESTIMATE.name,
                                          topics.ESTIMATE.qos)
-        self.create_subscription(TopsideMeasurement, topics.TOPSIDE.name, self._on_topside,
+        self.create_subscription(TopsideFrame, topics.TOPSIDE.name, self._on_topside,
                                  topics.TOPSIDE.qos)
         self.create_subscription(BottomholeTelemetry, topics.TELEMETRY.name,
                                  self._on_telemetry, topics.TELEMETRY.qos)
@@ -64,8 +80,11 @@ class EstimatorNode(Node):
         self.health = NodeHealth(self, lambda: {"estimate valid": not self.health.alarms.active,
                                                 "last step": self.guard.last_step})
         self.create_timer(0.25, self._check_stale)  # sim time: the age of the top-side input
-        self._last_msg: BottomholeEstimate | None = None
-        self._waiting: deque[tuple[TopsideMeasurement, str]] = deque()
+        self._last_msg: BottomholeEstimateFrame | None = None  # the newest frame published
+        self._last_row: tuple | None = None  # the newest estimate, as in _row
+        self._rows: list[tuple] = []  # estimates of the frame being answered
+        self._status = ""
+        self._waiting: deque[tuple[_Sample, str]] = deque()
         self._words: dict[int, BottomholeTelemetry] = {}
         self._words_used = 0  # telemetry words consumed so far (by sequence)
         self._count_base: int | None = None  # words published before this node started
@@ -96,29 +115,36 @@ class EstimatorNode(Node):
         self._words[msg.sequence] = msg
         self._drain()
 
-    def _on_topside(self, msg: TopsideMeasurement) -> None:
-        t = from_time_msg(msg.header.stamp)
-        what = f"top-side sample {msg.step}"
-        bad = self.runtime.topside_problem(msg.p_pump, msg.p_choke, msg.q_pump, msg.q_choke,
-                                           msg.q_back, msg.z_c)
-        admission = self.guard.admit(t, msg.step, self.health.now(), bad)
-        if admission.resent:
-            # the plant re-sends a sample it is waiting on: answer again once processed
-            if not self._waiting and self._last_msg is not None:
-                self.pub.publish(self._last_msg)
+    def _on_topside(self, msg: TopsideFrame) -> None:
+        problem = frame_problem(msg, _TOPSIDE_FIELDS)
+        if problem:
+            self.health.reject(topics.TOPSIDE.name, "top-side frame", problem)
             return
-        if admission.refusal:
-            self.health.reject(topics.TOPSIDE.name, what, admission.refusal)
-            return
-        if bad:  # the next sample, but unusable: counted, then answered invalid in order
-            self.health.reject(topics.TOPSIDE.name, what, bad)
-        else:
-            self.health.accept(topics.TOPSIDE.name, t)
-        if self._count_base is None:
-            self._count_base = msg.telemetry_count
-            self._words_used = msg.telemetry_count
-        self._announced = max(self._announced, msg.telemetry_count)
-        self._waiting.append((msg, bad))
+        now = self.health.now()
+        last = len(msg.step) - 1
+        for i, (step, t) in enumerate(zip(msg.step, msg.t, strict=True)):
+            what = f"top-side sample {step}"
+            bad = self.runtime.topside_problem(msg.p_pump[i], msg.p_choke[i], msg.q_pump[i],
+                                               msg.q_choke[i], msg.q_back[i], msg.z_c[i])
+            admission = self.guard.admit(t, step, now, bad)
+            if admission.resent:
+                # the plant re-sends a frame it is waiting on: answer again once processed
+                if i == last and not self._waiting and self._last_msg is not None:
+                    self.pub.publish(self._last_msg)
+                continue
+            if admission.refusal:
+                self.health.reject(topics.TOPSIDE.name, what, admission.refusal)
+                continue
+            if bad:  # the next sample, but unusable: counted, then answered invalid in order
+                self.health.reject(topics.TOPSIDE.name, what, bad)
+            else:
+                self.health.accept(topics.TOPSIDE.name, t)
+            count = msg.telemetry_count[i]
+            if self._count_base is None:
+                self._count_base = count
+                self._words_used = count
+            self._announced = max(self._announced, count)
+            self._waiting.append((_Sample(step, t, msg.p_pump[i], msg.q_pump[i], count), bad))
         self._drain()
 
     def _check_stale(self) -> None:
@@ -148,7 +174,7 @@ class EstimatorNode(Node):
             missing = any(seq not in self._words
                           for seq in range(self._words_used, msg.telemetry_count))
             if missing and len(self._waiting) <= int(self.cfg["max_telemetry_wait"]):
-                return
+                break
             if missing:
                 self.get_logger().warning(
                     f"telemetry words {self._words_used}..{msg.telemetry_count - 1} never "
@@ -159,17 +185,14 @@ class EstimatorNode(Node):
                      if seq in self._words]
             self._words_used = max(self._words_used, msg.telemetry_count)
             self._process(msg, bad, words)
+        self._publish()
 
-    def _process(self, msg: TopsideMeasurement, bad: str,
-                 words: list[BottomholeTelemetry]) -> None:
-        t = from_time_msg(msg.header.stamp)
+    def _process(self, msg: _Sample, bad: str, words: list[BottomholeTelemetry]) -> None:
+        t = msg.t
         if bad:
-            if self._last_msg is not None:  # answer, marked invalid, so the chain keeps time
-                out = copy.copy(self._last_msg)
-                out.header.stamp, out.step = msg.header.stamp, msg.step
-                out.valid, out.status = False, f"rejected input: {bad}"
-                self._last_msg = out
-                self.pub.publish(out)
+            if self._last_row is not None:  # answer, marked invalid, so the chain keeps time
+                self._add_row((msg.step, t, *self._last_row[2:-1], False),
+                              f"rejected input: {bad}")
             return
         gap = t - self.runtime.t
         resumed = self.runtime.stale(t)
@@ -178,23 +201,30 @@ class EstimatorNode(Node):
         self.bridge.record(result.applied)
         self.bridge.flush()
         e = result.estimate
-        out = BottomholeEstimate()
-        out.header.stamp = msg.header.stamp
-        out.step = msg.step
-        out.p_bit_est = e.p_bit
-        out.q_bit_est = e.q_bit
-        out.zeta_est = e.raw.zeta
-        out.q_bit_hat = e.raw.q_bit_hat
-        out.zeta_hat = e.raw.zeta_hat
-        out.p_pump_err = e.raw.p_pump_err
-        out.q_bit_residual = e.raw.q_bit_residual
-        out.p_bit_correction = e.correction
-        out.telemetry_age = e.telemetry_age
-        out.valid = e.valid
-        out.status = (f"resumed after a {gap:.2f} s gap: re-initialised" if resumed else
-                      "ok" if e.valid else "warming up after a re-initialisation")
+        r = e.raw
+        status = (f"resumed after a {gap:.2f} s gap: re-initialised" if resumed else
+                  "ok" if e.valid else "warming up after a re-initialisation")
         if resumed or "topside_stale" in self.health.alarms.active:
             self.health.alarm("topside_stale", False, t=t)
+        self._add_row((msg.step, t, e.p_bit, e.q_bit, r.zeta, r.q_bit_hat, r.zeta_hat,
+                       r.p_pump_err, r.q_bit_residual, e.correction, e.telemetry_age,
+                       bool(e.valid)), status)
+
+    def _add_row(self, row: tuple, status: str) -> None:
+        self._last_row = row
+        self._rows.append(row)
+        self._status = status
+
+    def _publish(self) -> None:
+        """Publish the estimates processed since the last frame as one frame."""
+        if not self._rows:
+            return
+        out = BottomholeEstimateFrame()
+        out.header.stamp = to_time_msg(self._rows[-1][1])
+        for name, column in zip(_FIELDS, zip(*self._rows, strict=True), strict=True):
+            setattr(out, name, list(column))
+        out.status = self._status
+        self._rows.clear()
         self._last_msg = out
         self.pub.publish(out)
 

@@ -1,3 +1,5 @@
+# Per-sample form, as bags recorded before the frame messages (TopsideFrame, ...) hold it:
+# no rig node publishes it any more; mpd-plot, mpd-kpi and mpd-replay read such bags.
 # Output of the bottomhole state estimator (observer + filters), one per topside measurement.
 # Units: pressure in bar, flow in m^3/s, time in s.
 

@@ -1,3 +1,5 @@
+# Per-sample form, as bags recorded before the frame messages (TopsideFrame, ...) hold it:
+# no rig node publishes it any more; mpd-plot, mpd-kpi and mpd-replay read such bags.
 # True (simulated, undelayed) bottomhole state, published by the plant on a debug topic for
 # validation and for the decoupled (truth-feedback) controller mode. Not available on a real rig.
 

@@ -1,3 +1,5 @@
+# Per-sample form, as bags recorded before the frame messages (TopsideFrame, ...) hold it:
+# no rig node publishes it any more; mpd-plot, mpd-kpi and mpd-replay read such bags.
 # One sample of the topside (surface) instruments of the MPD rig, published by the plant.
 # Units follow the paper: pressure in bar, flow in m^3/s, time in s.
 

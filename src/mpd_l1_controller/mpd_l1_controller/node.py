@@ -5,11 +5,12 @@ With the PI baseline the ChokeCommand has mode MODE_PI and law "pi", and the L1 
 ControllerState (p_bit_hat, omega_hat, theta_hat, sigma_hat, eta_hat) are NaN.
 
 Thin ROS shell over :class:`mpd_l1_controller.runtime.ControllerRuntime`, driven by the
-estimates it receives. Sample k is processed once what it needs has arrived: the estimate
-of sample k, the true p_bit of sample k when ``feedback`` is ``truth`` (decoupled mode), and,
-before the first command, the top-side sample k (the choke set-point the plant holds,
-``u_c_held``, starts the controller bumplessly, also after a restart mid-run). At control
-instants it publishes the choke command and its state.
+estimate frames it receives, sample by sample in order. Sample k is processed once what it
+needs has arrived: the estimate of sample k, the true p_bit of sample k when ``feedback`` is
+``truth`` (decoupled mode), and, before the first command, the top-side sample k (the choke
+set-point the plant holds, ``u_c_held``, starts the controller bumplessly, also after a
+restart mid-run). At control instants (normally the newest sample of a frame) it publishes
+the choke command and its state.
 
 Safety: estimates are checked on arrival (step against stamp, order, no stamp from the
 future, p̄_bit inside the envelope); an unusable one in sequence is answered with a hold.
@@ -29,15 +30,15 @@ from mpd_common.ros import topics
 from mpd_common.ros.health import NodeHealth
 from mpd_common.ros.main import run
 from mpd_common.ros.runtime_node import attach_runtime
-from mpd_common.ros.time import from_time_msg, to_time_msg
+from mpd_common.ros.time import to_time_msg
 from mpd_common.schedule import TIME_EPS
-from mpd_common.validation import SampleGuard
+from mpd_common.validation import SampleGuard, frame_problem
 from mpd_interfaces.msg import (
-    BottomholeEstimate,
-    BottomholeTruth,
+    BottomholeEstimateFrame,
+    BottomholeTruthFrame,
     ChokeCommand,
     ControllerState,
-    TopsideMeasurement,
+    TopsideFrame,
 )
 from rclpy.node import Node
 
@@ -68,12 +69,12 @@ class ControllerNode(Node):
                                                  topics.COMMAND.qos)
         self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE.name,
                                                topics.CONTROLLER_STATE.qos)
-        self.create_subscription(BottomholeEstimate, topics.ESTIMATE.name, self._on_estimate,
-                                 topics.ESTIMATE.qos)
+        self.create_subscription(BottomholeEstimateFrame, topics.ESTIMATE.name,
+                                 self._on_estimate, topics.ESTIMATE.qos)
         # the measured opening is needed only to start bumplessly, the true p_bit only in
         # decoupled mode: those subscriptions exist only while needed (they cost callbacks)
         self._sub_topside = self.create_subscription(
-            TopsideMeasurement, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
+            TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
         self._sub_truth = None
         self.guard = SampleGuard(float(self.runtime.params["input_period"]),
                                  float(self.runtime.params["future_tolerance"]))
@@ -82,7 +83,7 @@ class ControllerNode(Node):
         self.create_timer(_STALE_CHECK, self._check_stale)  # sim time
         self._next_hold = 0.0
         self._last_command: ChokeCommand | None = None
-        self._estimates: dict[int, BottomholeEstimate] = {}
+        self._estimates: dict[int, tuple[float, float]] = {}  # step -> (t, p̄_bit or NaN)
         self._truth: dict[int, float] = {}
         self._openings: dict[int, float] = {}
         self._update_subscriptions()
@@ -101,7 +102,7 @@ class ControllerNode(Node):
         truth = self.runtime.params["feedback"] == "truth"
         if truth and self._sub_truth is None:
             self._sub_truth = self.create_subscription(
-                BottomholeTruth, topics.TRUTH.name, self._on_truth, topics.TRUTH.qos)
+                BottomholeTruthFrame, topics.TRUTH.name, self._on_truth, topics.TRUTH.qos)
         elif not truth and self._sub_truth is not None:
             self.destroy_subscription(self._sub_truth)
             self._sub_truth = None
@@ -111,45 +112,63 @@ class ControllerNode(Node):
             self._sub_topside = None
             self._openings.clear()
 
-    def _on_topside(self, msg: TopsideMeasurement) -> None:
-        if self.runtime.u_c is None:
-            u = msg.u_c_held
+    def _on_topside(self, msg: TopsideFrame) -> None:
+        if self.runtime.u_c is not None:
+            return
+        problem = frame_problem(msg, ("u_c_held",))
+        if problem:
+            self.health.reject(topics.TOPSIDE.name, "top-side frame", problem)
+            return
+        for step, u in zip(msg.step, msg.u_c_held, strict=True):
             if not (math.isfinite(u) and 0.0 <= u <= 1.0):
-                self.health.reject(topics.TOPSIDE.name, f"top-side sample {msg.step}",
+                self.health.reject(topics.TOPSIDE.name, f"top-side sample {step}",
                                    f"u_c_held = {u!r} is not an opening in [0, 1]")
-                return
-            self._openings[msg.step] = u
-            while len(self._openings) > _KEEP:
-                del self._openings[min(self._openings)]
-            self._drain()
+                continue
+            self._openings[step] = u
+        while len(self._openings) > _KEEP:
+            del self._openings[min(self._openings)]
+        self._drain()
 
-    def _on_truth(self, msg: BottomholeTruth) -> None:
-        problem = self.runtime.feedback_problem(msg.p_bit)
-        if problem:  # kept as NaN: that sample is answered with a hold
-            self.health.reject(topics.TRUTH.name, f"true p_bit of step {msg.step}", problem)
-        self._truth[msg.step] = math.nan if problem else msg.p_bit
+    def _on_truth(self, msg: BottomholeTruthFrame) -> None:
+        problem = frame_problem(msg, ("p_bit",))
+        if problem:
+            self.health.reject(topics.TRUTH.name, "truth frame", problem)
+            return
+        for step, p in zip(msg.step, msg.p_bit, strict=True):
+            problem = self.runtime.feedback_problem(p)
+            if problem:  # kept as NaN: that sample is answered with a hold
+                self.health.reject(topics.TRUTH.name, f"true p_bit of step {step}", problem)
+            self._truth[step] = math.nan if problem else p
         while len(self._truth) > _KEEP:
             del self._truth[min(self._truth)]
         self._drain()
 
-    def _on_estimate(self, msg: BottomholeEstimate) -> None:
-        t = from_time_msg(msg.header.stamp)
-        bad = self.runtime.feedback_problem(msg.p_bit_est) if msg.valid else ""
-        admission = self.guard.admit(t, msg.step, self.health.now(), bad)
-        if admission.resent:
-            if self._last_command is not None and not self._estimates:
-                self.pub_command.publish(self._last_command)  # a re-sent sample: answer again
+    def _on_estimate(self, msg: BottomholeEstimateFrame) -> None:
+        problem = frame_problem(msg, ("t", "p_bit_est", "valid"))
+        if problem:
+            self.health.reject(topics.ESTIMATE.name, "estimate frame", problem)
             return
-        if admission.refusal:
-            self.health.reject(topics.ESTIMATE.name, f"estimate for step {msg.step}",
-                               admission.refusal)
-            return
-        if bad:  # in sequence but unusable: counted, answered with a hold
-            self.health.reject(topics.ESTIMATE.name, f"estimate for step {msg.step}", bad)
-            msg.valid = False
-        else:
-            self.health.accept(topics.ESTIMATE.name, t)
-        self._estimates[msg.step] = msg
+        now = self.health.now()
+        last = len(msg.step) - 1
+        for i, (step, t) in enumerate(zip(msg.step, msg.t, strict=True)):
+            valid = msg.valid[i]
+            p = msg.p_bit_est[i]
+            bad = self.runtime.feedback_problem(p) if valid else ""
+            admission = self.guard.admit(t, step, now, bad)
+            if admission.resent:
+                if i == last and self._last_command is not None and not self._estimates:
+                    self.pub_command.publish(self._last_command)  # re-sent: answer again
+                continue
+            if admission.refusal:
+                self.health.reject(topics.ESTIMATE.name, f"estimate for step {step}",
+                                   admission.refusal)
+                continue
+            if bad:  # in sequence but unusable: counted, answered with a hold
+                self.health.reject(topics.ESTIMATE.name, f"estimate for step {step}", bad)
+                valid = False
+            else:
+                self.health.accept(topics.ESTIMATE.name, t)
+            self._estimates[step] = (t, p if valid else math.nan)  # invalid: hold the opening
         self._drain()
 
     def _opening(self, step: int) -> float | None:
@@ -178,12 +197,12 @@ class ControllerNode(Node):
                 z_c = self._opening(step)
                 if z_c is None:
                     return
-            self._process(self._estimates.pop(step), p_true, z_c)
+            t, p_est = self._estimates.pop(step)
+            self._process(step, t, p_est, p_true, z_c)
             self._update_subscriptions()
 
-    def _process(self, est: BottomholeEstimate, p_true: float | None, z_c: float) -> None:
-        t = from_time_msg(est.header.stamp)
-        p_est = est.p_bit_est if est.valid else math.nan  # invalid: hold the opening
+    def _process(self, step: int, t: float, p_est: float, p_true: float | None,
+                 z_c: float) -> None:
         was_stale = self.runtime.feedback_stale(t)
         result = self.runtime.process(t, p_est, p_true, z_c)
         self.bridge.record(result.applied)
@@ -191,7 +210,7 @@ class ControllerNode(Node):
         cmd = result.command
         if cmd is None:
             return
-        self._publish(est.header.stamp, est.step, cmd)
+        self._publish(to_time_msg(t), step, cmd)
         if cmd.mode != MODE_HOLD and (was_stale or self.health.alarms.active):
             self._next_hold = 0.0
             self.health.alarm("feedback_stale", False, t=t)

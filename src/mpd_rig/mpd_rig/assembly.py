@@ -3,6 +3,9 @@
 Used by the live monitor and by the bag reader, so a ROS run (live or recorded) and an offline
 ``mpd-sim`` run have the same columns (:data:`mpd_rig.simulation.COLUMNS`). Command and
 controller-state values are held between control instants, as the offline run holds them.
+It takes the frames the rig publishes (TopsideFrame, BottomholeTruthFrame,
+BottomholeEstimateFrame: every sample of a control period) and the per-sample messages of
+bags recorded before the frames (TopsideMeasurement, ...).
 """
 
 from __future__ import annotations
@@ -13,9 +16,12 @@ import numpy as np
 from mpd_common.ros.time import from_time_msg
 from mpd_interfaces.msg import (
     BottomholeEstimate,
+    BottomholeEstimateFrame,
     BottomholeTruth,
+    BottomholeTruthFrame,
     ChokeCommand,
     ControllerState,
+    TopsideFrame,
     TopsideMeasurement,
 )
 
@@ -24,6 +30,10 @@ from .simulation import COLUMNS
 _NAN = math.nan
 _HELD = ("r", "u_c", "p_bit_hat", "omega_hat", "theta_hat", "sigma_hat", "eta_hat",
          "saturated", "mode")
+#: the columns each sample stream fills (message field names = column names)
+_TOPSIDE = ("q_pump", "p_choke", "p_pump", "q_choke", "q_back", "z_c")
+_TRUTH = ("p_bit", "q_bit")
+_ESTIMATE = ("p_bit_est", "q_bit_est", "zeta_est", "p_bit_correction")
 
 
 class RunAssembler:
@@ -34,9 +44,13 @@ class RunAssembler:
         self.commands: dict[int, tuple[float, float, float]] = {}
         self.states: dict[int, ControllerState] = {}
         self.received = 0
-        self._handlers = {TopsideMeasurement: self._topside, BottomholeTruth: self._truth,
-                          BottomholeEstimate: self._estimate, ChokeCommand: self._command,
-                          ControllerState: self._state}
+        self._handlers = {TopsideFrame: self._frame(_TOPSIDE),
+                          BottomholeTruthFrame: self._frame(_TRUTH),
+                          BottomholeEstimateFrame: self._frame(_ESTIMATE),
+                          TopsideMeasurement: self._sample(_TOPSIDE),
+                          BottomholeTruth: self._sample(_TRUTH),
+                          BottomholeEstimate: self._sample(_ESTIMATE),
+                          ChokeCommand: self._command, ControllerState: self._state}
 
     def add(self, msg) -> bool:
         """Take one message of a sample stream; False if its type is not one of them."""
@@ -47,24 +61,27 @@ class RunAssembler:
         handler(msg)
         return True
 
-    def _row(self, step: int, stamp) -> dict[str, float]:
-        row = self.rows.get(step)
-        if row is None:
-            row = self.rows[step] = {"t": from_time_msg(stamp)}
-        return row
+    def _frame(self, fields: tuple[str, ...]):
+        """A handler taking a frame's samples into their rows."""
+        def take(m) -> None:
+            columns = [getattr(m, f) for f in fields]
+            rows = self.rows
+            for i, (step, t) in enumerate(zip(m.step, m.t, strict=True)):
+                row = rows.get(step)
+                if row is None:
+                    row = rows[step] = {"t": t}
+                for name, column in zip(fields, columns, strict=True):
+                    row[name] = column[i]
+        return take
 
-    def _topside(self, m: TopsideMeasurement) -> None:
-        self._row(m.step, m.header.stamp).update(
-            q_pump=m.q_pump, p_choke=m.p_choke, p_pump=m.p_pump, q_choke=m.q_choke,
-            q_back=m.q_back, z_c=m.z_c)
-
-    def _truth(self, m: BottomholeTruth) -> None:
-        self._row(m.step, m.header.stamp).update(p_bit=m.p_bit, q_bit=m.q_bit)
-
-    def _estimate(self, m: BottomholeEstimate) -> None:
-        self._row(m.step, m.header.stamp).update(
-            p_bit_est=m.p_bit_est, q_bit_est=m.q_bit_est, zeta_est=m.zeta_est,
-            p_bit_correction=m.p_bit_correction)
+    def _sample(self, fields: tuple[str, ...]):
+        """A handler taking one per-sample message (bags recorded before the frames)."""
+        def take(m) -> None:
+            row = self.rows.get(m.step)
+            if row is None:
+                row = self.rows[m.step] = {"t": from_time_msg(m.header.stamp)}
+            row.update((f, getattr(m, f)) for f in fields)
+        return take
 
     def _command(self, m: ChokeCommand) -> None:
         self.commands[m.step] = (m.u_c, float(m.saturated), float(m.mode))

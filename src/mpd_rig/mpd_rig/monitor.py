@@ -18,12 +18,12 @@ from mpd_common.ros.main import NodeExit
 from mpd_common.ros.time import from_time_msg
 from mpd_interfaces.msg import (
     Alarm,
-    BottomholeEstimate,
-    BottomholeTruth,
+    BottomholeEstimateFrame,
+    BottomholeTruthFrame,
     ChokeCommand,
     ControllerState,
     RigStatus,
-    TopsideMeasurement,
+    TopsideFrame,
 )
 from rclpy.node import Node
 
@@ -52,8 +52,8 @@ class Monitor(Node):
         self._last_graph = 0.0
         self._ended_since = 0.0
         subs = {}
-        for msg_type, topic in ((BottomholeTruth, topics.TRUTH),
-                                (BottomholeEstimate, topics.ESTIMATE),
+        for msg_type, topic in ((BottomholeTruthFrame, topics.TRUTH),
+                                (BottomholeEstimateFrame, topics.ESTIMATE),
                                 (ChokeCommand, topics.COMMAND),
                                 (ControllerState, topics.CONTROLLER_STATE)):
             sub = self.create_subscription(msg_type, topic.name, self.run.add, topic.qos)
@@ -64,11 +64,12 @@ class Monitor(Node):
         self.create_subscription(Alarm, topics.ALARMS.name, self._on_alarm, topics.ALARMS.qos)
         self.progress_reporter = ProgressReporter(self)
         TopsideGate(self, subs, lambda: self.create_subscription(
-            TopsideMeasurement, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos))
+            TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos))
 
-    def _on_topside(self, m: TopsideMeasurement) -> None:
+    def _on_topside(self, m: TopsideFrame) -> None:
         self.run.add(m)
-        self.progress_reporter.saw(m.step, m.header.stamp, self.run.received)
+        if m.step:
+            self.progress_reporter.saw(m.step[-1], m.header.stamp, self.run.received)
 
     def _on_alarm(self, m: Alarm) -> None:
         """Print every alarm raised or cleared, with its sim time."""

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from mpd_common.ros import topics
 from mpd_common.ros.main import run
-from mpd_interfaces.msg import TopsideMeasurement
+from mpd_interfaces.msg import TopsideFrame
 from rclpy.node import Node
 from rclpy.qos import qos_profile_parameter_events
 from rclpy.serialization import deserialize_message
@@ -34,9 +34,11 @@ class Recorder(Node):
     """Records the given topics (default: all of the rig's, /clock and parameter events)."""
 
     def __init__(self, bag: Path, names: Sequence[str] | None = None, name: str = "recorder",
-                 flush_period: float = 1.0) -> None:
+                 flush_period: float = 1.0, max_duration: float = 0.0, max_size: int = 0
+                 ) -> None:
         super().__init__(name)
-        self.writer = BagWriter(bag, flush_period=flush_period)
+        self.writer = BagWriter(bag, flush_period=flush_period,
+                                max_duration_ns=round(max_duration * 1e9), max_size=max_size)
         wanted = [(t.name, t.type_name, t.qos) for t in topics.ALL]
         wanted.append((*PARAMETER_EVENTS, qos_profile_parameter_events))
         if names:
@@ -81,8 +83,9 @@ class Recorder(Node):
         self._latest = max(self._latest, log_time)
         self.writer.write(topic, data, log_time)
         if topic == self._topside:
-            m = deserialize_message(data, TopsideMeasurement)
-            self.progress_reporter.saw(m.step, m.header.stamp, self._received)
+            m = deserialize_message(data, TopsideFrame)
+            if m.step:
+                self.progress_reporter.saw(m.step[-1], m.header.stamp, self._received)
 
     def _flush(self) -> None:
         if self.writer.topics:
@@ -106,10 +109,31 @@ class Recorder(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``mpd-record BAG [--topics T ...]``: record until SIGINT/SIGTERM."""
+    """``mpd-record BAG [--topics T ...] [--max-bag-duration S] [--max-bag-size B]``: record
+    until SIGINT/SIGTERM, splitting the bag into several files like ``ros2 bag record``."""
+    def non_negative(kind: type, unit: str):  # an argparse type: a finite number >= 0
+        def parse(text: str):
+            try:
+                value = kind(text)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"{text!r} is not a number of {unit}") from None
+            if not 0 <= value < float("inf"):
+                raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number of {unit} "
+                                                 f">= 0 (0: no split)")
+            return value
+        return parse
+
     parser = argparse.ArgumentParser(prog="mpd-record", description=__doc__)
     parser.add_argument("bag", type=Path, help="bag folder to create (must not exist)")
     parser.add_argument("--topics", nargs="+", help="only these topics")
     parser.add_argument("--name", default="recorder", help="node name")
+    parser.add_argument("--max-bag-duration", type=non_negative(float, "seconds"), default=0.0,
+                        metavar="SECONDS", help="start a new file when the current one spans "
+                        "more than this (sim time, s); 0 (default): no split")
+    parser.add_argument("--max-bag-size", type=non_negative(int, "bytes"), default=0,
+                        metavar="BYTES", help="start a new file when the current one reaches "
+                        "this size (bytes); 0 (default): no split")
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
-    return run(lambda: Recorder(args.bag, args.topics, args.name), [sys.argv[0], *ros_args])
+    return run(lambda: Recorder(args.bag, args.topics, args.name,
+                                max_duration=args.max_bag_duration,
+                                max_size=args.max_bag_size), [sys.argv[0], *ros_args])

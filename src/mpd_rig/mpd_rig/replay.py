@@ -3,7 +3,9 @@
 The recorded CDR bytes are published as they are (no decoding). Options: ``--rate``,
 ``--clock`` (publish /clock from bag time so sim-time nodes follow the bag; the recorded
 /clock is then not replayed), topic selection and remapping, a start offset, looping, and
-waiting for subscribers before starting.
+waiting for subscribers before starting. A bag recorded before the frame messages (one
+TopsideMeasurement, BottomholeTruth, BottomholeEstimate per sample) is replayed as frames
+(:mod:`mpd_rig.legacy`, ``--frame-samples``), so today's nodes take it.
 
 Recipe, re-estimating a recorded run with a live estimator (open loop)::
 
@@ -29,6 +31,7 @@ from rclpy.qos import QoSProfile, qos_profile_parameter_events
 from rosgraph_msgs.msg import Clock
 
 from .bagio import read_messages
+from .legacy import as_frames
 from .msgdefs import message_class
 
 _QOS = {"/" + t.name.lstrip("/"): t.qos for t in topics.ALL}
@@ -46,8 +49,10 @@ class Replay(Node):
         excluded = {"/" + t.lstrip("/") for t in args.exclude}
         if args.clock:
             excluded.add("/clock")
-        self.messages = [m for m in read_messages(args.bag)
-                         if (selected is None or m.topic in selected) and m.topic not in excluded]
+        self.messages = list(as_frames(
+            (m for m in read_messages(args.bag)
+             if (selected is None or m.topic in selected) and m.topic not in excluded),
+            args.frame_samples))
         if not self.messages:
             raise ValueError(f"{args.bag}: nothing to replay with this topic selection")
         start = self.messages[0].log_time_ns + round(args.start_offset * 1e9)
@@ -129,11 +134,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--start-offset", type=float, default=0.0,
                         help="skip the first S seconds of the bag")
     parser.add_argument("--loop", action="store_true", help="play again and again")
+    parser.add_argument("--frame-samples", type=int, default=5,
+                        help="a bag of per-sample messages (recorded before frames) is "
+                             "replayed as frames of this many samples (default 5)")
     parser.add_argument("--wait-for", default="",
                         help="comma-separated nodes to wait for (and a subscriber per topic)")
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
     if args.rate < 0.0 or args.start_offset < 0.0 or args.clock_period <= 0.0:
         parser.error("--rate and --start-offset must be >= 0, --clock-period > 0")
+    if args.frame_samples < 1:
+        parser.error("--frame-samples must be >= 1")
     for r in args.remap:
         if ":=" not in r:
             parser.error(f"--remap expects FROM:=TO, got {r!r}")

@@ -2,10 +2,11 @@
 
 Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choices:
 
-* Data streams the next node must process sample by sample (topside, estimate, truth,
-  telemetry): RELIABLE, VOLATILE, KEEP_LAST with a deep queue (10 000
-  samples, 100 s of sim time), so that no sample is dropped when a consumer lags (lock-step
-  relies on it; a monitor or recorder may fall far behind a fast lock-step run and catch up).
+* Data streams the next node must process sample by sample (top-side, estimate and truth
+  frames, telemetry): RELIABLE, VOLATILE, KEEP_LAST with a deep queue (2000 frames, 100 s of
+  sim time at the 50 ms control period), so that no sample is dropped when a consumer lags
+  (lock-step relies on it; a monitor or recorder may fall far behind a fast lock-step run
+  and catch up). A frame carries every plant sample of one control period.
 * The choke command and the controller state: RELIABLE, TRANSIENT_LOCAL, depth 2000 (100 s
   at 20 Hz): an observer (monitor, recorder) whose subscription the controller's writer has
   not matched yet when the first ones go out still gets them on matching, and one that lags
@@ -72,14 +73,15 @@ class Topic:
         return qos
 
 
-TOPSIDE = Topic("mpd/topside", "mpd_interfaces/msg/TopsideMeasurement", 10000, False,
-                "fast top-side measurements, one per plant sample")
+TOPSIDE = Topic("mpd/topside", "mpd_interfaces/msg/TopsideFrame", 2000, False,
+                "fast top-side measurements: one frame per control period, every plant sample")
 TELEMETRY = Topic("mpd/telemetry", "mpd_interfaces/msg/BottomholeTelemetry", 100, False,
                   "slow, delayed mud-pulse telemetry of p_bit and q_bit")
-TRUTH = Topic("mpd/truth", "mpd_interfaces/msg/BottomholeTruth", 10000, False,
-              "the plant's true p_bit, q_bit (debug and decoupled mode), one per sample")
-ESTIMATE = Topic("mpd/estimate", "mpd_interfaces/msg/BottomholeEstimate", 10000, False,
-                 "p_bar_bit, q_bar_bit, one per processed top-side sample")
+TRUTH = Topic("mpd/truth", "mpd_interfaces/msg/BottomholeTruthFrame", 2000, False,
+              "the plant's true p_bit, q_bit (debug and decoupled mode), one frame per "
+              "top-side frame")
+ESTIMATE = Topic("mpd/estimate", "mpd_interfaces/msg/BottomholeEstimateFrame", 2000, False,
+                 "p_bar_bit, q_bar_bit: one frame per top-side frame, an estimate per sample")
 COMMAND = Topic("mpd/choke_command", "mpd_interfaces/msg/ChokeCommand", 2000, True,
                 "choke opening command u_c, one per control instant")
 CONTROLLER_STATE = Topic("mpd/controller_state", "mpd_interfaces/msg/ControllerState", 2000,
