@@ -332,11 +332,15 @@ class CpuPoller:
 # ----- executables -----------------------------------------------------------------------------
 
 
-def node_argv(rig, node: str, executor: str = "events") -> list[str]:
-    """Command line of a rig node; ``executor='single'`` runs it under st_node.py."""
+def node_argv(rig, node: str, executor: str = "events", profile: Path | None = None
+              ) -> list[str]:
+    """Command line of a rig node; ``executor='single'`` runs it under st_node.py;
+    ``profile`` (a path prefix) runs it under cProfile (profile_node.py)."""
     from mpd_rig.launcher import executable
 
     args = rig._node_args(node)  # the launcher's own parameter assembly
+    if profile is not None:
+        return [sys.executable, str(BENCH / "profile_node.py"), str(profile), node, *args]
     if executor == "events":
         return [executable(f"{node}_node"), *args]
     return [sys.executable, str(BENCH / "st_node.py"), node, *args]

@@ -7,8 +7,9 @@ lock-step the plant publishes one frame and then waits for the command answering
 sample. With no control instant pending in the frame (before the first command, while a
 command is held, a free-running plant whose commands lag) a frame ends after
 ``frame_period`` s. Telemetry words go out as they arrive at the surface, before the frame
-that announces them; /clock goes out before a frame, stamped with its newest sample, at most
-once per ``clock_period`` s of sim time.
+that announces them; /clock goes out after a frame, stamped with its newest sample, at most
+once per ``clock_period`` s of sim time (nodes check stamps against their clock with a
+tolerance, ``future_tolerance``, far larger than that).
 """
 
 from __future__ import annotations
@@ -92,31 +93,31 @@ class FramePublisher:
         return FrameEnd.OPEN
 
     def publish(self) -> None:
-        """Publish what has been taken: /clock if due, the truth frame, the top-side frame."""
+        """Publish what has been taken: the top-side frame first (the loop waits on it), then
+        the truth frame and, if due, /clock."""
         if not self._truth:
             return
+        if self._topside:
+            frame = TopsideFrame()
+            frame.header.stamp = to_time_msg(self._topside[-1][1])
+            frame.dt = self.dt
+            (frame.step, frame.t, frame.p_pump, frame.p_choke, frame.q_pump, frame.q_choke,
+             frame.q_back, frame.z_c, frame.u_c_held, frame.telemetry_count) = (
+                list(c) for c in zip(*self._topside, strict=True))
+            self._topside.clear()
+            self.last_topside = frame
+            self.pub_topside.publish(frame)
         t_last = self._truth[-1][1]
         stamp = to_time_msg(t_last)
-        if t_last + TIME_EPS >= self._next_clock:
-            self.pub_clock.publish(Clock(clock=stamp))
-            self._next_clock = t_last + self.clock_period
         truth = BottomholeTruthFrame()
         truth.header.stamp = stamp
         truth.step, truth.t, truth.p_bit, truth.q_bit = (
             list(c) for c in zip(*self._truth, strict=True))
         self._truth.clear()
         self.pub_truth.publish(truth)
-        if not self._topside:
-            return
-        frame = TopsideFrame()
-        frame.header.stamp = to_time_msg(self._topside[-1][1])
-        frame.dt = self.dt
-        (frame.step, frame.t, frame.p_pump, frame.p_choke, frame.q_pump, frame.q_choke,
-         frame.q_back, frame.z_c, frame.u_c_held, frame.telemetry_count) = (
-            list(c) for c in zip(*self._topside, strict=True))
-        self._topside.clear()
-        self.last_topside = frame
-        self.pub_topside.publish(frame)
+        if t_last + TIME_EPS >= self._next_clock:
+            self.pub_clock.publish(Clock(clock=stamp))
+            self._next_clock = t_last + self.clock_period
 
     def resend(self) -> None:
         """Publish the newest top-side frame again (lock-step, while no command comes)."""
