@@ -51,6 +51,18 @@ def test_free_running_at_5x_tracks_offline(rig):
     assert "cannot keep time_scale" not in r.log("plant")
 
 
+def test_lockstep_controller_period_not_a_multiple_of_dt_matches_offline(rig):
+    # a 45 ms controller on the 10 ms plant: its instants t_0 + n·T fall between samples, so
+    # frames hold 4 or 5 samples, each ending at the first sample at or after an instant; the
+    # plant waits there for the command, so the run is the offline run exactly
+    controller = {"control_period": 0.045}
+    ros, _ = ros_run(rig, "paper_integrated", params={"controller": controller})
+    offline = simulate(get_scenario("paper_integrated"), {"controller": controller}).data
+    assert compare(ros, offline) == 0.0
+    default = simulate(get_scenario("paper_integrated")).data
+    assert compare(ros, default) > 1e-3  # the period does change the run
+
+
 def test_telemetry_correction_removes_bias_end_to_end(rig):
     raw, _ = ros_run(rig, "telemetry_bias_uncorrected")
     last = raw["t"] >= 180.0

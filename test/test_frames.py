@@ -1,0 +1,81 @@
+"""Frame messages: building and reading them, their checks, and per-sample bags as frames."""
+
+import math
+
+import pytest
+from mpd_common.ros.frames import make_frame, newest, samples
+from mpd_common.ros.time import from_time_msg, to_time_msg
+from mpd_common.validation import MAX_FRAME, frame_problem
+from mpd_interfaces.msg import (
+    AppliedChange,
+    BottomholeEstimateFrame,
+    TopsideFrame,
+    TopsideMeasurement,
+)
+from mpd_rig.bagio import RawMessage
+from mpd_rig.legacy import as_frames
+from rclpy.serialization import deserialize_message, serialize_message
+
+FIELDS = ("t", "p_pump", "p_choke", "q_pump", "q_choke", "q_back", "z_c", "u_c_held",
+          "telemetry_count")
+
+
+def topside(steps, **override):
+    columns = {"p_pump": [90.0 + s for s in steps], "p_choke": [20.0] * len(steps),
+               "q_pump": [0.01] * len(steps), "q_choke": [0.013] * len(steps),
+               "q_back": [0.003] * len(steps), "z_c": [0.3] * len(steps),
+               "u_c_held": [0.3] * len(steps), "telemetry_count": [0] * len(steps)}
+    columns.update(override)
+    return make_frame(TopsideFrame, step=steps, t=[0.01 * s for s in steps], dt=0.01,
+                      **columns)
+
+
+def test_a_frame_reads_back_sample_by_sample_and_its_newest_is_last():
+    f = topside([6, 7, 8, 9, 10])
+    assert from_time_msg(f.header.stamp) == pytest.approx(0.10)
+    rows = list(samples(f))
+    assert [r["step"] for r in rows] == [6, 7, 8, 9, 10]
+    assert rows[2]["p_pump"] == 98.0
+    assert newest(f) == rows[-1] and newest(f)["t"] == pytest.approx(0.1)
+    again = deserialize_message(serialize_message(f), TopsideFrame)
+    assert list(samples(again)) == rows  # float64 survives CDR exactly
+
+
+def test_frame_problem_refuses_empty_oversized_and_ragged_frames():
+    assert frame_problem(topside([1, 2]), FIELDS) == ""
+    assert "1..10000 samples, got 0" in frame_problem(TopsideFrame(), FIELDS)
+    big = list(range(MAX_FRAME + 1))
+    assert "got 10001" in frame_problem(make_frame(TopsideFrame, step=big), ())
+    ragged = frame_problem(topside([1, 2], q_choke=[0.013]), FIELDS)
+    assert "2 steps, but q_choke (1)" in ragged
+    est = make_frame(BottomholeEstimateFrame, step=[1], t=[0.01], p_bit_est=[340.0], valid=[])
+    assert "valid (0)" in frame_problem(est, ("t", "p_bit_est", "valid"))
+
+
+def per_sample(step, p_pump=None):
+    m = TopsideMeasurement(step=step, p_pump=p_pump if p_pump is not None else 90.0 + step,
+                           p_choke=20.0, q_pump=0.01, q_choke=0.013, q_back=0.003, z_c=0.3,
+                           u_c_held=0.3, telemetry_count=step // 7)
+    m.header.stamp = to_time_msg(0.01 * step)
+    return RawMessage("/mpd/topside", "mpd_interfaces/msg/TopsideMeasurement",
+                      round(0.01 * step * 1e9), serialize_message(m))
+
+
+def test_a_per_sample_stream_becomes_frames_ending_at_the_control_instants():
+    other = RawMessage("/mpd/applied_changes", "mpd_interfaces/msg/AppliedChange", 35_000_000,
+                       serialize_message(AppliedChange(parameter="q_pump")))
+    stream = [per_sample(k) for k in range(4)] + [other] + [per_sample(k) for k in range(4, 13)]
+    stream.insert(6, per_sample(5))  # lock-step re-sent sample 5: taken once
+    out = list(as_frames(stream))
+    frames = [m for m in out if m.topic == "/mpd/topside"]
+    assert all(m.type_name == "mpd_interfaces/msg/TopsideFrame" for m in frames)
+    decoded = [deserialize_message(m.data, TopsideFrame) for m in frames]
+    assert [list(f.step) for f in decoded] == [[0], [1, 2, 3, 4, 5], [6, 7, 8, 9, 10],
+                                               [11, 12]]
+    assert [m.log_time_ns for m in frames] == [0, 50_000_000, 100_000_000, 120_000_000]
+    assert out[1] is other  # passed through unchanged, in time order
+    assert list(decoded[2].p_pump) == [96.0, 97.0, 98.0, 99.0, 100.0]
+    assert list(decoded[2].telemetry_count) == [0, 1, 1, 1, 1]
+    assert decoded[1].dt == 0.01 and math.isclose(decoded[1].t[-1], 0.05)
+    with pytest.raises(ValueError, match="frame_samples"):
+        list(as_frames(stream, frame_samples=0))
