@@ -8,14 +8,11 @@
   <license>Apache-2.0</license>
 
   <exec_depend>mpd_common</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>mpd_interfaces</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
 
+  <test_depend>mpd_plant_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

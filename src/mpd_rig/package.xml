@@ -11,18 +11,21 @@
   <exec_depend>mpd_plant_sim</exec_depend>
   <exec_depend>mpd_estimator</exec_depend>
   <exec_depend>mpd_l1_controller</exec_depend>
+  <exec_depend>mpd_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>builtin_interfaces</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>mpd_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- mcap has no rosdep key: mcap-ros2-support's pip key installs it -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
