@@ -14,6 +14,8 @@
 #   --estimator-params FILE
 #   --controller-params FILE
 #   --no-record            do not record the run (default: a bag in the run folder)
+#   --max-bag-duration S   split the bag into files of S sim seconds (default: one file)
+#   --max-bag-size BYTES   split the bag into files of about BYTES (default: one file)
 #   --quiet                no progress lines
 # Ctrl-C stops every process cleanly. Exit status: 0 when the run completed, 1 when a node
 # died (the message names it; its log is in the run folder), 2 on bad arguments.
@@ -29,6 +31,7 @@ OUT=""
 NAMESPACE=""
 QUIET=""
 RECORD=1
+SPLIT=()
 declare -A PARAMS=([plant]="$ROOT/config/plant.yaml" [estimator]="$ROOT/config/estimator.yaml"
                    [controller]="$ROOT/config/controller.yaml")
 
@@ -48,6 +51,7 @@ while [[ $# -gt 0 ]]; do
         --controller-params) PARAMS[controller]="${2:?}"; shift 2 ;;
         --quiet) QUIET=--quiet; shift ;;
         --no-record) RECORD=0; shift ;;
+        --max-bag-duration|--max-bag-size) SPLIT+=("$1" "${2:?}"); shift 2 ;;
         -h|--help) usage; exit 0 ;;
         *) usage >&2; die "unknown option $1" ;;
     esac
@@ -119,7 +123,7 @@ start controller controller_node "${ROS[@]}" --params-file "${PARAMS[controller]
 start monitor mpd-monitor --csv "$OUT/timeseries.csv" $QUIET "${OBS[@]}"
 WAIT_FOR+=,monitor
 if [[ $RECORD -eq 1 ]]; then
-    start recorder mpd-record "$OUT/bag" "${OBS[@]}"
+    start recorder mpd-record "$OUT/bag" "${SPLIT[@]}" "${OBS[@]}"
     WAIT_FOR+=,recorder
     echo "run_rig: recording to $OUT/bag"
 fi
