@@ -3,9 +3,9 @@
 import time
 
 import pytest
-from mpd_estimator.parameters import SPECS as ESTIMATOR_SPECS
-from mpd_l1_controller.parameters import SPECS as CONTROLLER_SPECS
-from mpd_plant_sim.parameters import SPECS as PLANT_SPECS
+from mpd_estimator.specs import SPECS as ESTIMATOR_SPECS
+from mpd_l1_controller.specs import SPECS as CONTROLLER_SPECS
+from mpd_plant_sim.specs import SPECS as PLANT_SPECS
 from mpd_rig.launcher import executable
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter

@@ -32,8 +32,8 @@ from mpd_interfaces.msg import BottomholeEstimateFrame, BottomholeTelemetry, Top
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from .parameters import SPECS
 from .runtime import EstimatorRuntime
+from .specs import SPECS
 
 NODE_SPECS = {s.name: s for s in (
     ParamSpec("scenario_file", "", "scenario YAML whose estimator section and events this "

@@ -17,8 +17,8 @@ from mpd_common.runtime import RuntimeBase
 from mpd_common.validation import check_input_limits, field_problem, input_limits
 
 from .estimator import BottomholeEstimator, Estimate, check_stable
-from .parameters import CORE_NAMES, SPECS
 from .params import EstimatorParams
+from .specs import CORE_NAMES, SPECS
 from .telemetry_correction import TelemetryBiasCorrector
 
 

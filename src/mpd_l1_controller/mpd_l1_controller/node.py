@@ -43,8 +43,8 @@ from mpd_interfaces.msg import (
 from rclpy.node import Node
 
 from .design_check import format_report
-from .parameters import SPECS
 from .runtime import MODE_HOLD, Command, ControllerRuntime
+from .specs import SPECS
 
 NODE_SPECS = {s.name: s for s in (
     ParamSpec("scenario_file", "", "scenario YAML whose controller section and events this "

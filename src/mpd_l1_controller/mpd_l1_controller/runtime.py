@@ -23,9 +23,9 @@ from mpd_common.window import OperatingWindow
 
 from .controller import ControlOutput, L1Controller
 from .design_check import DesignPoint, condition_9
-from .parameters import CORE_NAMES, PI_NAMES, SPECS
 from .params import RENAMED, L1Params
 from .pi import PIController, PIParams
+from .specs import CORE_NAMES, PI_NAMES, SPECS
 
 MODE_L1, MODE_HOLD, MODE_MANUAL, MODE_PI = 0, 1, 2, 3
 _MODES = {"l1": MODE_L1, "pi": MODE_PI}

@@ -32,8 +32,8 @@ from .frames import FrameEnd, FramePublisher
 from .free_running import FreeRunningDriver
 from .lockstep import LockstepDriver
 from .pacing import ObserverPacer
-from .parameters import SPECS
 from .runtime import PlantRuntime, PlantSample
+from .specs import SPECS
 from .status import StatusReporter
 
 NODE_SPECS = {s.name: s for s in (

@@ -16,9 +16,9 @@ from mpd_common.parameters import Value
 from mpd_common.ramps import Ramp
 from mpd_common.runtime import RuntimeBase
 
-from .parameters import INPUTS, PHYSICS, SPECS
 from .params import Inputs, PlantParams
 from .plant import Plant, Topside
+from .specs import INPUTS, PHYSICS, SPECS
 from .telemetry import MudPulseTelemetry, TelemetrySample
 
 _PHYSICS = tuple(s.name for s in PHYSICS)

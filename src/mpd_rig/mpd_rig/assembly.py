@@ -6,11 +6,19 @@ controller-state values are held between control instants, as the offline run ho
 It takes the frames the rig publishes (TopsideFrame, BottomholeTruthFrame,
 BottomholeEstimateFrame: every sample of a control period) and the per-sample messages of
 bags recorded before the frames (TopsideMeasurement, ...).
+
+Two ways to take the rows out: :meth:`RunAssembler.columns` (the bag reader) gives every row
+at once; streaming (the live monitor) takes the rows that can no longer change with
+:meth:`RunAssembler.pop_final` as the run goes, and the rest with
+:meth:`RunAssembler.pop_all` at the end, so memory stays bounded however long the run. Both
+give the same rows and values, unless a message comes for a row that was already popped: its
+values are then counted in ``late`` instead.
 """
 
 from __future__ import annotations
 
 import math
+from itertools import islice
 
 import numpy as np
 from mpd_common.ros.time import from_time_msg
@@ -28,22 +36,40 @@ from mpd_interfaces.msg import (
 from .simulation import COLUMNS
 
 _NAN = math.nan
-_HELD = ("r", "u_c", "p_bit_hat", "omega_hat", "theta_hat", "sigma_hat", "eta_hat",
-         "saturated", "mode")
 #: the columns each sample stream fills (message field names = column names)
 _TOPSIDE = ("q_pump", "p_choke", "p_pump", "q_choke", "q_back", "z_c")
 _TRUTH = ("p_bit", "q_bit")
 _ESTIMATE = ("p_bit_est", "q_bit_est", "zeta_est", "p_bit_correction")
+_STREAMS = (_TOPSIDE, _TRUTH, _ESTIMATE)
+#: the columns held from one control instant to the next (command, controller state)
+_HELD = ("r", "u_c", "p_bit_hat", "omega_hat", "theta_hat", "sigma_hat", "eta_hat",
+         "saturated", "mode")
+
+Columns = dict[str, np.ndarray]
 
 
 class RunAssembler:
-    """Collects samples by step; :meth:`columns` returns them as arrays."""
+    """Collects samples by step; :meth:`columns` returns them as arrays, or
+    :meth:`pop_final` and :meth:`pop_all` stream them (see the module docstring)."""
 
-    def __init__(self) -> None:
+    def __init__(self, bound: int = 12_000, keep: int = 200) -> None:
+        """``bound`` [samples]: :meth:`pop_final` returns a row at the latest once it is more
+        than this many steps behind the newest step seen, complete or not (lost messages must
+        not make memory grow); ``keep`` [rows]: popped rows kept for :meth:`latest`."""
         self.rows: dict[int, dict[str, float]] = {}
-        self.commands: dict[int, tuple[float, float, float]] = {}
-        self.states: dict[int, ControllerState] = {}
+        self.commands: dict[int, dict[str, float]] = {}
+        self.states: dict[int, dict[str, float]] = {}
         self.received = 0
+        self.late = 0  #: samples, commands and states that came for rows already popped
+        self.bound = bound
+        self.keep = keep
+        self._newest = dict.fromkeys(_STREAMS, -1)  # the newest step of each sample stream
+        self._newest_step = -1  # of every stream
+        self._answered = {ChokeCommand: -1, ControllerState: -1}  # the newest step of each
+        self._latest_u = self._latest_r = _NAN  # u_c, r of the newest command, state
+        self._done = -1  # the newest step popped
+        self._held = dict.fromkeys(_HELD, _NAN)  # as of the newest row popped
+        self._recent: dict[int, dict[str, float]] = {}  # the newest `keep` rows popped
         self._handlers = {TopsideFrame: self._frame(_TOPSIDE),
                           BottomholeTruthFrame: self._frame(_TRUTH),
                           BottomholeEstimateFrame: self._frame(_ESTIMATE),
@@ -61,56 +87,126 @@ class RunAssembler:
         handler(msg)
         return True
 
-    def _frame(self, fields: tuple[str, ...]):
+    def _put(self, stream: tuple[str, ...], step: int, t: float, values) -> None:
+        """One sample's values (of ``stream``'s fields) into the row of its step."""
+        self._newest[stream] = max(self._newest[stream], step)
+        self._newest_step = max(self._newest_step, step)
+        if step <= self._done:
+            self.late += 1
+            return
+        row = self.rows.get(step)
+        if row is None:
+            row = self.rows[step] = {"t": t}
+        row.update(zip(stream, values, strict=True))
+
+    def _frame(self, stream: tuple[str, ...]):
         """A handler taking a frame's samples into their rows."""
         def take(m) -> None:
-            columns = [getattr(m, f) for f in fields]
-            rows = self.rows
-            for i, (step, t) in enumerate(zip(m.step, m.t, strict=True)):
-                row = rows.get(step)
-                if row is None:
-                    row = rows[step] = {"t": t}
-                for name, column in zip(fields, columns, strict=True):
-                    row[name] = column[i]
+            columns = [getattr(m, f) for f in stream]
+            for step, t, *values in zip(m.step, m.t, *columns, strict=True):
+                self._put(stream, step, t, values)
         return take
 
-    def _sample(self, fields: tuple[str, ...]):
+    def _sample(self, stream: tuple[str, ...]):
         """A handler taking one per-sample message (bags recorded before the frames)."""
         def take(m) -> None:
-            row = self.rows.get(m.step)
-            if row is None:
-                row = self.rows[m.step] = {"t": from_time_msg(m.header.stamp)}
-            row.update((f, getattr(m, f)) for f in fields)
+            self._put(stream, m.step, from_time_msg(m.header.stamp),
+                      [getattr(m, f) for f in stream])
         return take
 
+    def _control(self, kind: type, store: dict, step: int, values: dict[str, float]) -> bool:
+        """A command's or state's values into ``store``; True if it is the newest of its kind."""
+        self._newest_step = max(self._newest_step, step)
+        if step <= self._done:
+            self.late += 1
+        else:
+            store[step] = values
+        newest = step >= self._answered[kind]
+        if newest:
+            self._answered[kind] = step
+        return newest
+
     def _command(self, m: ChokeCommand) -> None:
-        self.commands[m.step] = (m.u_c, float(m.saturated), float(m.mode))
+        values = {"u_c": m.u_c, "saturated": float(m.saturated), "mode": float(m.mode)}
+        if self._control(ChokeCommand, self.commands, m.step, values):
+            self._latest_u = m.u_c
 
     def _state(self, m: ControllerState) -> None:
-        self.states[m.step] = m
+        values = {"r": m.r, "p_bit_hat": m.p_bit_hat, "omega_hat": m.omega_hat,
+                  "theta_hat": m.theta_hat, "sigma_hat": m.sigma_hat, "eta_hat": m.eta_hat}
+        if self._control(ControllerState, self.states, m.step, values):
+            self._latest_r = m.r
 
     def latest(self) -> tuple[dict[str, float], float, float]:
-        """(newest row with truth and estimate, latest r, latest u_c) for progress lines."""
-        if not self.rows:
-            return {}, _NAN, _NAN
-        complete = [k for k in sorted(self.rows)[-200:]
-                    if "p_bit_est" in self.rows[k] and "p_bit" in self.rows[k]]
-        row = self.rows[complete[-1] if complete else max(self.rows)]
-        r = self.states[max(self.states)].r if self.states else _NAN
-        u = self.commands[max(self.commands)][0] if self.commands else _NAN
-        return row, r, u
+        """(newest row with truth and estimate, latest r, latest u_c) for progress lines;
+        the row is taken from the newest ``keep`` rows, popped or not ({} if none)."""
+        pending = [self.rows[k] for k in sorted(self.rows)[-self.keep:]]
+        newest = [*self._recent.values(), *pending][-self.keep:]
+        if not newest:
+            return {}, self._latest_r, self._latest_u
+        complete = [row for row in newest if "p_bit_est" in row and "p_bit" in row]
+        return (complete or newest)[-1], self._latest_r, self._latest_u
 
-    def columns(self) -> dict[str, np.ndarray]:
-        """The collected samples as offline-style columns (NaN where a value is missing)."""
-        cols: dict[str, list[float]] = {c: [] for c in COLUMNS}
-        held = dict.fromkeys(_HELD, _NAN)
+    def columns(self) -> Columns:
+        """The collected samples as offline-style columns (NaN where a value is missing);
+        RuntimeError once rows have been popped (they are no longer here)."""
+        if self._done >= 0:
+            raise RuntimeError("columns() of a streamed run: rows were already popped")
+        return self._columns(sorted(self.rows), dict.fromkeys(_HELD, _NAN))
+
+    def pop_final(self) -> Columns:
+        """The rows that can no longer change, in step order, as columns; forgotten here.
+
+        Row k is final once a command and a controller state of a later step (> k) have come
+        and each sample stream has given either its values of k or a later sample (each stream
+        comes in step order, a command after the estimate it answers; a later step, not k
+        itself, because a controller in a hold repeats the step it last answered); or once k is
+        more than ``bound`` steps behind the newest step seen.
+        """
+        answered = min(self._answered.values())
+        due = self._newest_step - self.bound  # rows before this are popped anyway
+        steps = []
         for step in sorted(self.rows):
-            if step in self.commands:
-                held["u_c"], held["saturated"], held["mode"] = self.commands[step]
-            s = self.states.get(step)
-            if s is not None:
-                held.update(r=s.r, p_bit_hat=s.p_bit_hat, omega_hat=s.omega_hat,
-                            theta_hat=s.theta_hat, sigma_hat=s.sigma_hat, eta_hat=s.eta_hat)
+            if step >= due and not (step < answered and self._complete(step)):
+                break
+            steps.append(step)
+        return self._pop(steps)
+
+    def pop_all(self) -> Columns:
+        """Every row still here (the end of a run), as :meth:`pop_final` gives them."""
+        return self._pop(sorted(self.rows))
+
+    def _complete(self, step: int) -> bool:
+        """True if no sample stream can still bring a value for this row."""
+        row = self.rows[step]
+        return all(s[0] in row or self._newest[s] > step for s in _STREAMS)
+
+    def _pop(self, steps: list[int]) -> Columns:
+        """The rows of ``steps`` (ascending, all after the rows popped before) as columns,
+        moved to the recent rows; commands and states up to the last of them forgotten."""
+        cols = self._columns(steps, self._held)
+        if not steps:
+            return cols
+        done = self._done = steps[-1]
+        for step in steps:
+            self._recent[step] = self.rows.pop(step)
+        for step in list(islice(self._recent, max(0, len(self._recent) - self.keep))):
+            del self._recent[step]
+        self.commands = {k: v for k, v in self.commands.items() if k > done}
+        self.states = {k: v for k, v in self.states.items() if k > done}
+        return cols
+
+    def _columns(self, steps: list[int], held: dict[str, float]) -> Columns:
+        """The rows of ``steps`` as columns; ``held`` (command and state values held from the
+        rows before) is updated at each control instant."""
+        cols: dict[str, list[float]] = {c: [] for c in COLUMNS}
+        for step in steps:
+            command = self.commands.get(step)
+            if command is not None:
+                held.update(command)
+            state = self.states.get(step)
+            if state is not None:
+                held.update(state)
             row = self.rows[step]
             for c in COLUMNS:
                 cols[c].append(held[c] if c in held else row.get(c, _NAN))

@@ -2,8 +2,10 @@
 
 It prints every alarm raised or cleared. It subscribes to every sample stream and assembles
 them by plant step into the same columns as the offline ``mpd-sim`` (:mod:`mpd_rig.assembly`),
-so a ROS run and an offline run of the same scenario compare line by line. It ends when the
-run is over and the plant has left, or on SIGINT/SIGTERM.
+so a ROS run and an offline run of the same scenario compare line by line. The CSV is written
+as the run goes (the rows that can no longer change, a few times a wall second), so the
+monitor's memory stays flat however long the run. It ends when the run is over and the plant
+has left, or on SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -29,13 +31,16 @@ from rclpy.node import Node
 
 from .assembly import RunAssembler
 from .readiness import ProgressReporter, TopsideGate
-from .timeseries import write_csv
+from .simulation import COLUMNS
+from .timeseries import CsvWriter
 
 _NAN = math.nan
+_STORE_PERIOD = 0.25  # s wall: how often the final rows go to the CSV
 
 
 class Monitor(Node):
-    """Collects the rig's samples by step and reports progress once a wall second."""
+    """Collects the rig's samples by step, appends the final rows to the CSV (if given) and
+    reports progress once a wall second."""
 
     def __init__(self, name: str = "monitor", quiet: bool = False,
                  csv: Path | None = None) -> None:
@@ -46,6 +51,8 @@ class Monitor(Node):
         self._quiet_since = 0.0
         self._seen = 0
         self.run = RunAssembler()
+        self.writer = CsvWriter(csv, COLUMNS) if csv else None
+        self._last_store = 0.0
         self.status: RigStatus | None = None
         self.plant_seen = False
         self._last_print = 0.0
@@ -109,22 +116,37 @@ class Monitor(Node):
     def progress(self) -> None:
         """Print sim time, real-time factor and p_bit against r, once a wall second."""
         now = time.monotonic()
-        if self.quiet or now - self._last_print < 1.0 or not self.run.rows:
+        if self.quiet or now - self._last_print < 1.0:
+            return
+        row, r, u = self.run.latest()
+        if not row:
             return
         self._last_print = now
-        row, r, u = self.run.latest()
         rtf = self.status.real_time_factor if self.status else _NAN
         print(f"t = {row['t']:8.2f} s  x{rtf:5.1f}  p_bit {row.get('p_bit', _NAN):8.3f}  "
               f"p_est {row.get('p_bit_est', _NAN):8.3f}  r {r:6.1f} bar  u_c {u:.3f}",
               flush=True)
 
+    def store(self) -> None:
+        """Append the rows that can no longer change to the CSV (without one: drop them),
+        at most every _STORE_PERIOD wall seconds."""
+        now = time.monotonic()
+        if now - self._last_store < _STORE_PERIOD:
+            return
+        self._last_store = now
+        rows = self.run.pop_final()
+        if self.writer is not None:
+            self.writer.append(rows)
+
     def spin_once(self, executor) -> None:
-        """Main-loop body: collect, print progress; once the run ended, drain what is queued.
+        """Main-loop body: collect, store, print progress; once the run ended, drain what is
+        queued.
 
         A fast lock-step run can leave thousands of samples queued for this process: once the
         run is over it stops after 0.5 s without a new sample (at most 60 s later).
         """
         executor.spin_once(timeout_sec=0.1)
+        self.store()
         self.progress()
         now = time.monotonic()
         if self._drain_until is None and self.finished():
@@ -138,16 +160,14 @@ class Monitor(Node):
                 raise NodeExit(0, "run finished")
 
     def close(self) -> None:
-        """Write the CSV, if asked for."""
-        if self.csv:
-            n = self.write(self.csv)
-            print(f"mpd-monitor: wrote {n} samples to {self.csv}", flush=True)
-
-    def write(self, path: str | Path) -> int:
-        """Write the time series CSV; return the number of samples."""
-        cols = self.run.columns()
-        write_csv(path, cols)
-        return len(cols["t"])
+        """Append the remaining rows and close the CSV, if asked for; report late values."""
+        rows = self.run.pop_all()
+        if self.writer is not None:
+            self.writer.append(rows)
+            self.writer.close()
+            print(f"mpd-monitor: wrote {self.writer.rows} samples to {self.csv}", flush=True)
+        print(f"mpd-monitor: {self.run.late} late values (samples, commands or states that "
+              f"came after their row was written: not in the time series)", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -157,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     from mpd_common.ros.main import run
 
     parser = argparse.ArgumentParser(prog="mpd-monitor", description=__doc__)
-    parser.add_argument("--csv", type=Path, help="write the time series here at the end")
+    parser.add_argument("--csv", type=Path, help="write the time series here (as the run goes)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     parser.add_argument("--name", default="monitor", help="node name")
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])

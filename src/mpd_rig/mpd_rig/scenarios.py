@@ -9,9 +9,9 @@ from pathlib import Path
 import yaml
 from mpd_common import yamlio
 from mpd_common.scenario import Scenario, ScenarioError, load_scenario
-from mpd_estimator.parameters import SPECS as ESTIMATOR_SPECS
-from mpd_l1_controller.parameters import SPECS as CONTROLLER_SPECS
-from mpd_plant_sim.parameters import SPECS as PLANT_SPECS
+from mpd_estimator.specs import SPECS as ESTIMATOR_SPECS
+from mpd_l1_controller.specs import SPECS as CONTROLLER_SPECS
+from mpd_plant_sim.specs import SPECS as PLANT_SPECS
 
 NODE_SPECS = {"plant": PLANT_SPECS, "estimator": ESTIMATOR_SPECS,
               "controller": CONTROLLER_SPECS}

@@ -2,16 +2,58 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+
+_FORMAT = "%.17g"  # full float64 precision
 
 
 def write_csv(path: str | Path, data: dict[str, np.ndarray]) -> None:
     """Write columns to CSV with full float precision."""
     names = list(data)
     table = np.column_stack([data[n] for n in names])
-    np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt=_FORMAT)
+
+
+class CsvWriter:
+    """Writes a CSV block by block as a run goes: the header row at once, then rows appended.
+
+    The file has the same bytes as :func:`write_csv` of all the blocks joined, so
+    :func:`read_csv` reads it. Use it as a context manager or call :meth:`close`.
+    """
+
+    def __init__(self, path: str | Path, names: Sequence[str]) -> None:
+        if not names:
+            raise ValueError(f"{path}: a CSV needs at least one column")
+        self.path = Path(path)
+        self.names = tuple(names)
+        self.rows = 0  #: rows written so far
+        self._line = ",".join([_FORMAT] * len(self.names)) + "\n"
+        self._file = self.path.open("w", encoding="utf-8", newline="\n")
+        self._file.write(",".join(self.names) + "\n")
+
+    def append(self, data: Mapping[str, np.ndarray]) -> int:
+        """Append rows given as columns (exactly the header's names); return how many."""
+        if set(data) != set(self.names):
+            raise ValueError(f"{self.path}: columns {sorted(data)} do not match the header "
+                             f"{list(self.names)}")
+        table = np.column_stack([data[n] for n in self.names])
+        line = self._line
+        self._file.writelines(line % tuple(row) for row in table.tolist())
+        self.rows += len(table)
+        return len(table)
+
+    def close(self) -> None:
+        """Flush and close the file (again: nothing)."""
+        self._file.close()
+
+    def __enter__(self) -> CsvWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def read_csv(path: str | Path) -> dict[str, np.ndarray]:

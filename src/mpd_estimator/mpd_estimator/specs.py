@@ -1,4 +1,5 @@
-"""The estimator node's parameters: trusted drill-string data, gains, filters, bounds, telemetry."""
+"""The estimator's parameter table (ParamSpec, defaults from EstimatorParams), as the node
+declares it: trusted drill-string data, gains, filters, bounds, telemetry."""
 
 from __future__ import annotations
 

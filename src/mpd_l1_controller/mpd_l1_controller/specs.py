@@ -1,5 +1,5 @@
-"""The controller node's parameters: L1 design (L1Params), PI baseline (PIParams), set-point,
-mode, sampling."""
+"""The controller's parameter table (ParamSpec, defaults from L1Params and PIParams), as the
+node declares it: L1 design, PI baseline, set-point, mode, sampling."""
 
 from __future__ import annotations
 

@@ -1,4 +1,8 @@
-"""The plant's parameters: physics (PlantParams), inputs, delay, telemetry, sampling, noise."""
+"""The plant's parameter table (ParamSpec: name, default, unit, range), as the node declares
+it: physics (defaults from PlantParams), inputs, delay, telemetry, sampling, noise.
+
+Convention in every core package: ``params.py`` holds the core's dataclasses, ``specs.py``
+the parameter table the node and the runtime validate against."""
 
 from __future__ import annotations
 
