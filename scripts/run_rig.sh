@@ -108,28 +108,22 @@ INTERRUPTED=0
 trap 'INTERRUPTED=1' INT TERM
 trap 'stop_all' EXIT
 
-NS=()  # remappings into the namespace; /clock is absolute and must move with it
 if [[ -n "$NAMESPACE" ]]; then
     NAMESPACE="/${NAMESPACE#/}"
     [[ "$NAMESPACE" =~ ^/[A-Za-z][A-Za-z0-9_/]*$ ]] || die "--namespace must be a ROS name, got $NAMESPACE"
-    NS=(-r "__ns:=$NAMESPACE" -r "/clock:=$NAMESPACE/clock")
 fi
-ROS=(--ros-args "${NS[@]}" -p "scenario_file:=$SCENARIO_FILE")
-OBS=()  # the observers take the same remappings
-[[ ${#NS[@]} -eq 0 ]] || OBS=(--ros-args "${NS[@]}")
-WAIT_FOR=estimator,controller
-start estimator estimator_node "${ROS[@]}" --params-file "${PARAMS[estimator]}"
-start controller controller_node "${ROS[@]}" --params-file "${PARAMS[controller]}"
-start monitor mpd-monitor --csv "$OUT/timeseries.csv" $QUIET "${OBS[@]}"
-WAIT_FOR+=,monitor
-if [[ $RECORD -eq 1 ]]; then
-    start recorder mpd-record "$OUT/bag" "${SPLIT[@]}" "${OBS[@]}"
-    WAIT_FOR+=,recorder
-    echo "run_rig: recording to $OUT/bag"
-fi
-start plant plant_node "${ROS[@]}" --params-file "${PARAMS[plant]}" \
-    -p "time_mode:=$MODE" -p "time_scale:=$SCALE" -p "duration:=$DURATION" \
-    -p "wait_for:=$WAIT_FOR"
+# the processes, their arguments and their order come from the rig's one table
+# (mpd_rig/rig_plan.py, also behind launch/rig.launch.py and the tests' launcher)
+PLAN=(--scenario-file "$SCENARIO_FILE" --mode "$MODE" --scale "$SCALE" --duration "$DURATION"
+      --namespace "$NAMESPACE" --csv "$OUT/timeseries.csv" "${SPLIT[@]}")
+[[ -n "$QUIET" ]] || PLAN+=(--progress)
+[[ $RECORD -eq 0 ]] || PLAN+=(--bag "$OUT/bag")
+for node in plant estimator controller; do PLAN+=(--params-file "$node" "${PARAMS[$node]}"); done
+PLAN_TEXT="$(mpd-rig-plan "${PLAN[@]}")" || die "could not plan the rig"
+while IFS=$'\t' read -r -a CMD; do
+    start "${CMD[@]}"
+done <<<"$PLAN_TEXT"
+[[ $RECORD -eq 0 ]] || echo "run_rig: recording to $OUT/bag"
 # the monitor prints progress: show its log as it grows
 tail -n +1 -F "$OUT/logs/monitor.log" 2>/dev/null &
 TAIL=$!

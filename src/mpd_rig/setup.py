@@ -37,6 +37,8 @@ data_files += _tree_data_files('config', 'share/' + package_name + '/config')
 data_files += _tree_data_files(
     os.path.join('..', '..', 'config'), 'share/' + package_name + '/config'
 )
+# launch/rig.launch.py, for `ros2 launch mpd_rig rig.launch.py` on a full ROS 2 install
+data_files += _tree_data_files('launch', 'share/' + package_name + '/launch', ('.py',))
 
 setup(
     name=package_name,
@@ -66,6 +68,7 @@ setup(
             'mpd-record = mpd_rig.recorder:main',
             'mpd-replay = mpd_rig.replay:main',
             'mpd-bag = mpd_rig.cli.bag:main',
+            'mpd-rig-plan = mpd_rig.rig_plan:main',
         ],
     },
 )

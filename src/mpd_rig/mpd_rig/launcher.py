@@ -1,9 +1,10 @@
 """Starting the rig's node processes from Python (tests, benchmarks), with guaranteed cleanup.
 
-There is no ros2 launch here; this is the small part of it the rig needs: each node is a
-separate process with its own log file, all on one ROS_DOMAIN_ID with discovery kept on
-localhost, and every process is stopped (SIGTERM, then SIGKILL) when the block ends, also
-when it ends by an exception.
+The small part of ros2 launch the rig needs: each node is a separate process with its own
+log file, all on one ROS_DOMAIN_ID with discovery kept on localhost, and every process is
+stopped (SIGTERM, then SIGKILL) when the block ends, also when it ends by an exception. The
+processes and their arguments come from :mod:`mpd_rig.rig_plan`, as for ``run_rig.sh`` and
+``launch/rig.launch.py``.
 """
 
 from __future__ import annotations
@@ -16,21 +17,14 @@ import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from .scenarios import config_dir, scenario_path
+from .rig_plan import NODES, RigRun, namespace_args
+from .scenarios import scenario_path
 
 
 def executable(name: str) -> str:
     """A console script of this environment (beside the running python), else from PATH."""
     path = Path(sys.executable).parent / name
     return str(path) if path.exists() else name
-
-
-def _ros_value(value: object) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
 
 
 class RigProcesses:
@@ -51,27 +45,23 @@ class RigProcesses:
         self.procs: dict[str, subprocess.Popen] = {}
 
     def ros_args(self) -> list[str]:
-        """Remappings that put a process into this rig's namespace, its own /clock included
-        (/clock is an absolute name: two rigs in one domain must not share it)."""
-        if not self.namespace:
-            return []
-        return ["-r", f"__ns:={self.namespace}", "-r", f"/clock:={self.namespace}/clock"]
+        """Remappings that put a process into this rig's namespace, its own /clock included."""
+        return namespace_args(self.namespace)
+
+    def run_plan(self, csv: str | None = None, bag: str | None = None,
+                 bag_split: Sequence[str] = ()) -> RigRun:
+        """This rig as a :class:`RigRun` (the table every launcher starts from)."""
+        return RigRun(self.scenario_file, namespace=self.namespace, csv=csv, bag=bag,
+                      bag_split=bag_split, params=self.params,
+                      wait_for=[n for n in self.wait_for.split(",") if n])
 
     def _observer_args(self) -> list[str]:
         """The monitor's and the recorder's ROS arguments (only the remappings)."""
         return ["--ros-args", *self.ros_args()] if self.namespace else []
 
     def _node_args(self, node: str) -> list[str]:
-        args = ["--ros-args", *self.ros_args(), "--params-file",
-                str(config_dir() / f"{node}.yaml")]
-        values = dict(self.params.get(node, {}))
-        if self.scenario_file:
-            values.setdefault("scenario_file", self.scenario_file)
-        if node == "plant":
-            values.setdefault("wait_for", self.wait_for)
-        for name, value in values.items():
-            args += ["-p", f"{name}:={_ros_value(value)}"]
-        return args
+        node_entry = next(n for n in NODES if n.name == node)
+        return self.run_plan().arguments(node_entry)
 
     def start(self, name: str, argv: Sequence[str]) -> subprocess.Popen:
         """Start a process (its own process group), output to logs/NAME.log."""
@@ -100,15 +90,9 @@ class RigProcesses:
     def start_rig(self, monitor_csv: str | None = "timeseries.csv",
                   bag: str | None = None) -> None:
         """Estimator, controller, the monitor (writing monitor_csv), the recorder (if a bag is
-        given; add "recorder" to wait_for), then the plant."""
-        self.start_node("estimator")
-        self.start_node("controller")
-        if monitor_csv:
-            self.start("monitor", [executable("mpd-monitor"), "--quiet", "--csv", monitor_csv,
-                                   *self._observer_args()])
-        if bag:
-            self.start_recorder(bag)
-        self.start_node("plant")
+        given; add "recorder" to wait_for), then the plant: :meth:`RigRun.plan`'s order."""
+        for node, arguments in self.run_plan(monitor_csv, bag).plan():
+            self.start(node.name, [executable(node.executable), *arguments])
 
     def log(self, name: str) -> str:
         """The log of a process so far."""

@@ -1,0 +1,43 @@
+"""``ros2 launch mpd_rig rig.launch.py [scenario:=NAME] [mode:=lockstep|free] [scale:=N]
+[namespace:=NS] [duration:=S] [record:=true|false] [out:=DIR]``: the whole rig.
+
+For users on a full ROS 2 install (launch and launch_ros); ``scripts/run_rig.sh`` stays the
+primary start. Both start what :mod:`mpd_rig.rig_plan` lists, in its order and with its
+arguments (one table of nodes, parameter files and start order), so the two cannot drift.
+Each node is a launch_ros ``Node`` of its package (``lib/<package>/<executable>``); the
+arguments carry the parameter files, the scenario and the namespace remappings.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+from mpd_rig.rig_plan import launch_run
+
+ARGUMENTS = {
+    "scenario": ("paper_integrated", "scenario name or YAML file (mpd-scenario list)"),
+    "mode": ("lockstep", "time mode: lockstep or free"),
+    "scale": ("1.0", "free-running speed, sim seconds per wall second"),
+    "namespace": ("", "run the rig under /NS, with its own /NS/clock"),
+    "duration": ("", "sim seconds to run (default: the scenario's duration)"),
+    "record": ("true", "record a bag in the run folder"),
+    "out": ("runs/launch", "run folder: timeseries.csv and bag/"),
+}
+
+
+def _nodes(context):
+    values = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
+    Path(values["out"]).mkdir(parents=True, exist_ok=True)
+    return [Node(package=node.package, executable=node.executable, name=node.name,
+                 arguments=arguments, output="screen")
+            for node, arguments in launch_run(values).plan()]
+
+
+def generate_launch_description() -> LaunchDescription:
+    declared = [DeclareLaunchArgument(name, default_value=default, description=text)
+                for name, (default, text) in ARGUMENTS.items()]
+    return LaunchDescription([*declared, OpaqueFunction(function=_nodes)])

@@ -1,0 +1,176 @@
+"""The rig's processes in one table: which nodes, from which package, with which parameter
+files and arguments, in which start order.
+
+``scripts/run_rig.sh`` (through ``mpd-rig-plan``), the Python launcher used by the tests and
+benchmarks (:class:`mpd_rig.launcher.RigProcesses`) and ``launch/rig.launch.py`` all start the
+rig from :func:`plan`, so there is one launcher's worth of knowledge, not three. Pure: no
+rclpy, no processes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .scenarios import config_dir
+
+
+@dataclass(frozen=True)
+class RigNode:
+    """One process of the rig."""
+
+    name: str  #: node and process name
+    package: str  #: the ROS package whose lib/<package>/ holds the executable
+    executable: str  #: console script
+    observer: bool  #: monitor or recorder: namespace remappings only, no parameter file
+
+
+#: every process, in start order: the plant last, so it starts time once the others are up
+NODES = (RigNode("estimator", "mpd_estimator", "estimator_node", False),
+         RigNode("controller", "mpd_l1_controller", "controller_node", False),
+         RigNode("monitor", "mpd_rig", "mpd-monitor", True),
+         RigNode("recorder", "mpd_rig", "mpd-record", True),
+         RigNode("plant", "mpd_plant_sim", "plant_node", False))
+MODES = ("lockstep", "free")
+
+
+def ros_value(value: object) -> str:
+    """A parameter value as ``-p name:=value`` text (floats stay floats: ROS reads "100" as
+    an integer)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def namespace_args(namespace: str) -> list[str]:
+    """Remappings that put a process into a rig's namespace, its own /clock included
+    (/clock is an absolute name: two rigs in one domain must not share it)."""
+    ns = namespace.strip("/")
+    if not ns:
+        return []
+    return ["-r", f"__ns:=/{ns}", "-r", f"/clock:=/{ns}/clock"]
+
+
+@dataclass
+class RigRun:
+    """What one run of the rig is: scenario, time mode, observers, parameter files."""
+
+    scenario_file: str = ""
+    mode: str | None = None  #: lockstep or free (None: the plant's parameter file decides)
+    scale: float | None = None  #: free-running speed (None: as in the parameter file)
+    duration: float | None = None  #: sim s (None: as in the parameter file)
+    namespace: str = ""
+    csv: str | None = "timeseries.csv"  #: the monitor's CSV (None: no monitor)
+    quiet: bool = True  #: the monitor prints no progress
+    bag: str | None = None  #: the recorder's bag folder (None: no recorder)
+    bag_split: Sequence[str] = ()  #: mpd-record options, e.g. ("--max-bag-duration", "3600")
+    params_files: Mapping[str, str] = field(default_factory=dict)  #: node -> file
+    params: Mapping[str, Mapping[str, object]] = field(default_factory=dict)  #: -p values
+    wait_for: Sequence[str] | None = None  #: the plant's wait_for (None: the started nodes)
+
+    def __post_init__(self) -> None:
+        if self.mode is not None and self.mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        for name in ("scale", "duration"):
+            value = getattr(self, name)
+            if value is not None and not (isinstance(value, (int, float)) and value > 0.0
+                                          and value < float("inf")):
+                raise ValueError(f"{name} must be a positive number, got {value!r}")
+        unknown = set(self.params_files) - {n.name for n in NODES if not n.observer}
+        if unknown:
+            raise ValueError(f"parameter files for unknown nodes {sorted(unknown)}")
+
+    def started(self) -> list[RigNode]:
+        """The processes of this run, in start order."""
+        skip = {"monitor"} if self.csv is None else set()
+        if self.bag is None:
+            skip.add("recorder")
+        return [n for n in NODES if n.name not in skip]
+
+    def arguments(self, node: RigNode) -> list[str]:
+        """The command-line arguments of one process (after its executable)."""
+        ros = namespace_args(self.namespace)
+        if node.name == "monitor":
+            args = ["--csv", str(self.csv)] + (["--quiet"] if self.quiet else [])
+            return args + (["--ros-args", *ros] if ros else [])
+        if node.name == "recorder":
+            args = [str(self.bag), *self.bag_split]
+            return args + (["--ros-args", *ros] if ros else [])
+        values = dict(self.params.get(node.name, {}))
+        if self.scenario_file:
+            values.setdefault("scenario_file", self.scenario_file)
+        if node.name == "plant":
+            for name, value in (("time_mode", self.mode), ("time_scale", self.scale),
+                                ("duration", self.duration)):
+                if value is not None:
+                    values.setdefault(name, float(value) if name != "time_mode" else value)
+            values.setdefault("wait_for", ",".join(self.awaited()))
+        params_file = self.params_files.get(node.name) or str(config_dir() / f"{node.name}.yaml")
+        args = ["--ros-args", *ros, "--params-file", params_file]
+        for name, value in values.items():
+            args += ["-p", f"{name}:={ros_value(value)}"]
+        return args
+
+    def awaited(self) -> list[str]:
+        """The nodes the plant waits for before it starts time."""
+        if self.wait_for is not None:
+            return list(self.wait_for)
+        return [n.name for n in self.started() if n.name != "plant"]
+
+    def plan(self) -> list[tuple[RigNode, list[str]]]:
+        """Every process of the run with its arguments, in start order."""
+        return [(node, self.arguments(node)) for node in self.started()]
+
+
+def launch_run(values: Mapping[str, str]) -> RigRun:
+    """The run that ``launch/rig.launch.py`` starts, from its launch arguments (text):
+    scenario, mode, scale, namespace, duration ("" = the scenario's), record, out."""
+    from .scenarios import get_scenario, scenario_path
+
+    scenario = scenario_path(values["scenario"]).resolve()
+    duration = float(values["duration"]) if values["duration"] else \
+        float(get_scenario(str(scenario)).duration)
+    record = values["record"].strip().lower()
+    if record not in ("true", "false"):
+        raise ValueError(f"record must be true or false, got {values['record']!r}")
+    out = Path(values["out"]).resolve()
+    return RigRun(str(scenario), values["mode"], float(values["scale"]), duration,
+                  values["namespace"], str(out / "timeseries.csv"), False,
+                  str(out / "bag") if record == "true" else None)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``mpd-rig-plan``: print the rig's processes, one per line: name, executable and
+    arguments separated by tabs (what ``scripts/run_rig.sh`` starts)."""
+    p = argparse.ArgumentParser(prog="mpd-rig-plan", description=main.__doc__)
+    p.add_argument("--scenario-file", default="")
+    p.add_argument("--mode", choices=MODES)
+    p.add_argument("--scale", type=float)
+    p.add_argument("--duration", type=float)
+    p.add_argument("--namespace", default="")
+    p.add_argument("--csv", help="the monitor's CSV (default: no monitor)")
+    p.add_argument("--progress", action="store_true", help="the monitor prints progress")
+    p.add_argument("--bag", help="the recorder's bag folder (default: no recorder)")
+    p.add_argument("--max-bag-duration", help="passed to mpd-record")
+    p.add_argument("--max-bag-size", help="passed to mpd-record")
+    p.add_argument("--params-file", nargs=2, action="append", default=[],
+                   metavar=("NODE", "FILE"))
+    args = p.parse_args(argv)
+    try:
+        run = RigRun(args.scenario_file, args.mode, args.scale, args.duration, args.namespace,
+                     args.csv, not args.progress, args.bag,
+                     [x for opt in ("max_bag_duration", "max_bag_size")
+                      if getattr(args, opt) is not None
+                      for x in (f"--{opt.replace('_', '-')}", getattr(args, opt))],
+                     {node: str(Path(f).resolve()) for node, f in args.params_file})
+    except ValueError as exc:
+        print(f"mpd-rig-plan: error: {exc}", file=sys.stderr)
+        return 2
+    for node, arguments in run.plan():
+        print("\t".join([node.name, node.executable, *arguments]))
+    return 0

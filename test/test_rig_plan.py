@@ -1,0 +1,81 @@
+"""The rig's one table of processes (mpd_rig.rig_plan): run_rig.sh, the launch file and the
+tests' launcher start from it."""
+
+import ast
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+from mpd_rig.launcher import executable
+from mpd_rig.rig_plan import NODES, RigRun, launch_run
+from mpd_rig.scenarios import config_dir, scenario_path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_the_plant_starts_last_and_waits_for_every_other_process():
+    run = RigRun("s.yaml", "free", 20.0, 60.0, bag="b")
+    plan = run.plan()
+    assert [n.name for n, _ in plan] == ["estimator", "controller", "monitor", "recorder",
+                                         "plant"]
+    plant = dict(plan)[NODES[-1]]
+    assert "wait_for:=estimator,controller,monitor,recorder" in plant
+    assert {"time_mode:=free", "time_scale:=20.0", "duration:=60.0",
+            "scenario_file:=s.yaml"} <= set(plant)
+    assert plant[plant.index("--params-file") + 1] == str(config_dir() / "plant.yaml")
+    without = RigRun(csv=None).plan()
+    assert [n.name for n, _ in without] == ["estimator", "controller", "plant"]
+    assert "wait_for:=estimator,controller" in dict(without)[NODES[-1]]
+
+
+def test_a_namespace_moves_every_process_and_its_clock():
+    for node, args in RigRun(namespace="rig2", bag="b").plan():
+        assert args[args.index("-r") + 1] == "__ns:=/rig2", node.name
+        assert "/clock:=/rig2/clock" in args, node.name
+    monitor = RigRun(quiet=False).arguments(NODES[2])
+    assert monitor == ["--csv", "timeseries.csv"]  # no namespace: no ROS arguments at all
+
+
+def test_bad_runs_are_refused():
+    for bad in ({"mode": "fast"}, {"scale": 0.0}, {"duration": -1.0},
+                {"params_files": {"monitor": "x.yaml"}}):
+        with pytest.raises(ValueError):
+            RigRun(**bad)
+
+
+def test_every_executable_is_a_console_script_of_its_package():
+    for node in NODES:
+        setup = (ROOT / "src" / node.package / "setup.py").read_text()
+        cfg = (ROOT / "src" / node.package / "setup.cfg").read_text()
+        assert re.search(rf"['\"]{re.escape(node.executable)} = ", setup + cfg), node
+
+
+def test_the_launch_file_declares_what_launch_run_reads():
+    path = ROOT / "src" / "mpd_rig" / "launch" / "rig.launch.py"
+    tree = ast.parse(path.read_text())
+    (args,) = [n.value for n in tree.body if isinstance(n, ast.Assign)
+               and getattr(n.targets[0], "id", "") == "ARGUMENTS"]
+    defaults = {k.value: v.elts[0].value for k, v in zip(args.keys, args.values, strict=True)}
+    run = launch_run(defaults)  # the launch file's defaults make a valid run
+    assert run.scenario_file == str(scenario_path("paper_integrated").resolve())
+    assert run.duration > 0 and run.mode == "lockstep" and run.bag.endswith("bag")
+    assert launch_run({**defaults, "record": "false", "duration": "30"}).bag is None
+    with pytest.raises(ValueError, match="record"):
+        launch_run({**defaults, "record": "maybe"})
+
+
+def test_mpd_rig_plan_prints_the_table_for_run_rig_sh(tmp_path):
+    out = subprocess.run([executable("mpd-rig-plan"), "--mode", "lockstep", "--scale", "1.0",
+                          "--duration", "12.0", "--csv", str(tmp_path / "ts.csv"), "--bag",
+                          str(tmp_path / "bag"), "--max-bag-duration", "5", "--params-file",
+                          "plant", str(tmp_path / "p.yaml")],
+                         capture_output=True, text=True, timeout=60, check=True).stdout
+    lines = [line.split("\t") for line in out.splitlines()]
+    assert [line[0] for line in lines] == ["estimator", "controller", "monitor", "recorder",
+                                           "plant"]
+    assert lines[3][1:] == ["mpd-record", str(tmp_path / "bag"), "--max-bag-duration", "5"]
+    assert str(tmp_path / "p.yaml") in lines[4] and "duration:=12.0" in lines[4]
+    bad = subprocess.run([executable("mpd-rig-plan"), "--params-file", "pump", "x.yaml"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "unknown nodes ['pump']" in bad.stderr
