@@ -56,6 +56,8 @@ def test_split_by_duration_starts_a_file_when_the_next_message_is_past_the_limit
     w = writer(tmp_path / "bag", max_duration_ns=3000 * MS)
     for k in range(1001):  # 0 .. 10 s every 10 ms
         w.write(CLOCK[0], clock(k * 10 * MS), k * 10 * MS)
+    # a finished file keeps no writer (an mcap writer holds its file's chunk indexes)
+    assert [f.writer is None for f in w.files] == [True, True, True, False]
     w.close()
     meta = info(tmp_path / "bag")
     names = [f"bag_{i}.mcap" for i in range(4)]

@@ -1,5 +1,6 @@
 """Lock-step flow control: the plant holds time for a lagging observer, forgets a silent one."""
 
+import re
 import time
 
 from mpd_common.ros import topics
@@ -41,3 +42,6 @@ def test_plant_waits_for_a_lagging_observer_and_forgets_a_silent_one(rig, ros):
     spin(14.0)  # silent for more than 10 s: forgotten, the run completes
     assert r.wait("plant", TIMEOUT) == 0, r.log("plant")[-2000:]
     assert "observer 'slow_observer' silent" in r.log("plant")
+    # the plant says how long it held time for observers: about the 9 s held above
+    held = float(re.search(r"held time for lagging observers: ([0-9.]+) s", r.log("plant"))[1])
+    assert 8.0 < held < 30.0, held

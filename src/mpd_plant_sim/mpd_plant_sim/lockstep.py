@@ -37,6 +37,7 @@ class LockstepDriver:
         self.node = node
         self.held_from: int | None = None  #: first step of a command hold
         self.last_command_wall = time.monotonic()
+        self.observer_wait = 0.0  #: wall time (s) spent holding time for lagging observers
         self._wall0 = self._sim0 = 0.0
 
     def run_frame(self, executor) -> None:
@@ -133,8 +134,14 @@ class LockstepDriver:
         """Hold time while an observer lags more than observer_max_lag steps."""
         node = self.node
         max_lag = int(node.cfg["observer_max_lag"])
-        while node.pacer.lagging(step, max_lag) is not None:
-            executor.spin_once(timeout_sec=0.01)
-            node.publish_status()
-            if shutdown_requested():
-                raise NodeExit(0, "stopped by signal while waiting for an observer")
+        if node.pacer.lagging(step, max_lag) is None:
+            return
+        start = time.monotonic()
+        try:
+            while node.pacer.lagging(step, max_lag) is not None:
+                executor.spin_once(timeout_sec=0.01)
+                node.publish_status()
+                if shutdown_requested():
+                    raise NodeExit(0, "stopped by signal while waiting for an observer")
+        finally:
+            self.observer_wait += time.monotonic() - start

@@ -97,6 +97,7 @@ class PlantNode(Node):
         self.alarms = PlantAlarms(self.health, self.runtime)
         self.command_guard = SampleGuard(dt)  # order of the commands
         self._start_deadline = time.monotonic() + float(self.cfg["start_timeout"])
+        self._started_wall = 0.0  # wall time at which time started
         self.get_logger().info(
             f"plant ready: {self.cfg['time_mode']} mode, dt = {dt} s, "
             f"p_bit(0) = {self.runtime.plant.p_bit:.3f} bar, waiting for "
@@ -185,6 +186,7 @@ class PlantNode(Node):
         duration = float(self.cfg["duration"])
         if duration > 0.0 and self.runtime.t > duration + TIME_EPS:
             self.frames.publish()
+            self._report_observer_wait()
             self.running = False
             self.publish_status(force=True)
             raise NodeExit(0, f"duration {duration:g} s reached")
@@ -201,6 +203,7 @@ class PlantNode(Node):
             executor.spin_once(timeout_sec=0.05)
             if self._ready():
                 self.running = True
+                self._started_wall = time.monotonic()
                 self.free_driver.anchor()
                 self.status.restart(self.runtime.t)
                 self.get_logger().info("all nodes matched: starting time")
@@ -229,10 +232,21 @@ class PlantNode(Node):
         self.publish_status()
 
     def close(self) -> None:
-        """Announce the end of the run (a monitor or recorder stops on it)."""
+        """Announce the end of the run (a monitor or recorder stops on it); log how long time
+        was held for lagging observers."""
         self.frames.publish()
+        self._report_observer_wait()
         self.running = False
         self.publish_status(force=True)
+
+    def _report_observer_wait(self) -> None:
+        """Log (once) how long lock-step time was held for lagging observers."""
+        if not (self.running and self.lockstep):
+            return
+        wall = time.monotonic() - self._started_wall
+        held = self.lockstep_driver.observer_wait
+        self.get_logger().info(f"held time for lagging observers: {held:.3f} s of {wall:.3f} s "
+                               f"wall ({100 * held / max(wall, 1e-9):.2f} %)")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -79,11 +79,12 @@ class _Topic:
 
 @dataclass
 class _File:
-    """One MCAP file of a bag: its writer, its channel ids and what it holds."""
+    """One MCAP file of a bag: its writer (None once the file is complete: the writer keeps
+    every chunk index of its file in memory), its channel ids and what it holds."""
 
     path: Path
     stream: BinaryIO
-    writer: Writer
+    writer: Writer | None
     schemas: dict[str, int] = field(default_factory=dict)
     channels: dict[str, int] = field(default_factory=dict)
     count: int = 0
@@ -223,6 +224,7 @@ class BagWriter:
         f.stream.flush()
         os.fsync(f.stream.fileno())
         f.stream.close()
+        f.writer = None  # a long run split into files keeps no finished file's chunk index
         return meta
 
     def metadata(self) -> dict:
