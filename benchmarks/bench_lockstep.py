@@ -1,21 +1,53 @@
-"""Figure 2 (and the lock-step half of figure 5): the lock-step ROS rig without the monitor.
+"""Figure 2 (and the lock-step half of figure 5): the lock-step ROS rig with its observers.
 
-Plant, estimator and controller as three processes (plant ``time_mode=lockstep``,
-``duration=100``, ``wait_for=estimator,controller``) on paper_integrated. Throughput is
-measured from the plant's own log timestamps, from "all nodes matched: starting time" to
-"duration 100 s reached", so process start-up and discovery are not counted. While it runs,
-utime+stime of each process is polled from /proc every 0.2 s (CPU share over the running
-window). Repeated ``--repeats`` times; medians are reported.
+The rig of paper_integrated as it is used: plant (``time_mode=lockstep``, ``duration=400`` s
+sim, 40001 steps), estimator, controller, the monitor (``--csv``) and the recorder (a bag),
+each its own process, the plant waiting for all of them (``RigProcesses.start_rig``).
+Throughput is measured from the plant's own log timestamps, from "all nodes matched: starting
+time" to "duration 400 s reached", so process start-up and discovery are not counted (nor the
+observers' drain after the plant's end, reported in the note). Second figure: the same loop
+without the observers. utime+stime of each process is polled from /proc every 0.2 s (CPU
+share over the running window). Each of ``--repeats`` repeats runs with, then without the
+observers; medians are reported.
 
-If the EventsExecutor throughput misses the target (or with ``--compare-executors``), the
-same runs are repeated with all three nodes under rclpy's SingleThreadedExecutor
-(benchmarks/st_node.py swaps the executor class without touching src/).
+Time held for observers: the plant holds time while the monitor or the recorder lags more than
+``observer_max_lag`` steps (set explicitly to 2000, the plant's default). The figure is the
+plant's own "held time for lagging observers" log line. A rig whose plant does not write it
+(e.g. a baseline from before it) is measured from outside with ``--hold-probe``: a passive
+probe (hold_probe.py, then in every observer run on both sides, so the A/B stays fair; it
+costs some 4-7 % of a core, in the note) finds the stalls of the plant's /clock and the
+observers' lag during each, and the stalls with an observer lagging that far are the holds;
+where the plant logs it too, the note gives both. Without the probe such a rig's figure is
+n/a.
+
+Profile: one more run with observers (100 s sim, not counted in the figures), every process
+under cProfile (profile_node.py, main-thread CPU time); each one's top 5 functions by own
+time go to results/lockstep_profile.txt, whose path is the value of the figure
+``lockstep.profile`` (the full profiles stay in results/runs/lockstep_profile/profile/).
+
+A/B (``--baseline DIR``): every counted run is also made on the baseline's installed rig (this
+script's ``one_run`` under DIR's python, see benchlib.run_on), alternating this, baseline per
+run, so both share the machine's conditions; figures ``NAME.baseline``. The baseline is not
+profiled. ``--compare-executors`` adds, on each side, the runs without observers with every
+node under rclpy's SingleThreadedExecutor (st_node.py).
 """
 
 from __future__ import annotations
 
+import json
+import pstats
+import re
+import signal
+import sys
+import time
+from pathlib import Path
+
 from benchlib import (
+    BENCH,
+    RESULTS,
+    ROOT,
     CpuPoller,
+    Figures,
     check_alive,
     check_exit,
     emit,
@@ -23,118 +55,299 @@ from benchlib import (
     issues_note,
     log,
     log_issues,
+    log_time,
     median,
     next_domain,
     node_argv,
     parser,
     run_dir,
+    run_on,
     run_window,
+    serve_call,
+    sides,
+    wait_or_dump,
 )
 
 SCENARIO = "paper_integrated"
-DURATION = 100.0
+DURATION = 400.0  # s sim
+PROFILE_DURATION = 100.0  # s sim
+DT = 0.01  # s, plant sample period
 NODES = ("estimator", "controller", "plant")
-TARGET_STEPS, TARGET_RTF = 2000.0, 20.0
-RUN_TIMEOUT = 300.0
+OBSERVERS = ("monitor", "recorder")
+MAX_LAG = 2000  # steps: the plant's observer_max_lag (its default, set explicitly)
+LAG_SLACK = 0.1  # s sim: observer reports are up to 100 steps old (ProgressReporter)
+TARGET_STEPS, TARGET_RTF = 5000.0, 50.0
+RUN_TIMEOUT = 300.0  # s wall
+DRAIN_TIMEOUT = 60.0  # s wall for the monitor to finish after the plant
+PROFILE_TXT = RESULTS / "lockstep_profile.txt"
 
 
-def one_run(tag: str, executor: str) -> dict:
-    """One lock-step run; its steps/s, RTF, per-node CPU shares and log issues."""
+def start(rig, observers: bool, executor: str, profile: Path | None) -> None:
+    """Start the rig's processes, the plant last: as ``RigProcesses.start_rig`` does, or with
+    the three nodes under st_node.py (``executor='single'``, no observers), or with every
+    process under cProfile (``profile``: the folder of the profiles)."""
+    if executor == "events" and profile is None:
+        if observers:
+            rig.start_rig(bag="bag")  # estimator, controller, monitor --csv, recorder, plant
+        else:
+            for node in NODES:
+                rig.start_node(node)
+        return
+    if observers and profile is None:
+        raise ValueError("the observers run only with the EventsExecutor")
+
+    def argv(node: str) -> list[str]:
+        return node_argv(rig, node, executor, None if profile is None else profile / node)
+
+    rig.start("estimator", argv("estimator"))
+    rig.start("controller", argv("controller"))
+    if observers:
+        wrap = [sys.executable, str(BENCH / "profile_node.py")]
+        rig.start("monitor", [*wrap, str(profile / "monitor"), "monitor", "--quiet", "--csv",
+                              "timeseries.csv", *rig._observer_args()])
+        rig.start("recorder", [*wrap, str(profile / "recorder"), "recorder", "bag", "--name",
+                               "recorder", *rig._observer_args()])
+    rig.start("plant", argv("plant"))
+
+
+def one_run(tag: str, observers: bool, executor: str = "events", duration: float = DURATION,
+            profile: bool = False, probe: bool = False) -> dict:
+    """One lock-step run: steps/s, RTF, CPU shares, holds for observers (also seen by
+    hold_probe.py if ``probe``), log issues."""
     from mpd_rig.launcher import RigProcesses
 
-    rig = RigProcesses(run_dir(tag), next_domain(), scenario=SCENARIO,
-                       params={"plant": {"time_mode": "lockstep", "duration": DURATION}},
-                       wait_for=("estimator", "controller"))
+    waits = ("estimator", "controller", *(OBSERVERS if observers else ()))
+    rig = RigProcesses(run_dir(tag), next_domain(), scenario=SCENARIO, wait_for=waits,
+                       params={"plant": {"time_mode": "lockstep", "duration": duration,
+                                         "observer_max_lag": MAX_LAG}})
+    probe = probe and observers
+    names = (*NODES, *(OBSERVERS if observers else ()), *(("hold_probe",) if probe else ()))
+    drain = None
     with rig:
-        for node in NODES:
-            rig.start(node, node_argv(rig, node, executor))
-        poller = CpuPoller(rig, NODES)
+        if probe:  # first, so that it has matched the plant's /clock when time starts
+            rig.start("hold_probe", [sys.executable, str(BENCH / "hold_probe.py"), "--out",
+                                     str(rig.workdir / "hold_probe.json")])
+        if profile:
+            (rig.workdir / "profile").mkdir()
+        start(rig, observers, executor, rig.workdir / "profile" if profile else None)
+        poller = CpuPoller(rig, names)
         check_exit(rig, "plant", poller.wait("plant", RUN_TIMEOUT))
+        plant_end = time.monotonic()
         check_alive(rig, ("estimator", "controller"))
-        wall = run_window(rig.log("plant"))
+        if observers:
+            code = wait_or_dump(rig, "monitor", DRAIN_TIMEOUT)
+            if code is None:
+                raise RuntimeError(f"monitor still running {DRAIN_TIMEOUT:g} s after the "
+                                   f"plant's end; log tail:\n{rig.log('monitor')[-2000:]}")
+            check_exit(rig, "monitor", code)
+            drain = time.monotonic() - plant_end
+            check_exit(rig, "recorder", rig.stop("recorder", signal.SIGTERM))
+        if probe:
+            check_exit(rig, "hold_probe", rig.stop("hold_probe", signal.SIGTERM))
         rig.stop_all()
         issues = log_issues(rig)
-    steps = int(round(DURATION / 0.01)) + 1  # samples 0..10000, each integrated once
+    plant_log = rig.log("plant")
+    wall = run_window(plant_log)
+    steps = int(round(duration / DT)) + 1  # samples 0..N, each integrated once
     shares, cpu_wall = poller.shares()
-    return {"wall": wall, "steps_per_s": steps / wall, "rtf": steps * 0.01 / wall,
-            "cpu": shares, "cpu_wall": cpu_wall, "issues": issues, "steps": steps,
-            "other": poller.other_load()}
+    wrote = re.search(r"wrote (\d+) samples", rig.log("monitor")) if observers else None
+    held_log = re.search(r"held time for lagging observers: ([\d.]+) s", plant_log)
+    r = {"wall": wall, "steps": steps, "steps_per_s": steps / wall, "rtf": steps * DT / wall,
+         "cpu": shares, "cpu_wall": cpu_wall, "issues": issues, "other": poller.other_load(),
+         "drain": drain, "monitor_samples": int(wrote[1]) if wrote else None,
+         "held_logged": float(held_log[1]) if held_log else None,
+         "dir": str(rig.workdir), "holds": None}
+    if probe:
+        r["holds"] = holds(json.loads((rig.workdir / "hold_probe.json").read_text()),
+                           log_time(plant_log, "all nodes matched: starting time"),
+                           log_time(plant_log, "reached"))
+    return r
 
 
-def series(executor: str, repeats: int) -> list[dict]:
-    runs = []
-    for i in range(repeats):
-        r = one_run(f"lockstep_{executor}_{i + 1}", executor)
-        log(f"lock-step ({executor}) run {i + 1}/{repeats}: {r['wall']:.2f} s wall, "
-            f"{r['steps_per_s']:.0f} steps/s, x{r['rtf']:.1f}, CPU "
-            + ", ".join(f"{n} {100 * v:.0f}%" for n, v in r["cpu"].items())
-            + f"; other load {r['other']:.2f} cores")
-        runs.append(r)
-    return runs
+def holds(probe: dict, t0: float, t1: float) -> dict:
+    """The probe's /clock stalls within the plant's window [t0, t1] (epoch s): those with an
+    observer lagging observer_max_lag (the holds) and the others."""
+    held, other = [], []
+    for a, b, lag in probe["stalls"]:
+        a, b = max(a, t0), min(b, t1)
+        if b > a:
+            (held if lag >= MAX_LAG * DT - LAG_SLACK else other).append(b - a)
+    return {"held_s": sum(held), "held_n": len(held), "held_max": max(held, default=0.0),
+            "other_s": sum(other), "other_n": len(other), "first_clock": probe["first_clock"],
+            "clocks": probe["clocks"]}
 
 
-def measure(repeats: int = 3, compare: bool | None = None) -> dict:
-    figs: dict = {}
-    runs = series("events", repeats)
-    steps = median([r["steps_per_s"] for r in runs])
-    rtf = median([r["rtf"] for r in runs])
-    issues = [i for r in runs for i in r["issues"]]
-    met = steps >= TARGET_STEPS and rtf >= TARGET_RTF
-    each = ", ".join(f"{r['steps_per_s']:.0f}" for r in runs)
-    figure(figs, "lockstep.steps_per_s", steps, "steps/s",
-           f"median of {repeats} ({each}); 100 Hz plant, 20 Hz control, EventsExecutor, no "
-           f"monitor; target >= {TARGET_STEPS:g}: {'met' if met else 'TARGET MISSED'}; "
-           f"other load on the machine {median([r['other'] for r in runs]):.2f} cores"
-           + issues_note(issues))
-    figure(figs, "lockstep.steps_per_s_best", max(r["steps_per_s"] for r in runs), "steps/s",
-           "best of the runs above: a run can lose up to seconds at its start when the first "
-           "command is slow to come back (see the report), which the median absorbs only "
-           "partly")
-    figure(figs, "lockstep.rtf", rtf, "x",
-           f"sim s per wall s (100.01 s sim / wall from 'starting time' to 'duration ... "
-           f"reached'); target >= {TARGET_RTF:g}x: {'met' if met else 'TARGET MISSED'}")
-    figure(figs, "lockstep.wall_100s", median([r["wall"] for r in runs]), "s",
-           "median wall time of the 100 s run (start-up and discovery excluded)")
-    for node in NODES:
-        vals = [r["cpu"][node] for r in runs]
-        figure(figs, f"cpu.lockstep.{node}", 100 * median(vals), "% core",
-               f"utime+stime / wall over the running window (~{runs[0]['cpu_wall']:.1f} s), "
-               f"median of the {repeats} lock-step runs above "
-               f"({', '.join(f'{100 * v:.0f}' for v in vals)})")
-    total = sum(100 * median([r["cpu"][n] for r in runs]) for n in NODES)
-    figure(figs, "cpu.lockstep.total", total, "% core",
-           "sum of the three nodes (of 200 % on this 2-core machine)")
+def profile_run() -> tuple[Path, dict[str, str]]:
+    """The profiled run (observers, PROFILE_DURATION s sim); writes PROFILE_TXT. Its path and
+    each process's function with the most own time."""
+    r = one_run("lockstep_profile", observers=True, duration=PROFILE_DURATION, profile=True)
+    folder = Path(r["dir"]) / "profile"
+    lines = [f"Lock-step rig with monitor and recorder, {PROFILE_DURATION:g} s sim of "
+             f"{SCENARIO}, every process under cProfile (profile_node.py: CPU time of its main "
+             "thread over its whole life, start-up included; blocked time does not count); "
+             f"{r['steps_per_s']:.0f} steps/s under the profiler (not a throughput figure).",
+             "Per process: the 5 functions with the most own CPU time. Full profiles: "
+             f"{folder}/*.prof (pstats) and *.txt.", ""]
+    first = {}
+    for name in (*NODES, *OBSERVERS):
+        total, rows = top_functions(folder / f"{name}.prof")
+        lines += [f"== {name}: {total:.2f} s CPU profiled", "   own s   share     calls  function",
+                  *(f"{own:8.2f}  {100 * own / total:5.1f} %  {calls:8d}  {func}"
+                    for own, calls, func in rows), ""]
+        own, _, func = rows[0]
+        first[name] = f"{func.split(' (')[0]} {100 * own / total:.0f}%"
+    PROFILE_TXT.write_text("\n".join(lines), encoding="utf-8")
+    return PROFILE_TXT, first
 
-    if compare is None:
-        compare = not met
-    if compare:
-        st = series("single", repeats)
-        st_steps = median([r["steps_per_s"] for r in st])
-        st_each = ", ".join(f"{r['steps_per_s']:.0f}" for r in st)
-        figure(figs, "lockstep.single_threaded.steps_per_s", st_steps, "steps/s",
-               f"same runs with SingleThreadedExecutor in all three nodes (st_node.py "
-               f"wrapper, src/ untouched), median of {repeats} "
-               f"({st_each}); "
-               f"{st_steps / steps:.2f}x the EventsExecutor figure; other load "
-               f"{median([r['other'] for r in st]):.2f} cores"
-               + issues_note([i for r in st for i in r["issues"]]))
-        for node in NODES:
-            figure(figs, f"cpu.lockstep.single_threaded.{node}",
-                   100 * median([r["cpu"][node] for r in st]), "% core",
-                   "SingleThreadedExecutor runs, as cpu.lockstep.*")
+
+def top_functions(prof: Path, n: int = 5) -> tuple[float, list[tuple[float, int, str]]]:
+    """Of a pstats file: the total own time [s] and the ``n`` functions with the most own
+    time as (own s, calls, "name (file:line)")."""
+    stats = pstats.Stats(str(prof))
+    rows = sorted(stats.stats.items(), key=lambda kv: kv[1][2], reverse=True)[:n]
+    out = []
+    for (file, line, func), (_, calls, own, _, _) in rows:
+        where = "built-in" if file == "~" else f"{re.sub(r'.*/site-packages/', '', file)}:{line}"
+        out.append((own, calls, f"{func} ({where})"))
+    return stats.total_tt, out
+
+
+def cpu_text(r: dict) -> str:
+    return ", ".join(f"{n} {100 * v:.0f}%" for n, v in r["cpu"].items())
+
+
+def each(runs: list[dict], key: str = "steps_per_s") -> str:
+    """The runs' values of ``key``, e.g. '4012, 3980, 4105'."""
+    return ", ".join(f"{r[key]:.0f}" for r in runs)
+
+
+def middle(runs: list[dict]) -> dict:
+    """The run with the median throughput."""
+    return sorted(runs, key=lambda r: r["steps_per_s"])[len(runs) // 2]
+
+
+def held(obs: list[dict]) -> tuple[float | None, str]:
+    """Median wall time [s] the plant held for lagging observers and the note: from the
+    plant's own log line where it writes one, else from hold_probe.py if it ran (its view in
+    the note either way), else None."""
+    logged = [r["held_logged"] for r in obs]
+    what = f"wall time the plant held for a lagging observer, median of {len(obs)} runs"
+    if None not in logged:
+        value = median(logged)
+        what += ", from the plant's log: " + ", ".join(f"{v:.2f} s" for v in logged)
     else:
-        figure(figs, "lockstep.single_threaded.steps_per_s", None, "steps/s",
-               "not measured: the EventsExecutor target was met (use --compare-executors)")
+        value = None
+        what += " (the plant does not log it)"
+    h = [r["holds"] for r in obs if r["holds"] is not None]
+    if not h:
+        return value, what + ("" if value is not None else
+                              "; not measured (--hold-probe measures it from outside)")
+    probe = ", ".join(f"{x['held_s']:.2f} s in {x['held_n']} holds (longest "
+                      f"{1e3 * x['held_max']:.0f} ms)" for x in h)
+    other = ", ".join(f"{x['other_s']:.2f} s in {x['other_n']}" for x in h)
+    cpu = 100 * median([r["cpu"]["hold_probe"] for r in obs])
+    late = [x["first_clock"] for x in h if x["first_clock"] is None or x["first_clock"] > 1.0]
+    return (median([x["held_s"] for x in h]) if value is None else value,
+            f"{what}; seen from outside by hold_probe.py (/clock stalls with an observer "
+            f"{MAX_LAG} steps behind; its CPU {cpu:.1f}% core): {probe}; other /clock stalls "
+            f"> 10 ms: {other}"
+            + (f"; PROBE MISSED THE START (first /clock at {late} s)" if late else ""))
+
+
+def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str) -> Figures:
+    """The figures of one side's runs (names suffixed ``sfx``)."""
+    figs: Figures = {}
+    steps = median([r["steps_per_s"] for r in obs])
+    rtf = median([r["rtf"] for r in obs])
+    verdict = "met" if steps >= TARGET_STEPS and rtf >= TARGET_RTF else "TARGET MISSED"
+    lost = [r["monitor_samples"] for r in obs if r["monitor_samples"] != r["steps"]]
+    figure(figs, f"lockstep.steps_per_s{sfx}", steps, "steps/s",
+           f"median of {len(obs)}: {each(obs)}; 100 Hz plant, 20 Hz control, with monitor "
+           f"(--csv) and recorder; target >= {TARGET_STEPS:g}: {verdict}; monitor done "
+           f"{median([r['drain'] for r in obs]):.1f} s after the plant; other load "
+           f"{median([r['other'] for r in obs]):.2f} cores"
+           + (f"; MONITOR WROTE {lost} SAMPLES, not {obs[0]['steps']}" if lost else "")
+           + issues_note([i for r in obs for i in r["issues"]]))
+    figure(figs, f"lockstep.rtf{sfx}", rtf, "x",
+           f"sim s per wall s ({DURATION:g} s sim / wall from 'starting time' to 'duration "
+           f"... reached'), with observers; target >= {TARGET_RTF:g}x: {verdict}")
+    figure(figs, f"lockstep.wall_{DURATION:g}s{sfx}", median([r["wall"] for r in obs]), "s",
+           "median wall time of the run with observers (start-up and discovery excluded)")
+    value, note = held(obs)
+    figure(figs, f"lockstep.observer_hold{sfx}", value, "s", note)
+    for node in (*NODES, *OBSERVERS):
+        vals = [r["cpu"][node] for r in obs]
+        figure(figs, f"cpu.lockstep.{node}{sfx}", 100 * median(vals), "% core",
+               f"utime+stime / wall over the running window (~{obs[0]['cpu_wall']:.0f} s); "
+               f"median of the {len(obs)} runs with observers: "
+               + ", ".join(f"{100 * v:.0f}" for v in vals))
+    total = sum(100 * median([r["cpu"][x] for r in obs]) for x in (*NODES, *OBSERVERS))
+    figure(figs, f"cpu.lockstep.total{sfx}", total, "% core",
+           "sum of the five processes above (of 200 % on this 2-core machine)")
+
+    b_steps = median([r["steps_per_s"] for r in bare])
+    figure(figs, f"lockstep.no_observers.steps_per_s{sfx}", b_steps, "steps/s",
+           f"the same loop without monitor and recorder; median of {len(bare)}: "
+           f"{each(bare)}; x{median([r['rtf'] for r in bare]):.1f}; CPU of the median run "
+           f"{cpu_text(middle(bare))}; other load {median([r['other'] for r in bare]):.2f} "
+           "cores" + issues_note([i for r in bare for i in r["issues"]]))
+    if single:
+        s_steps = median([r["steps_per_s"] for r in single])
+        figure(figs, f"lockstep.no_observers.single_threaded.steps_per_s{sfx}", s_steps,
+               "steps/s", f"without observers, SingleThreadedExecutor in all three nodes "
+               f"(st_node.py); median of {len(single)}: {each(single)}; "
+               f"{s_steps / b_steps:.2f}x the EventsExecutor figure; CPU of the median run "
+               f"{cpu_text(middle(single))}"
+               + issues_note([i for r in single for i in r["issues"]]))
+    return figs
+
+
+def measure(repeats: int = 3, compare: bool = False, baseline: Path | None = None,
+            profile: bool = True, probe: bool = False) -> Figures:
+    runs = {s: {"obs": [], "bare": [], "single": []} for s in sides(baseline)}
+    variants = [("obs", True, "events"), ("bare", False, "events")]
+    if compare:
+        variants.append(("single", False, "single"))
+    for i in range(repeats):
+        for kind, observers, executor in variants:
+            for side in runs:
+                r = run_on(side, one_run, tag=f"lockstep_{kind}_{i + 1}{side.suffix}",
+                           observers=observers, executor=executor, probe=probe)
+                held = (f"; held {r['held_logged']:.2f} s (plant's log)"
+                        if r["held_logged"] is not None else "")
+                if r["holds"]:
+                    held += (f"; hold_probe: held {r['holds']['held_s']:.2f} s in "
+                             f"{r['holds']['held_n']}")
+                log(f"lock-step {kind} ({side.label}) run {i + 1}/{repeats}: {r['wall']:.2f} "
+                    f"s wall, {r['steps_per_s']:.0f} steps/s, x{r['rtf']:.1f}, CPU "
+                    f"{cpu_text(r)}; other load {r['other']:.2f} cores{held}")
+                runs[side][kind].append(r)
+    figs: Figures = {}
+    for side, by_kind in runs.items():
+        figs.update(figures(by_kind["obs"], by_kind["bare"], by_kind["single"], side.suffix))
+    if profile:
+        log(f"lock-step: profiled run ({PROFILE_DURATION:g} s sim) ...")
+        path, first = profile_run()
+        figure(figs, "lockstep.profile", str(path.relative_to(ROOT)), "",
+               "top 5 functions by own CPU time of each process in a cProfile run with "
+               "observers (not counted above); the first of each: "
+               + ", ".join(f"{name} {f}" for name, f in first.items()))
     return figs
 
 
 def main() -> int:
-    p = parser(__doc__.splitlines()[0])
+    p = parser(__doc__.splitlines()[0], baseline=True)
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--compare-executors", action="store_true", default=None,
-                   help="always also run with SingleThreadedExecutor")
+    p.add_argument("--compare-executors", action="store_true",
+                   help="also run without observers under SingleThreadedExecutor")
+    p.add_argument("--no-profile", action="store_true", help="skip the profiled run")
+    p.add_argument("--hold-probe", action="store_true",
+                   help="also measure the holds for observers from outside (hold_probe.py)")
     args = p.parse_args()
-    emit(measure(args.repeats, args.compare_executors), args.json)
+    if args.call:
+        return serve_call(args, globals())
+    emit(measure(args.repeats, args.compare_executors, args.baseline, not args.no_profile,
+                 args.hold_probe), args.json)
     return 0
 
 

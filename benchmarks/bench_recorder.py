@@ -1,11 +1,13 @@
 """Recorder throughput and CPU: messages per second on one core, and its CPU at the rig's rates.
 
-1. Writer path alone (in this process): BagWriter.write of serialized top-side messages with
-   the recorder's 1 s flush, best of 3 (messages per second of one core).
+1. Writer path alone (in this process): BagWriter.write of one serialized TopsideFrame of 5
+   samples (a 50 ms control period at 100 Hz) with the recorder's 1 s flush, best of 3
+   (frames per second of one core, and the plant samples they carry).
 2. The recorder process at the rig's default rates: a free-running x1 run of the rig with the
-   recorder (100 Hz samples on 3 streams, 20 Hz commands, /clock): share of one core.
-3. The recorder process in a lock-step run (about 20x real time): messages per second it
-   took, and its share of one core.
+   recorder (20 Hz frames of 5 samples on 3 streams, 20 Hz commands and controller states,
+   /clock once per frame): share of one core.
+3. The recorder process in a lock-step run: messages per second it took, the plant samples
+   per second the run covered, and its share of one core.
 """
 
 from __future__ import annotations
@@ -27,29 +29,40 @@ from benchlib import (
 )
 
 SCENARIO = "paper_integrated"
+DT = 0.01  # s, plant sample period
+FRAME = 5  # samples per frame (a 50 ms control period)
+LOCKSTEP_DURATION = 100.0  # s sim
 
 
-def writer_throughput(n: int = 100_000) -> float:
-    from mpd_interfaces.msg import TopsideMeasurement
+def writer_throughput(n: int = 100_000) -> tuple[float, int]:
+    """Frames per second BagWriter.write takes (best of 3) and the frame's size [bytes]."""
+    from mpd_common.ros.frames import make_frame
+    from mpd_interfaces.msg import TopsideFrame
     from mpd_rig.bagio import BagWriter
     from rclpy.serialization import serialize_message
 
-    data = serialize_message(TopsideMeasurement(p_pump=91.5, p_choke=72.48, q_pump=0.01))
+    steps = range(1000, 1000 + FRAME)
+    data = serialize_message(make_frame(
+        TopsideFrame, dt=DT, step=steps, t=[DT * k for k in steps], p_pump=[91.5] * FRAME,
+        p_choke=[72.48] * FRAME, q_pump=[0.01] * FRAME, q_choke=[0.01] * FRAME,
+        q_back=[0.0] * FRAME, z_c=[0.5] * FRAME, u_c_held=[0.5] * FRAME,
+        telemetry_count=[10] * FRAME))
     best = 0.0
     for _ in range(3):
         with tempfile.TemporaryDirectory() as tmp:
             w = BagWriter(Path(tmp) / "bag")
-            w.add_topic("/mpd/topside", "mpd_interfaces/msg/TopsideMeasurement", [])
+            w.add_topic("/mpd/topside", "mpd_interfaces/msg/TopsideFrame", [])
             start = time.perf_counter()
             for k in range(n):
-                w.write("/mpd/topside", data, k * 10_000_000)
+                w.write("/mpd/topside", data, k * 50_000_000)
             w.close()
             best = max(best, n / (time.perf_counter() - start))
-    return best
+    return best, len(data)
 
 
 def recorded_run(mode: str, duration: float) -> tuple[float, float, int, float]:
-    """(recorder core share, messages recorded, wall of the run window) of one rig run."""
+    """Of one rig run: recorder core share, messages recorded per wall s, messages recorded,
+    wall of the run window [s]."""
     import yaml
     from mpd_rig.launcher import RigProcesses
 
@@ -76,18 +89,21 @@ def recorded_run(mode: str, duration: float) -> tuple[float, float, int, float]:
 def measure() -> dict:
     figs: dict = {}
     log("recorder: writer throughput ...")
-    figure(figs, "recorder.writer_msgs_per_s", writer_throughput(), "msg/s",
-           "BagWriter.write of top-side messages (about 100 bytes), 1 s flushes, best of 3: "
-           "the recorder's ceiling on one core")
+    frames, size = writer_throughput()
+    figure(figs, "recorder.writer_msgs_per_s", frames, "msg/s",
+           f"BagWriter.write of TopsideFrame messages of {FRAME} samples ({size} bytes), 1 s "
+           f"flushes, best of 3: the recorder's ceiling on one core ({FRAME * frames:.0f} "
+           "top-side samples/s)")
     log("recorder: free-running x1 run ...")
     share, rate, count, wall = recorded_run("free", 20.0)
     figure(figs, "recorder.cpu_free_x1", 100 * share, "% core",
            f"recorder process at the rig's default rates ({rate:.0f} msg/s; {count} messages "
            f"in {wall:.1f} s)")
     log("recorder: lock-step run ...")
-    share, rate, count, wall = recorded_run("lockstep", 100.0)
+    share, rate, count, wall = recorded_run("lockstep", LOCKSTEP_DURATION)
     figure(figs, "recorder.lockstep_msgs_per_s", rate, "msg/s",
-           f"messages recorded per wall second in a lock-step run ({count} in {wall:.1f} s)")
+           f"messages recorded per wall second in a lock-step run ({count} in {wall:.1f} s; "
+           f"the run covered {(round(LOCKSTEP_DURATION / DT) + 1) / wall:.0f} plant samples/s)")
     figure(figs, "recorder.cpu_lockstep", 100 * share, "% core",
            "recorder process during that lock-step run")
     return figs

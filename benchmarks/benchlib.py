@@ -4,6 +4,14 @@ Every benchmark script builds a list of figures ``{name: {"value", "unit", "note
 them as a table and, with ``--json PATH``, writes them for ``run_all.py`` to collect. They are
 measurements, not tests: a script exits non-zero only when something breaks (a node dies,
 a run times out), never because a target was missed (that is said in the figure's note).
+
+A/B against a baseline (``--baseline DIR``, a built checkout of other code with its own
+``.venv``): the benchmark runs each of its rig runs twice, on this checkout's installed rig
+(in this process) and on the baseline's (the same script and function, started by
+:func:`run_on` under the baseline's python and environment, so the baseline's launcher,
+nodes and config are used with this checkout's measurement logic), alternating A, B, A, B so
+both share the machine's conditions. The baseline's figures are named ``NAME.baseline``; the
+table prints them beside this checkout's, with the ratio this / baseline.
 """
 
 from __future__ import annotations
@@ -17,9 +25,11 @@ import os
 import platform
 import re
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,6 +39,7 @@ RESULTS = BENCH / "results"
 RUNS = RESULTS / "runs"  # rig work folders (logs, CSVs) of the last benchmark run
 
 Figures = dict[str, dict[str, object]]
+BASELINE = ".baseline"  # suffix of a baseline's figure names
 
 # ----- figures -------------------------------------------------------------------------------
 
@@ -52,23 +63,60 @@ def fmt_value(value: object) -> str:
     return str(value)
 
 
+def ratio(value: object, base: object) -> str:
+    """``value / base`` for the table, '' when either is not a number or base is 0."""
+    numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (value, base))
+    return f"{value / base:.3g}" if numbers and base != 0 else ""
+
+
 def table(figs: Figures) -> str:
-    """The figures as an aligned text table (notes on the same line)."""
+    """The figures as an aligned text table (notes on the same line).
+
+    A figure ``NAME.baseline`` whose ``NAME`` is present is printed beside it (columns
+    baseline and ratio = NAME / baseline), with the parts of its note ("; "-separated) that
+    NAME's note lacks on the next line.
+    """
     if not figs:
         return "(no figures)"
+    paired = {n for n in figs if n + BASELINE in figs}
     w = max(len(n) for n in figs)
-    lines = [f"{'figure':<{w}}  {'value':>10}  {'unit':<10}  note",
-             f"{'-' * w}  {'-' * 10}  {'-' * 10}  {'-' * 40}"]
+    if not paired:
+        lines = [f"{'figure':<{w}}  {'value':>10}  {'unit':<10}  note",
+                 f"{'-' * w}  {'-' * 10}  {'-' * 10}  {'-' * 40}"]
+        for name, f in figs.items():
+            lines.append(f"{name:<{w}}  {fmt_value(f['value']):>10}  {str(f['unit']):<10}  "
+                         f"{f['note']}")
+        return "\n".join(lines)
+    lines = [f"{'figure':<{w}}  {'value':>10}  {'baseline':>10}  {'ratio':>6}  {'unit':<10}  "
+             "note", f"{'-' * w}  {'-' * 10}  {'-' * 10}  {'-' * 6}  {'-' * 10}  {'-' * 40}"]
+    pad = " " * (w + 44)
     for name, f in figs.items():
-        lines.append(f"{name:<{w}}  {fmt_value(f['value']):>10}  {str(f['unit']):<10}  "
-                     f"{f['note']}")
+        if name.endswith(BASELINE) and name[:-len(BASELINE)] in paired:
+            continue
+        if name not in paired:
+            lines.append(f"{name:<{w}}  {fmt_value(f['value']):>10}  {'':>10}  {'':>6}  "
+                         f"{str(f['unit']):<10}  {f['note']}")
+            continue
+        b = figs[name + BASELINE]
+        lines.append(f"{name:<{w}}  {fmt_value(f['value']):>10}  {fmt_value(b['value']):>10}  "
+                     f"{ratio(f['value'], b['value']):>6}  {str(f['unit']):<10}  {f['note']}")
+        own = set(str(f["note"]).split("; "))
+        differ = [part for part in str(b["note"]).split("; ") if part not in own]
+        if differ:
+            lines.append(f"{pad}baseline: {'; '.join(differ)}")
     return "\n".join(lines)
 
 
-def parser(description: str) -> argparse.ArgumentParser:
-    """Argument parser with the common ``--json`` option."""
+def parser(description: str, baseline: bool = False) -> argparse.ArgumentParser:
+    """Argument parser with the common ``--json`` option; ``baseline``: also ``--baseline DIR``
+    and the internal ``--call`` of :func:`run_on` (see :func:`serve_call`)."""
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--json", type=Path, help="also write the figures to this JSON file")
+    if baseline:
+        p.add_argument("--baseline", type=Path, metavar="DIR",
+                       help="also run on the rig installed in DIR/.venv (a built checkout, "
+                            "e.g. of the landed code) and report it beside this one")
+        p.add_argument("--call", help=argparse.SUPPRESS)  # internal, see run_on
     return p
 
 
@@ -265,7 +313,7 @@ def machine_busy_seconds() -> float:
 class CpuSample:
     t: float
     cpu: dict[str, float | None]
-    running: bool  # the plant had logged 'starting time' at this sample
+    running: bool  # the plant had logged 'starting time', not yet its 'duration ... reached'
     busy: float  # machine_busy_seconds()
 
 
@@ -279,9 +327,10 @@ class CpuPoller:
     samples: list[CpuSample] = field(default_factory=list)
 
     def sample(self) -> CpuSample:
-        started = "starting time" in self.rig.log("plant")
+        plant = self.rig.log("plant")
+        running = "starting time" in plant and " reached" not in plant
         s = CpuSample(time.monotonic(), {n: cpu_seconds(self.rig.procs[n].pid)
-                                         for n in self.names}, started, machine_busy_seconds())
+                                         for n in self.names}, running, machine_busy_seconds())
         self.samples.append(s)
         return s
 
@@ -306,8 +355,9 @@ class CpuPoller:
         """CPU share of each process (fraction of one core) over the running window.
 
         The window runs from the first sample after the plant logged 'starting time' to the
-        last sample at which every process was still alive (so start-up imports and
-        discovery are not counted). Also returns the window's wall length.
+        last sample before it logged 'duration ... reached' at which every process was still
+        alive (so start-up imports, discovery and shutdown are not counted). Also returns the
+        window's wall length.
         """
         w = self._window()
         if w is None:
@@ -345,3 +395,106 @@ def node_argv(rig, node: str, executor: str = "events", profile: Path | None = N
         return [executable(f"{node}_node"), *args]
     return [sys.executable, str(BENCH / "st_node.py"), node, *args]
 
+
+# ----- A/B: this checkout and a baseline -------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Side:
+    """Whose installed rig a run uses: this checkout's (``root`` None) or a baseline's."""
+
+    root: Path | None = None
+
+    @property
+    def suffix(self) -> str:
+        """Suffix of figure names and run folders: '' or '.baseline'."""
+        return "" if self.root is None else BASELINE
+
+    @property
+    def label(self) -> str:
+        return "this" if self.root is None else "baseline"
+
+
+def checked_baseline(path: Path) -> Path:
+    """``path`` resolved; FileNotFoundError unless it is a built checkout (.venv, env.sh)."""
+    root = path.resolve()
+    for need in (root / ".venv" / "bin" / "python", root / "scripts" / "env.sh"):
+        if not need.exists():
+            raise FileNotFoundError(f"baseline {root}: no {need} (not a built checkout? run "
+                                    "its scripts/setup_env.sh)")
+    return root
+
+
+def sides(baseline: Path | None) -> list[Side]:
+    """This checkout, then the baseline if given."""
+    return [Side()] if baseline is None else [Side(), Side(checked_baseline(baseline))]
+
+
+# a venv's own variables; the ROS wheels' bootstrapper (a .pth of the venv) re-executes python
+# with LD_LIBRARY_PATH set for its venv unless _ROS_WHEELS_BOOTSTRAP_COMPLETE says it did
+_OWN_VARS = ("VIRTUAL_ENV", "MPD_ROOT", "MPD_VENV", "MPD_CONFIG_DIR", "PYTHONPATH", "PYTHONHOME",
+             "_ROS_WHEELS_BOOTSTRAP_COMPLETE")
+_PATH_VARS = ("PATH", "AMENT_PREFIX_PATH", "CMAKE_PREFIX_PATH", "LD_LIBRARY_PATH")
+
+
+def foreign_env() -> dict[str, str]:
+    """This process's environment without this checkout's .venv (for another checkout's
+    scripts: its env.sh or setup_env.sh then adds its own)."""
+    venv = ROOT / ".venv"
+    env = {k: v for k, v in os.environ.items() if k not in _OWN_VARS}
+    for var in _PATH_VARS:
+        if var in env:
+            kept = [p for p in env[var].split(":") if p and not Path(p).is_relative_to(venv)]
+            if kept:
+                env[var] = ":".join(kept)
+            else:
+                del env[var]
+    return env
+
+
+_side_envs: dict[Path, dict[str, str]] = {}
+
+
+def side_env(root: Path) -> dict[str, str]:
+    """The runtime environment of the checkout ``root``: :func:`foreign_env` after sourcing
+    its scripts/env.sh (computed once)."""
+    if root not in _side_envs:
+        out = subprocess.run(["bash", "-c", 'source "$1/scripts/env.sh" && env -0', "env.sh",
+                              str(root)], env=foreign_env(), capture_output=True, text=True,
+                             check=True, timeout=30)
+        _side_envs[root] = dict(item.split("=", 1) for item in out.stdout.split("\0")
+                                if "=" in item)
+    return _side_envs[root]
+
+
+def run_on(side: Side, func: Callable[..., dict], **kwargs: object) -> dict:
+    """``func(**kwargs)`` (its result a JSON-serializable dict) on ``side``'s rig.
+
+    This checkout: called here. A baseline: the script defining ``func`` is started under
+    the baseline's ``.venv/bin/python`` with its environment (``--call``, see
+    :func:`serve_call`), so ``func`` imports the baseline's launcher and starts its nodes
+    (its console scripts, config and scenarios), while the measurement is this checkout's
+    code; the child's output goes to stderr. RuntimeError if it fails.
+    """
+    if side.root is None:
+        return func(**kwargs)
+    script = Path(sys.modules[func.__module__].__file__)
+    request = json.dumps({"func": func.__name__, "kwargs": kwargs})
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "result.json"
+        code = subprocess.run([str(side.root / ".venv" / "bin" / "python"), str(script),
+                               "--call", request, "--json", str(out)], cwd=ROOT,
+                              env=side_env(side.root), stdout=sys.stderr).returncode
+        if code != 0:
+            raise RuntimeError(f"baseline {func.__name__}({kwargs}) failed with exit {code} "
+                               "(its output is above)")
+        return json.loads(out.read_text(encoding="utf-8"))
+
+
+def serve_call(args: argparse.Namespace, scope: dict[str, object]) -> int:
+    """The child side of :func:`run_on`: ``scope[func](**kwargs)`` of ``--call``, its result
+    written to ``--json``."""
+    request = json.loads(args.call)
+    result = scope[request["func"]](**request["kwargs"])
+    args.json.write_text(json.dumps(result), encoding="utf-8")
+    return 0

@@ -2,8 +2,12 @@
 
 ``python profile_node.py OUT_PREFIX plant|estimator|controller|monitor|recorder [args ...]``
 writes ``OUT_PREFIX.prof`` (pstats) and ``OUT_PREFIX.txt`` (the 25 functions with the most
-cumulative and the most own time). Benchmark use only: the installed node's code, parameters
-and shutdown are unchanged; only the profiler is around its main().
+cumulative and the most own time). The profiler's clock is the main thread's CPU time
+(``time.thread_time``, s): time spent blocked (waiting in the executor for a message, for
+acknowledgements, preempted by other processes) does not count, so the figures show where
+the thread's CPU goes; the middleware's own threads are not profiled. Benchmark use only: the
+installed node's code, parameters and shutdown are unchanged; only the profiler is around
+its main().
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ import importlib
 import io
 import pstats
 import sys
+import time
 
 _MAINS = {"plant": "mpd_plant_sim.node", "estimator": "mpd_estimator.node",
           "controller": "mpd_l1_controller.node", "monitor": "mpd_rig.monitor",
@@ -37,7 +42,7 @@ def main() -> int:
     module = importlib.import_module(_MAINS[name])
     args = sys.argv[3:]
     sys.argv = [f"{name}_node", *args]
-    profile = cProfile.Profile()
+    profile = cProfile.Profile(time.thread_time)
     try:
         code = profile.runcall(module.main, args if name in ("monitor", "recorder") else None)
     finally:

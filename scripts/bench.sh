@@ -1,10 +1,18 @@
 #!/usr/bin/env bash
-# Benchmarks of the MPD rig (figures, not tests): offline core, lock-step ROS rig throughput,
-# highest free-running time_scale that still matches offline, loop latency, CPU per node.
+# Benchmarks of the MPD rig (figures, not tests): offline core, lock-step ROS rig throughput
+# (with monitor and recorder, and without), highest free-running time_scale that still matches
+# offline, loop latency, CPU per node, recorder, Monte Carlo.
 #   bash scripts/bench.sh [--only offline,lockstep,free_scale,latency,cpu,recorder,montecarlo]
-# Prints one table with the machine description and writes benchmarks/results/latest.json;
+#                         [--baseline DIR | --baseline-ref REF]
+# Prints one table with the machine description and writes benchmarks/results/latest.json
+# (and the lock-step run's per-process profile, benchmarks/results/lockstep_profile.txt);
 # logs of every rig run stay in benchmarks/results/runs/. Exit status 1 only when a benchmark
-# broke (a node died, a run timed out), never for a missed target. Takes about 3-4 minutes.
+# broke (a node died, a run timed out), never for a missed target. Takes about 7 minutes.
+# A/B against other code: --baseline DIR (a built checkout with its own .venv, e.g. of the
+# landed code) or --baseline-ref REF (git worktree add build/baseline-REF REF, reused when
+# present, set up by its own scripts/setup_env.sh) runs the lock-step, free-running scale,
+# latency and CPU benchmarks on both rigs, alternating run by run, and prints them side by
+# side (NAME.baseline, ratio); about twice as long for those four (see benchmarks/run_all.py).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
