@@ -201,7 +201,8 @@ def test_a_per_sample_bag_reads_as_the_same_run(tmp_path):
     assert len(data["t"]) == len(offline["t"]) == 1201
     for column in ("p_bit", "p_bit_est", "u_c", "q_pump", "omega_hat"):
         assert np.max(np.abs(data[column] - offline[column])) < 1e-9, column
-    for tool, args in (("mpd-kpi", []), ("mpd-plot", ["--out", str(tmp_path / "p.png")])):
+    for tool, args in (("mpd-kpi", ["--json", str(tmp_path / "kpi.json")]),
+                       ("mpd-plot", ["--out", str(tmp_path / "p.png")])):
         out = __import__("subprocess").run([executable(tool), str(PER_SAMPLE_BAG), *args],
                                            capture_output=True, text=True, timeout=120)
         assert out.returncode == 0, out.stderr
