@@ -23,11 +23,12 @@ from typing import NamedTuple
 from mpd_common.health import Alarms
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
+from mpd_common.ros.frames import admit_frame, per_sample_fields
 from mpd_common.ros.health import NodeHealth
 from mpd_common.ros.main import run
 from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg, to_time_msg
-from mpd_common.validation import SampleGuard, frame_problem
+from mpd_common.validation import SampleGuard
 from mpd_interfaces.msg import BottomholeEstimateFrame, BottomholeTelemetry, TopsideFrame
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -46,8 +47,7 @@ NODE_SPECS = {s.name: s for s in (
 )}
 
 _WORDS_AHEAD = 16  # telemetry words that may arrive before the top-side sample announcing them
-_TOPSIDE_FIELDS = ("t", "p_pump", "p_choke", "q_pump", "q_choke", "q_back", "z_c",
-                   "u_c_held", "telemetry_count")
+_TOPSIDE_FIELDS = per_sample_fields(TopsideFrame)  # every array must be as long as step
 #: the estimate frame's per-sample fields, in the order of :meth:`EstimatorNode._row`
 _FIELDS = ("step", "t", "p_bit_est", "q_bit_est", "zeta_est", "q_bit_hat", "zeta_hat",
            "p_pump_err", "q_bit_residual", "p_bit_correction", "telemetry_age", "valid")
@@ -116,35 +116,22 @@ class EstimatorNode(Node):
         self._drain()
 
     def _on_topside(self, msg: TopsideFrame) -> None:
-        problem = frame_problem(msg, _TOPSIDE_FIELDS)
-        if problem:
-            self.health.reject(topics.TOPSIDE.name, "top-side frame", problem)
-            return
-        now = self.health.now()
-        last = len(msg.step) - 1
-        for i, (step, t) in enumerate(zip(msg.step, msg.t, strict=True)):
-            what = f"top-side sample {step}"
-            bad = self.runtime.topside_problem(msg.p_pump[i], msg.p_choke[i], msg.q_pump[i],
-                                               msg.q_choke[i], msg.q_back[i], msg.z_c[i])
-            admission = self.guard.admit(t, step, now, bad)
-            if admission.resent:
-                # the plant re-sends a frame it is waiting on: answer again once processed
-                if i == last and not self._waiting and self._last_msg is not None:
-                    self.pub.publish(self._last_msg)
-                continue
-            if admission.refusal:
-                self.health.reject(topics.TOPSIDE.name, what, admission.refusal)
-                continue
-            if bad:  # the next sample, but unusable: counted, then answered invalid in order
-                self.health.reject(topics.TOPSIDE.name, what, bad)
-            else:
-                self.health.accept(topics.TOPSIDE.name, t)
+        admission = admit_frame(
+            msg, _TOPSIDE_FIELDS, self.guard, self.health, topics.TOPSIDE.name,
+            ("top-side frame", "top-side sample {}"),
+            lambda i: self.runtime.topside_problem(msg.p_pump[i], msg.p_choke[i],
+                                                   msg.q_pump[i], msg.q_choke[i],
+                                                   msg.q_back[i], msg.z_c[i]))
+        if admission.resent and not self._waiting and self._last_msg is not None:
+            self.pub.publish(self._last_msg)  # the plant re-sends a frame it waits on: answer
+        for i, bad in admission.taken:  # bad: counted, then answered invalid in order
             count = msg.telemetry_count[i]
             if self._count_base is None:
                 self._count_base = count
                 self._words_used = count
             self._announced = max(self._announced, count)
-            self._waiting.append((_Sample(step, t, msg.p_pump[i], msg.q_pump[i], count), bad))
+            self._waiting.append((_Sample(msg.step[i], msg.t[i], msg.p_pump[i], msg.q_pump[i],
+                                          count), bad))
         self._drain()
 
     def _check_stale(self) -> None:

@@ -27,6 +27,7 @@ import math
 from mpd_common.health import Alarms
 from mpd_common.parameters import ParamSpec
 from mpd_common.ros import topics
+from mpd_common.ros.frames import admit_frame
 from mpd_common.ros.health import NodeHealth
 from mpd_common.ros.main import run
 from mpd_common.ros.runtime_node import attach_runtime
@@ -144,31 +145,15 @@ class ControllerNode(Node):
         self._drain()
 
     def _on_estimate(self, msg: BottomholeEstimateFrame) -> None:
-        problem = frame_problem(msg, ("t", "p_bit_est", "valid"))
-        if problem:
-            self.health.reject(topics.ESTIMATE.name, "estimate frame", problem)
-            return
-        now = self.health.now()
-        last = len(msg.step) - 1
-        for i, (step, t) in enumerate(zip(msg.step, msg.t, strict=True)):
-            valid = msg.valid[i]
-            p = msg.p_bit_est[i]
-            bad = self.runtime.feedback_problem(p) if valid else ""
-            admission = self.guard.admit(t, step, now, bad)
-            if admission.resent:
-                if i == last and self._last_command is not None and not self._estimates:
-                    self.pub_command.publish(self._last_command)  # re-sent: answer again
-                continue
-            if admission.refusal:
-                self.health.reject(topics.ESTIMATE.name, f"estimate for step {step}",
-                                   admission.refusal)
-                continue
-            if bad:  # in sequence but unusable: counted, answered with a hold
-                self.health.reject(topics.ESTIMATE.name, f"estimate for step {step}", bad)
-                valid = False
-            else:
-                self.health.accept(topics.ESTIMATE.name, t)
-            self._estimates[step] = (t, p if valid else math.nan)  # invalid: hold the opening
+        admission = admit_frame(
+            msg, ("t", "p_bit_est", "valid"), self.guard, self.health, topics.ESTIMATE.name,
+            ("estimate frame", "estimate for step {}"),
+            lambda i: self.runtime.feedback_problem(msg.p_bit_est[i]) if msg.valid[i] else "")
+        if admission.resent and self._last_command is not None and not self._estimates:
+            self.pub_command.publish(self._last_command)  # a re-sent frame: answer again
+        for i, bad in admission.taken:  # bad (in sequence but unusable): answered with a hold
+            valid = msg.valid[i] and not bad
+            self._estimates[msg.step[i]] = (msg.t[i], msg.p_bit_est[i] if valid else math.nan)
         self._drain()
 
     def _opening(self, step: int) -> float | None:

@@ -26,8 +26,6 @@ from rosgraph_msgs.msg import Clock
 
 from .runtime import PlantSample
 
-_TOPSIDE = ("p_pump", "p_choke", "q_pump", "q_choke", "q_back", "z_c")
-
 
 class FrameEnd(Enum):
     """What a sample did to the frame being collected."""

@@ -10,8 +10,11 @@ the newest top-side sample of a frame as a controller would take it::
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from typing import NamedTuple
 
+from ..validation import SampleGuard, frame_problem
+from .health import NodeHealth
 from .time import to_time_msg
 
 
@@ -45,3 +48,47 @@ def newest(frame: object) -> dict[str, object]:
     """The frame's newest sample as {field: value}; IndexError for an empty frame."""
     fields = per_sample_fields(frame)
     return {f: getattr(frame, f)[-1] for f in fields}
+
+
+class FrameAdmission(NamedTuple):
+    """What :func:`admit_frame` made of an incoming frame."""
+
+    taken: list[tuple[int, str]]  #: (index, why unusable or "") of each sample taken, in order
+    resent: bool  #: its newest sample is the last one taken before: answer it again
+
+
+def admit_frame(frame: object, fields: Sequence[str], guard: SampleGuard, health: NodeHealth,
+                topic: str, what: tuple[str, str], problem: Callable[[int], str]
+                ) -> FrameAdmission:
+    """Check a frame and each of its samples as a rig node receives them.
+
+    A frame whose arrays do not agree (``fields``, see :func:`frame_problem`) is refused
+    whole. Each sample then goes through ``guard`` (step against stamp, order, time);
+    ``problem(i)`` says why sample i's values are unusable ("" if usable). Refusals and
+    unusable samples are counted and logged on ``health``, named by ``what``: the frame's
+    name and a format for a sample's, e.g. ("top-side frame", "top-side sample {}"). An
+    unusable sample that is the next one is still taken, so the caller answers it as invalid,
+    in order.
+    """
+    frame_name, sample_name = what
+    whole = frame_problem(frame, fields)
+    if whole:
+        health.reject(topic, frame_name, whole)
+        return FrameAdmission([], False)
+    now = health.now()
+    taken, resent = [], False
+    for i, (step, t) in enumerate(zip(frame.step, frame.t, strict=True)):
+        bad = problem(i)
+        admission = guard.admit(t, step, now, bad)
+        if admission.resent:
+            resent = i == len(frame.step) - 1
+            continue
+        if admission.refusal:
+            health.reject(topic, sample_name.format(step), admission.refusal)
+            continue
+        if bad:
+            health.reject(topic, sample_name.format(step), bad)
+        else:
+            health.accept(topic, t)
+        taken.append((i, bad))
+    return FrameAdmission(taken, resent)
