@@ -5,6 +5,8 @@
 # "/**/controller": the section applies to a controller node in any namespace (e.g. /rig1/controller)
 /**/controller:
   ros__parameters:
+    # the well-owned parameters (drill string, annulus, choke, window, sample time, operating
+    # point, sensor envelope) come from config/well.yaml: setting one here overrides the well
     # follow the plant's /clock (the plant is the only time source)
     use_sim_time: true
     # reference-model pole a_m (< 0) [1/s]
@@ -49,10 +51,6 @@
     a_r: -0.2
     # time constant of the lead of D(s) = d_F(s)/(wn^2 s (lead_tau s + 1)^2), which cancels the modelled actuator lag; 0: D(s) = 1/s [s]
     lead_tau: 0.0
-    # natural frequency of the actuator model F(s) used by the lead of D(s) and by the L1-norm condition (9) [rad/s]
-    design_actuator_wn: 1.0
-    # damping of the actuator model F(s) used by the lead of D(s) and by condition (9)
-    design_actuator_zeta: 0.7
     # proportional gain of the PI baseline; negative since the input gain is (SIMC tuning, see pi.py) [opening/bar]
     pi_kp: -0.0465
     # integral time of the PI baseline [s]
@@ -61,8 +59,6 @@
     controller_type: l1
     # control sample time [s] (read-only)
     control_period: 0.05
-    # bottomhole pressure set-point [bar]
-    r: 340.0
     # largest rate of the effective set-point (0 = steps) [bar/s]
     r_rate_limit: 0.0
     # fed-back p_bit: the estimator's (integrated) or the plant's true one (decoupled, paper Sec. 5.1) (one of: estimate, truth)
@@ -71,23 +67,7 @@
     enabled: true
     # opening applied while disabled (< 0: hold the last)
     manual_opening: -1.0
-    # period of the plant samples behind the estimates (the plant's dt), to check their step numbers against their stamps [s]
-    input_period: 0.01
     # sim time without a usable estimate after which the controller enters a safe hold (alarm feedback_stale) [s]
     feedback_timeout: 1.0
-    # pore pressure of the open hole: below it the formation flows in (alarm when p_bar_bit is below) [bar]
-    p_pore: 250.0
-    # fracture pressure of the open hole: above it the well fractures (alarm when p_bar_bit is above) [bar]
-    p_frac: 420.0
     # the set-point is clamped into [p_pore + margin, p_frac - margin] [bar]
     window_margin: 5.0
-    # lowest plausible measured or estimated pressure; samples below are rejected [bar]
-    p_envelope_min: -5.0
-    # highest plausible measured or estimated pressure; samples above are rejected [bar]
-    p_envelope_max: 1000.0
-    # how negative a measured flow may be (sensor offset) before the sample is rejected [m^3/s]
-    flow_tolerance: 0.002
-    # highest plausible flow; samples above are rejected [m^3/s]
-    q_max: 1.0
-    # how far ahead of this node's clock a sample's stamp may be before it is rejected [s]
-    future_tolerance: 1.0

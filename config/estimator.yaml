@@ -1,26 +1,14 @@
 # Estimator node (mpd_estimator): eqs. (2)-(5). Gains from EstimatorParams.from_bandwidth(20, 10, zeta=0.7):
 # error loops at 20 rad/s (q_bit) and 10 rad/s (zeta), both well damped; filters C_1, C_2 at 20 rad/s.
-# The drill-string data are trusted, as the paper's Remark 1 requires.
+# The drill-string data it trusts (the paper's Remark 1) are the well's, from config/well.yaml.
 
 # "/**/estimator": the section applies to a estimator node in any namespace (e.g. /rig1/estimator)
 /**/estimator:
   ros__parameters:
+    # the well-owned parameters (drill string, annulus, choke, window, sample time, operating
+    # point, sensor envelope) come from config/well.yaml: setting one here overrides the well
     # follow the plant's /clock (the plant is the only time source)
     use_sim_time: true
-    # drill-string bulk modulus (trusted) [bar]
-    beta_d: 14000.0
-    # drill-string volume (trusted) [m^3]
-    V_d: 28.3
-    # drill-string density per metre (trusted) [bar s^2/m^3]
-    M_d: 5700.0
-    # drill-string friction factor (trusted) [bar s^2/m^6]
-    F_d: 165000.0
-    # drill-string mud density (trusted) [bar s^2/m^2]
-    rho_d: 0.0125
-    # true vertical depth of the bit [m]
-    h_bit: 2000.0
-    # gravitational acceleration [m/s^2] (read-only)
-    g: 9.8
     # predictor gain k1 of (2a) [m^3/s/bar]
     k1: 0.0566
     # update gain Gamma_1 of (3a) [m^3/s^2/bar]
@@ -43,8 +31,6 @@
     zeta_max: 2000.0
     # relative width of the projection boundary layer
     proj_eps: 0.1
-    # estimator sample time; equals the plant's dt [s] (read-only)
-    sample_time: 0.01
     # remove the drill-string model bias with the slow bottomhole telemetry (beyond the paper; false reproduces the paper)
     telemetry_correction: true
     # time constant over which a new telemetry bias correction is blended in [s]
@@ -55,15 +41,5 @@
     telemetry_history: 120.0
     # sim time without a top-side sample after which the estimate is invalid (alarm topside_stale); after such a gap the estimator re-initialises from the next sample [s]
     topside_timeout: 1.0
-    # lowest plausible measured or estimated pressure; samples below are rejected [bar]
-    p_envelope_min: -5.0
-    # highest plausible measured or estimated pressure; samples above are rejected [bar]
-    p_envelope_max: 1000.0
-    # how negative a measured flow may be (sensor offset) before the sample is rejected [m^3/s]
-    flow_tolerance: 0.002
-    # highest plausible flow; samples above are rejected [m^3/s]
-    q_max: 1.0
-    # how far ahead of this node's clock a sample's stamp may be before it is rejected [s]
-    future_tolerance: 1.0
     # after a (re)initialisation mid-run (restart, reset, gap) the estimate is marked invalid for this long while the adaptive states converge; the controller holds meanwhile [s]
     warmup_time: 2.0

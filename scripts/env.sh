@@ -9,15 +9,20 @@ MPD_VENV="${MPD_ROOT}/.venv"
 export MPD_ROOT MPD_VENV
 
 # Our venv is the (only) ament prefix: the ROS wheels, mpd_interfaces (cmake install) and the
-# ament_python packages (pip install) all install share/, lib/ and the ament index there.
+# ament_python packages, all built by colcon, install share/, lib/ and the ament index there.
 case ":${AMENT_PREFIX_PATH:-}:" in
     *":${MPD_VENV}:"*) ;;
     *) export AMENT_PREFIX_PATH="${MPD_VENV}${AMENT_PREFIX_PATH:+:${AMENT_PREFIX_PATH}}" ;;
 esac
-case ":${PATH}:" in
-    *":${MPD_VENV}/bin:"*) ;;
-    *) export PATH="${MPD_VENV}/bin:${PATH}" ;;
-esac
+# The rig's executables live where colcon installs them and `ros2 run` looks: lib/<pkg>/.
+for _mpd_dir in "${MPD_VENV}/bin" "${MPD_VENV}"/lib/mpd_rig "${MPD_VENV}"/lib/mpd_plant_sim \
+    "${MPD_VENV}"/lib/mpd_estimator "${MPD_VENV}"/lib/mpd_l1_controller; do
+    case ":${PATH}:" in
+        *":${_mpd_dir}:"*) ;;
+        *) export PATH="${_mpd_dir}:${PATH}" ;;
+    esac
+done
+unset _mpd_dir
 export VIRTUAL_ENV="${MPD_VENV}"
 
 # Discovery stays on this machine (Kilted ignores ROS_LOCALHOST_ONLY). ROS_DOMAIN_ID is left to

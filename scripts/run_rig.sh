@@ -13,6 +13,7 @@
 #   --plant-params FILE    parameter files (default config/<node>.yaml)
 #   --estimator-params FILE
 #   --controller-params FILE
+#   --well FILE            the well description every node reads (default config/well.yaml)
 #   --no-record            do not record the run (default: a bag in the run folder)
 #   --max-bag-duration S   split the bag into files of S sim seconds (default: one file)
 #   --max-bag-size BYTES   split the bag into files of about BYTES (default: one file)
@@ -32,6 +33,7 @@ NAMESPACE=""
 QUIET=""
 RECORD=1
 SPLIT=()
+WELL="$ROOT/config/well.yaml"
 declare -A PARAMS=([plant]="$ROOT/config/plant.yaml" [estimator]="$ROOT/config/estimator.yaml"
                    [controller]="$ROOT/config/controller.yaml")
 
@@ -49,6 +51,7 @@ while [[ $# -gt 0 ]]; do
         --plant-params) PARAMS[plant]="${2:?}"; shift 2 ;;
         --estimator-params) PARAMS[estimator]="${2:?}"; shift 2 ;;
         --controller-params) PARAMS[controller]="${2:?}"; shift 2 ;;
+        --well) WELL="${2:?}"; shift 2 ;;
         --quiet) QUIET=--quiet; shift ;;
         --no-record) RECORD=0; shift ;;
         --max-bag-duration|--max-bag-size) SPLIT+=("$1" "${2:?}"); shift 2 ;;
@@ -60,6 +63,7 @@ done
 for node in plant estimator controller; do
     [[ -f "${PARAMS[$node]}" ]] || die "parameter file ${PARAMS[$node]} not found"
 done
+[[ -f "$WELL" ]] || die "well file $WELL not found"
 
 bash "$ROOT/scripts/setup_env.sh" | grep -v "up to date" || true
 # shellcheck source=env.sh
@@ -67,6 +71,7 @@ source "$ROOT/scripts/env.sh"
 
 SCENARIO_FILE="$(mpd-scenario path "$SCENARIO")" || exit 2
 mpd-scenario check "$SCENARIO_FILE" >/dev/null || exit 2
+mpd-scenario well "$WELL" >/dev/null || exit 2
 NAME="$(basename "$SCENARIO_FILE" .yaml)"
 [[ -n "$DURATION" ]] || DURATION="$(mpd-scenario duration "$SCENARIO_FILE")"
 # ROS parses "-p x:=100" as an integer: pass floats as floats
@@ -119,6 +124,7 @@ PLAN=(--scenario-file "$SCENARIO_FILE" --mode "$MODE" --scale "$SCALE" --duratio
 [[ -n "$QUIET" ]] || PLAN+=(--progress)
 [[ $RECORD -eq 0 ]] || PLAN+=(--bag "$OUT/bag")
 for node in plant estimator controller; do PLAN+=(--params-file "$node" "${PARAMS[$node]}"); done
+PLAN+=(--well-file "$WELL")
 PLAN_TEXT="$(mpd-rig-plan "${PLAN[@]}")" || die "could not plan the rig"
 while IFS=$'\t' read -r -a CMD; do
     start "${CMD[@]}"

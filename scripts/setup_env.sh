@@ -4,9 +4,9 @@
 #   1. .venv at the repo root with Python 3.11 (the ROS 2 Kilted wheels are cp311 only)
 #   2. the exact lock requirements/requirements.txt (ROS wheels, numpy/scipy, bags, test tools)
 #   3. rewrite of the wheel builder's interpreter paths in .venv/share/**/*.cmake
-#   4. src/mpd_interfaces (rosidl) built with plain cmake under build/ and installed into .venv
-#   5. the ament_python packages installed (non-editable, so their share/ data files land in
-#      .venv/share) with pip --no-deps --no-build-isolation
+#   4. the workspace src/ built with colcon (colcon-core and colcon-ros from the lock): a plain,
+#      merged install into .venv, so .venv is the install space (lib/<pkg>/ executables,
+#      share/<pkg>, the ament index); build products under build/colcon
 # Each stage keeps a stamp (hash of its inputs) in .venv/.mpd_stamps and is skipped when its
 # inputs did not change: a run with nothing to do takes a second or two. A change of
 # requirements.txt (or of this script's STAMP_VERSION) recreates .venv from scratch.
@@ -24,8 +24,9 @@ _mpd_setup_env() (
     set -euo pipefail
 
     # Bump to invalidate every stamp (recreates .venv) when this script's output changes.
-    local STAMP_VERSION=1
-    local PY_PACKAGES=(mpd_common mpd_plant_sim mpd_estimator mpd_l1_controller mpd_rig)
+    local STAMP_VERSION=2
+    # The packages of src/, in build order (dependencies first).
+    local PACKAGES=(mpd_interfaces mpd_common mpd_plant_sim mpd_estimator mpd_l1_controller mpd_rig)
 
     local ROOT VENV STAMPS BUILD T0
     ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -112,7 +113,7 @@ _mpd_setup_env() (
             log "recreating .venv (requirements, interpreter or location changed)"
             rm -rf "$VENV"
         fi
-        rm -rf "$BUILD/mpd_interfaces"
+        rm -rf "$BUILD/mpd_interfaces" "$BUILD/colcon"
         log "creating .venv with $PY ($("$PY" -c 'import platform; print(platform.python_version())'))"
         "$PY" -m venv "$VENV"
         local pip_pin
@@ -152,51 +153,20 @@ _mpd_setup_env() (
     export PATH="$VENV/bin:$PATH"
     export VIRTUAL_ENV="$VENV"
 
-    # ---- 3. src/mpd_interfaces (rosidl, ament_cmake) --------------------------------------
-    local IFACE_SRC="$ROOT/src/mpd_interfaces" IFACE_BUILD="$BUILD/mpd_interfaces"
-    local IFACE_HASH
-    IFACE_HASH="$REQ_HASH-$(tree_hash "$IFACE_SRC")"
-    if ! stamp_ok mpd_interfaces "$IFACE_HASH" \
-        || [ ! -f "$VENV/share/ament_index/resource_index/packages/mpd_interfaces" ]; then
-        local tool
-        for tool in cmake c++ make; do
-            command -v "$tool" >/dev/null \
-                || die "$tool not found: cmake, a C++ compiler and make are needed (Debian: apt-get install cmake g++ make)"
-        done
-        log "building src/mpd_interfaces with cmake (about 20 s) ..."
-        mkdir -p "$BUILD/logs"
-        local blog="$BUILD/logs/mpd_interfaces.log" t1=$SECONDS
-        : > "$blog"
-        if [ -f "$IFACE_BUILD/install_manifest.txt" ]; then
-            # drop the previous install first, so removed messages do not linger in .venv
-            xargs -r -d '\n' rm -f < "$IFACE_BUILD/install_manifest.txt"
-        fi
-        if ! { cmake -S "$IFACE_SRC" -B "$IFACE_BUILD" \
-                    -DCMAKE_INSTALL_PREFIX="$VENV" \
-                    -DCMAKE_PREFIX_PATH="$VENV" \
-                    -DCMAKE_BUILD_TYPE=Release \
-                    -DBUILD_TESTING=OFF \
-                    -DPython3_EXECUTABLE="$VENV/bin/python" \
-                && cmake --build "$IFACE_BUILD" -j "$(nproc)" \
-                && cmake --install "$IFACE_BUILD"; } >> "$blog" 2>&1; then
-            tail -n 40 "$blog" >&2
-            die "building src/mpd_interfaces failed (full log: $blog)"
-        fi
-        "$VENV/bin/python" -c 'from mpd_interfaces.msg import TopsideMeasurement; TopsideMeasurement()' \
-            || die "mpd_interfaces was installed but does not import"
-        stamp_set mpd_interfaces "$IFACE_HASH"
-        log "mpd_interfaces built and installed in $((SECONDS - t1)) s"
-    else
-        log "mpd_interfaces up to date"
-    fi
-
-    # ---- 4. ament_python packages ---------------------------------------------------------
-    local pkg changed=() hashes=() h
-    for pkg in "${PY_PACKAGES[@]}"; do
-        [ -f "$ROOT/src/$pkg/setup.py" ] || die "missing src/$pkg/setup.py"
+    # ---- 3. the workspace: colcon build into .venv ----------------------------------------
+    # Every package of src/ (mpd_interfaces with ament_cmake, the rest ament_python) is built
+    # by colcon with a merged, plain (not symlink) install into .venv, the one ament prefix:
+    # site-packages, share/<pkg>, lib/<pkg>/<executable> and the ament index, as a colcon
+    # workspace's install space has them. Only packages whose inputs changed are rebuilt.
+    local COLCON_BUILD="$BUILD/colcon" pkg h changed=() hashes=()
+    for pkg in "${PACKAGES[@]}"; do
+        [ -f "$ROOT/src/$pkg/package.xml" ] || die "missing src/$pkg/package.xml"
         if [ "$pkg" = mpd_rig ]; then
             # mpd_rig's setup.py also installs the repository-level config/ (share/mpd_rig/config)
             h="$REQ_HASH-$(tree_hash "$ROOT/src/$pkg" "$ROOT/config")"
+        elif [ "$pkg" = mpd_common ]; then
+            # and mpd_common's the well description (share/mpd_common/config/well.yaml)
+            h="$REQ_HASH-$(tree_hash "$ROOT/src/$pkg")-$(sha256sum "$ROOT/config/well.yaml")"
         else
             h="$REQ_HASH-$(tree_hash "$ROOT/src/$pkg")"
         fi
@@ -208,44 +178,44 @@ _mpd_setup_env() (
         fi
     done
     if [ "${#changed[@]}" -gt 0 ]; then
-        log "installing ${changed[*]} ..."
-        local args=()
-        for pkg in "${changed[@]}"; do
-            # setuptools builds in-tree and never prunes build/lib: start clean, every time
-            rm -rf "$ROOT/src/$pkg/build" "$ROOT/src/$pkg/"*.egg-info
-            args+=("$ROOT/src/$pkg")
+        local tool
+        for tool in cmake c++ make; do
+            command -v "$tool" >/dev/null \
+                || die "$tool not found: cmake, a C++ compiler and make are needed (Debian: apt-get install cmake g++ make)"
         done
-        local prc=0
-        (cd "$ROOT" && vpip install -q --no-deps --no-build-isolation --force-reinstall \
-            "${args[@]}") || prc=$?
         for pkg in "${changed[@]}"; do
-            rm -rf "$ROOT/src/$pkg/build" "$ROOT/src/$pkg/"*.egg-info
+            if [ -f "$COLCON_BUILD/$pkg/install_manifest.txt" ]; then
+                # CMake never removes what it installed before: drop the previous install, so
+                # removed messages do not linger in .venv (colcon undoes Python installs itself)
+                xargs -r -d '\n' rm -f < "$COLCON_BUILD/$pkg/install_manifest.txt"
+            fi
+            # setuptools never prunes its build/lib: removed modules would be installed again
+            rm -rf "${COLCON_BUILD:?}/$pkg/build"
         done
-        [ "$prc" = 0 ] || die "pip install of ${changed[*]} failed"
-        # `ros2 run <pkg> <exe>` looks in <prefix>/lib/<pkg>/: link the console scripts there
-        # too (pip puts them in .venv/bin, see the packages' setup.cfg).
-        local ep name
-        for pkg in "${changed[@]}"; do
-            rm -rf "${VENV:?}/lib/${pkg:?}"
-            for ep in "$VENV"/lib/python3.11/site-packages/"$pkg"-*.dist-info/entry_points.txt; do
-                [ -f "$ep" ] || continue
-                awk '/^\[/{s=($0=="[console_scripts]")} s && /=/{sub(/ *=.*/, ""); print}' "$ep" \
-                    | while read -r name; do
-                        mkdir -p "$VENV/lib/$pkg"
-                        ln -sfn "../../bin/$name" "$VENV/lib/$pkg/$name"
-                    done
-            done
-        done
+        log "colcon build ${changed[*]} (about 40 s for all of them) ..."
+        mkdir -p "$BUILD/logs"
+        local blog="$BUILD/logs/colcon_build.log" t1=$SECONDS
+        if ! (cd "$ROOT" && "$VENV/bin/colcon" --log-base "$COLCON_BUILD/log" build \
+                --base-paths src --build-base "$COLCON_BUILD" --install-base "$VENV" \
+                --merge-install --packages-select "${changed[@]}" \
+                --cmake-args -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=OFF \
+                    "-DPython3_EXECUTABLE=$VENV/bin/python") > "$blog" 2>&1; then
+            tail -n 40 "$blog" >&2
+            die "colcon build of ${changed[*]} failed (full log: $blog, per package: $COLCON_BUILD/log/latest_build)"
+        fi
+        log "built in $((SECONDS - t1)) s"
     fi
     local i
-    for i in "${!PY_PACKAGES[@]}"; do
-        pkg="${PY_PACKAGES[$i]}"
+    for i in "${!PACKAGES[@]}"; do
+        pkg="${PACKAGES[$i]}"
         [ -f "$VENV/share/ament_index/resource_index/packages/$pkg" ] \
             && [ -f "$VENV/share/$pkg/package.xml" ] \
-            || die "$pkg is not in the ament index of .venv after its install"
+            || die "$pkg is not in the ament index of .venv after its build"
         stamp_set "$pkg" "${hashes[$i]}"
     done
-    if [ "${#changed[@]}" = 0 ]; then log "python packages up to date"; fi
+    "$VENV/bin/python" -c 'from mpd_interfaces.msg import TopsideFrame; TopsideFrame()' \
+        || die "mpd_interfaces was installed but does not import"
+    if [ "${#changed[@]}" = 0 ]; then log "workspace up to date"; fi
 
     log "ready in $((SECONDS - T0)) s: source scripts/env.sh (or .venv/bin/python) to use it"
 )

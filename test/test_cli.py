@@ -96,5 +96,8 @@ def test_mpd_l1_check_reports_condition_9_and_the_loop_poles():
     assert "unstable" in out.stdout.split("tau_0 = 0.0 s: |z| = 1.0009")[1].splitlines()[0]
 
 
-def test_python_is_the_venv_python():
-    assert Path(sys.executable).parent.joinpath("plant_node").exists()
+def test_the_executables_are_in_lib_pkg_of_the_venv():
+    # colcon installs console scripts where `ros2 run` looks: <prefix>/lib/<package>/
+    prefix = Path(sys.executable).parent.parent
+    assert executable("plant_node") == str(prefix / "lib" / "mpd_plant_sim" / "plant_node")
+    assert executable("mpd-sim") == str(prefix / "lib" / "mpd_rig" / "mpd-sim")

@@ -7,6 +7,8 @@ package_name = 'mpd_common'
 data_files = [
     ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
     ('share/' + package_name, ['package.xml']),
+    # the repository's well description, the nodes' default well_file (mpd_common.well)
+    ('share/' + package_name + '/config', ['../../config/well.yaml']),
 ]
 
 setup(

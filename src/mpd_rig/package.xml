@@ -7,6 +7,7 @@
   <maintainer email="mpd@example.com">MPD simulation team</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>mpd_common</exec_depend>
   <exec_depend>mpd_plant_sim</exec_depend>
   <exec_depend>mpd_estimator</exec_depend>

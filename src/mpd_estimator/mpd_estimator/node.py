@@ -34,7 +34,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from .runtime import EstimatorRuntime
-from .specs import SPECS
+from .specs import SPECS, WELL
 
 NODE_SPECS = {s.name: s for s in (
     ParamSpec("scenario_file", "", "scenario YAML whose estimator section and events this "
@@ -69,7 +69,7 @@ class EstimatorNode(Node):
     def __init__(self) -> None:
         super().__init__("estimator")
         self.cfg, self.runtime, self.bridge = attach_runtime(self, "estimator", SPECS, NODE_SPECS,
-                                                             EstimatorRuntime)
+                                                             EstimatorRuntime, WELL)
         self.pub = self.create_publisher(BottomholeEstimateFrame, topics.ESTIMATE.name,
                                          topics.ESTIMATE.qos)
         self.create_subscription(TopsideFrame, topics.TOPSIDE.name, self._on_topside,

@@ -61,3 +61,15 @@ OTHER = (
 
 SPECS = {s.name: s for s in CORE + OTHER + INPUT_SPECS}
 CORE_NAMES = tuple(s.name for s in CORE)
+
+#: parameters whose defaults come from the well file (mpd_common.well): parameter -> entry.
+#: The drill-string data are what the estimator trusts: a different value is a deliberately
+#: different model, reported by the node.
+WELL = {
+    "beta_d": "drill_string.beta", "V_d": "drill_string.volume", "M_d": "drill_string.M",
+    "F_d": "drill_string.F", "rho_d": "drill_string.rho", "h_bit": "h_bit", "g": "g",
+    "sample_time": "sample_time",
+    "p_envelope_min": "sensors.p_envelope_min", "p_envelope_max": "sensors.p_envelope_max",
+    "q_max": "sensors.q_max", "flow_tolerance": "sensors.flow_tolerance",
+    "future_tolerance": "sensors.future_tolerance",
+}

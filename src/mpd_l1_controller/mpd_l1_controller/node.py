@@ -45,7 +45,7 @@ from rclpy.node import Node
 
 from .design_check import format_report
 from .runtime import MODE_HOLD, Command, ControllerRuntime
-from .specs import SPECS
+from .specs import SPECS, WELL
 
 NODE_SPECS = {s.name: s for s in (
     ParamSpec("scenario_file", "", "scenario YAML whose controller section and events this "
@@ -65,7 +65,7 @@ class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__("controller")
         self.cfg, self.runtime, self.bridge = attach_runtime(self, "controller", SPECS, NODE_SPECS,
-                                                             ControllerRuntime)
+                                                             ControllerRuntime, WELL)
         self.pub_command = self.create_publisher(ChokeCommand, topics.COMMAND.name,
                                                  topics.COMMAND.qos)
         self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE.name,

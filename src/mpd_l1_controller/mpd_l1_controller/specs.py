@@ -101,3 +101,13 @@ SAFETY = (
 SPECS = {s.name: s for s in CORE + PI + OTHER + SAFETY + INPUT_SPECS}
 CORE_NAMES = tuple(s.name for s in CORE)
 PI_NAMES = tuple(s.name for s in PI)
+
+#: parameters whose defaults come from the well file (mpd_common.well): parameter -> entry
+WELL = {
+    "input_period": "sample_time", "r": "operating_point.r", "p_pore": "window.p_pore",
+    "p_frac": "window.p_frac", "design_actuator_wn": "choke.actuator_wn",
+    "design_actuator_zeta": "choke.actuator_zeta",
+    "p_envelope_min": "sensors.p_envelope_min", "p_envelope_max": "sensors.p_envelope_max",
+    "q_max": "sensors.q_max", "flow_tolerance": "sensors.flow_tolerance",
+    "future_tolerance": "sensors.future_tolerance",
+}

@@ -33,7 +33,7 @@ from .free_running import FreeRunningDriver
 from .lockstep import LockstepDriver
 from .pacing import ObserverPacer
 from .runtime import PlantRuntime, PlantSample
-from .specs import SPECS
+from .specs import SPECS, WELL
 from .status import StatusReporter
 
 NODE_SPECS = {s.name: s for s in (
@@ -75,7 +75,7 @@ class PlantNode(Node):
     def __init__(self) -> None:
         super().__init__("plant")
         self.cfg, self.runtime, self.bridge = attach_runtime(self, "plant", SPECS, NODE_SPECS,
-                                                             PlantRuntime)
+                                                             PlantRuntime, WELL)
         self.add_post_set_parameters_callback(self._node_params)
         dt = self.runtime.plant.dt
         self.frames = FramePublisher(self, dt, float(self.cfg["frame_period"]),

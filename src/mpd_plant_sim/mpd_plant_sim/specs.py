@@ -79,3 +79,15 @@ SAFETY = (
 )
 
 SPECS = {s.name: s for s in PHYSICS + INPUTS + OTHER + SAFETY}
+
+#: parameters whose defaults come from the well file (mpd_common.well): parameter -> entry
+WELL = {
+    **{f"{name}_{end}": f"{part}.{key}" for end, part in (("d", "drill_string"), ("a", "annulus"))
+       for name, key in (("beta", "beta"), ("V", "volume"), ("M", "M"), ("F", "F"),
+                         ("rho", "rho"))},
+    "h_bit": "h_bit", "g": "g", "K_c": "choke.K_c", "p_0": "choke.p_0",
+    "actuator_wn": "choke.actuator_wn", "actuator_zeta": "choke.actuator_zeta",
+    "p_pore": "window.p_pore", "p_frac": "window.p_frac", "dt": "sample_time",
+    "q_pump": "operating_point.q_pump", "q_back": "operating_point.q_back",
+    "q_res": "operating_point.q_res", "p_bit_0": "operating_point.p_bit_0",
+}

@@ -1,5 +1,5 @@
 """``ros2 launch mpd_rig rig.launch.py [scenario:=NAME] [mode:=lockstep|free] [scale:=N]
-[namespace:=NS] [duration:=S] [record:=true|false] [out:=DIR]``: the whole rig.
+[namespace:=NS] [duration:=S] [record:=true|false] [out:=DIR] [well:=FILE]``: the whole rig.
 
 For users on a full ROS 2 install (launch and launch_ros); ``scripts/run_rig.sh`` stays the
 primary start. Both start what :mod:`mpd_rig.rig_plan` lists, in its order and with its
@@ -26,6 +26,7 @@ ARGUMENTS = {
     "duration": ("", "sim seconds to run (default: the scenario's duration)"),
     "record": ("true", "record a bag in the run folder"),
     "out": ("runs/launch", "run folder: timeseries.csv and bag/"),
+    "well": ("", "the well description of every node (default: the installed well.yaml)"),
 }
 
 

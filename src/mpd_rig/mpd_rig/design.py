@@ -19,6 +19,8 @@ from mpd_plant_sim.hydraulics import steady_state
 from mpd_plant_sim.params import Inputs, PlantParams
 from mpd_plant_sim.plant import Plant
 
+from . import nominal
+
 
 @dataclass(frozen=True)
 class Envelope:
@@ -52,7 +54,7 @@ def envelope(a_m: float, params: PlantParams | None = None,
              flows_lpm=(250.0, 600.0, 1000.0), pressures=(300.0, 340.0, 400.0),
              annulus_scale=(0.7, 1.0, 1.3)) -> Envelope:
     """ω and θ over flows (l/min), p_bit (bar) and ±30 % on β_a and F_a (scale factors)."""
-    base = params or PlantParams()
+    base = params or nominal.plant_params()
     omegas, thetas = [], []
     for q_lpm, p_bit, s_beta, s_fa in itertools.product(flows_lpm, pressures, annulus_scale,
                                                          annulus_scale):
@@ -86,7 +88,7 @@ def pi_plant_step(p_bit: float = 340.0, du: float = -0.01, seconds: float = 1500
                   params: PlantParams | None = None, inputs: Inputs | None = None
                   ) -> StepResponse:
     """Step the nominal plant's opening by du from its equilibrium at p_bit (bar)."""
-    params, inputs = params or PlantParams(), inputs or Inputs()
+    params, inputs = params or nominal.plant_params(), inputs or nominal.inputs()
     state = Plant.equilibrium(p_bit, params, inputs)
     plant = Plant(params, inputs, state=state)
     plant.set_command(state.z_c + du)

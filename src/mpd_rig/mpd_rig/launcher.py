@@ -22,7 +22,15 @@ from .scenarios import scenario_path
 
 
 def executable(name: str) -> str:
-    """A console script of this environment (beside the running python), else from PATH."""
+    """The path of a console script: in ``lib/<pkg>/`` of this environment's prefix or of an
+    ament prefix (where colcon installs it and ``ros2 run`` looks), beside the running python,
+    else the bare name for a PATH lookup."""
+    ament = os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)
+    prefixes = [sys.prefix, *filter(None, ament)]
+    for prefix in dict.fromkeys(prefixes):
+        for candidate in sorted(Path(prefix, "lib").glob(f"mpd_*/{name}")):
+            if os.access(candidate, os.X_OK):
+                return str(candidate)
     path = Path(sys.executable).parent / name
     return str(path) if path.exists() else name
 

@@ -17,12 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from mpd_common.scenario import Scenario
-from mpd_plant_sim.params import PlantParams
 
+from . import nominal
 from .paper_claims import settle_time
 from .simulation import Rig
-
-_NOMINAL = PlantParams()
 
 #: per plant parameter: (low, high) of the uniform draw, and whether it scales the nominal.
 RANGES: dict[str, tuple[float, float, bool]] = {
@@ -69,10 +67,11 @@ def draw_plants(n: int, seed: int) -> dict[str, np.ndarray]:
     if n < 1:
         raise ValueError(f"need at least one run, got {n}")
     rng = np.random.default_rng(seed)
+    base = nominal.plant_params()
     plants = {}
     for name, (lo, hi, relative) in RANGES.items():
         draw = rng.uniform(lo, hi, n)
-        plants[name] = draw * getattr(_NOMINAL, name) if relative else draw
+        plants[name] = draw * getattr(base, name) if relative else draw
     return plants
 
 

@@ -72,6 +72,7 @@ class RigRun:
     params_files: Mapping[str, str] = field(default_factory=dict)  #: node -> file
     params: Mapping[str, Mapping[str, object]] = field(default_factory=dict)  #: -p values
     wait_for: Sequence[str] | None = None  #: the plant's wait_for (None: the started nodes)
+    well_file: str | None = None  #: the well description of every node (None: config's)
 
     def __post_init__(self) -> None:
         if self.mode is not None and self.mode not in MODES:
@@ -102,6 +103,7 @@ class RigRun:
             args = [str(self.bag), *self.bag_split]
             return args + (["--ros-args", *ros] if ros else [])
         values = dict(self.params.get(node.name, {}))
+        values.setdefault("well_file", self.well_file or str(config_dir() / "well.yaml"))
         if self.scenario_file:
             values.setdefault("scenario_file", self.scenario_file)
         if node.name == "plant":
@@ -129,7 +131,8 @@ class RigRun:
 
 def launch_run(values: Mapping[str, str]) -> RigRun:
     """The run that ``launch/rig.launch.py`` starts, from its launch arguments (text):
-    scenario, mode, scale, namespace, duration ("" = the scenario's), record, out."""
+    scenario, mode, scale, namespace, duration ("" = the scenario's), record, out and well
+    ("" = the installed config's)."""
     from .scenarios import get_scenario, scenario_path
 
     scenario = scenario_path(values["scenario"]).resolve()
@@ -139,9 +142,11 @@ def launch_run(values: Mapping[str, str]) -> RigRun:
     if record not in ("true", "false"):
         raise ValueError(f"record must be true or false, got {values['record']!r}")
     out = Path(values["out"]).resolve()
+    well = values.get("well", "")
     return RigRun(str(scenario), values["mode"], float(values["scale"]), duration,
                   values["namespace"], str(out / "timeseries.csv"), False,
-                  str(out / "bag") if record == "true" else None)
+                  str(out / "bag") if record == "true" else None,
+                  well_file=str(Path(well).resolve()) if well else None)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -160,6 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-bag-size", help="passed to mpd-record")
     p.add_argument("--params-file", nargs=2, action="append", default=[],
                    metavar=("NODE", "FILE"))
+    p.add_argument("--well-file", help="the well description (default: config's well.yaml)")
     args = p.parse_args(argv)
     try:
         run = RigRun(args.scenario_file, args.mode, args.scale, args.duration, args.namespace,
@@ -167,7 +173,8 @@ def main(argv: list[str] | None = None) -> int:
                      [x for opt in ("max_bag_duration", "max_bag_size")
                       if getattr(args, opt) is not None
                       for x in (f"--{opt.replace('_', '-')}", getattr(args, opt))],
-                     {node: str(Path(f).resolve()) for node, f in args.params_file})
+                     {node: str(Path(f).resolve()) for node, f in args.params_file},
+                     well_file=str(Path(args.well_file).resolve()) if args.well_file else None)
     except ValueError as exc:
         print(f"mpd-rig-plan: error: {exc}", file=sys.stderr)
         return 2

@@ -2,31 +2,60 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 from pathlib import Path
 
 import yaml
+from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from mpd_common import yamlio
 from mpd_common.scenario import Scenario, ScenarioError, load_scenario
+from mpd_common.well import load_well, well_defaults
 from mpd_estimator.specs import SPECS as ESTIMATOR_SPECS
+from mpd_estimator.specs import WELL as ESTIMATOR_WELL
 from mpd_l1_controller.specs import SPECS as CONTROLLER_SPECS
+from mpd_l1_controller.specs import WELL as CONTROLLER_WELL
 from mpd_plant_sim.specs import SPECS as PLANT_SPECS
+from mpd_plant_sim.specs import WELL as PLANT_WELL
 
 NODE_SPECS = {"plant": PLANT_SPECS, "estimator": ESTIMATOR_SPECS,
               "controller": CONTROLLER_SPECS}
+#: per node, the parameters whose defaults come from the well file: parameter -> entry
+NODE_WELL = {"plant": PLANT_WELL, "estimator": ESTIMATOR_WELL, "controller": CONTROLLER_WELL}
 
 
 def config_dir() -> Path:
-    """The rig's config folder: $MPD_CONFIG_DIR, the installed share folder, or the source tree."""
+    """The rig's config folder: $MPD_CONFIG_DIR, else ``share/mpd_rig/config`` found through
+    the ament index (AMENT_PREFIX_PATH), else in the running environment's prefix."""
     env = os.environ.get("MPD_CONFIG_DIR")
-    candidates = [Path(env)] if env else []
+    if env:
+        if not (Path(env) / "scenarios").is_dir():
+            raise FileNotFoundError(f"MPD_CONFIG_DIR={env} has no scenarios/ folder")
+        return Path(env)
+    candidates = []
+    with contextlib.suppress(PackageNotFoundError, LookupError, ValueError):
+        candidates.append(Path(get_package_share_directory("mpd_rig")) / "config")
     candidates.append(Path(sys.prefix) / "share" / "mpd_rig" / "config")
-    candidates.extend(parent / "config" for parent in Path(__file__).resolve().parents)
     for candidate in candidates:
         if (candidate / "scenarios").is_dir():
             return candidate
-    raise FileNotFoundError("cannot find the rig's config folder (set MPD_CONFIG_DIR)")
+    raise FileNotFoundError("cannot find the rig's config folder: mpd_rig is not in the ament "
+                            "index (source scripts/env.sh) and MPD_CONFIG_DIR is not set")
+
+
+def well_file() -> Path:
+    """The rig's well description, ``well.yaml`` of :func:`config_dir`."""
+    return config_dir() / "well.yaml"
+
+
+def config_parameters(node: str, well: str | Path | None = None) -> dict[str, object]:
+    """A node's configured values as the node itself has them at start: its well-owned
+    parameters from the well file, then its parameter file (``config/<node>.yaml``)."""
+    path = Path(well) if well else well_file()
+    values = well_defaults(load_well(path), NODE_WELL[node], NODE_SPECS[node], path)
+    values.update(node_parameters(node))
+    return values
 
 
 def scenario_names() -> list[str]:

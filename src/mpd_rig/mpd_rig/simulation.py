@@ -22,7 +22,7 @@ from mpd_estimator.runtime import EstimatorRuntime, EstimatorStep
 from mpd_l1_controller.runtime import ControllerRuntime, ControllerStep
 from mpd_plant_sim.runtime import PlantRuntime, PlantSample
 
-from .scenarios import node_parameters
+from .scenarios import config_parameters
 
 #: columns of the time series, all SI as the paper: bar, m³/s, s, opening in [0, 1].
 COLUMNS = ("t", "r", "p_bit", "p_bit_est", "q_bit", "q_bit_est", "u_c", "z_c", "q_pump",
@@ -45,8 +45,9 @@ class SimResult:
 class Rig:
     """The three runtimes wired in the rig's step order.
 
-    Parameters come, in increasing precedence, from the node parameter files
-    (``config/<node>.yaml``, the same files the ROS nodes load), the scenario's ``initial``
+    Parameters come, in increasing precedence, from the well file and the node parameter
+    files (``config/well.yaml``, ``config/<node>.yaml``, the same files the ROS nodes load;
+    :func:`~mpd_rig.scenarios.config_parameters`), the scenario's ``initial``
     section, and ``overrides``. ``batch`` makes the rig a batch of N runs: per node, the
     parameters that differ between runs as arrays of shape (N,) (plant physics and tau,
     controller tau_0); every other parameter and every scenario event is shared.
@@ -58,7 +59,7 @@ class Rig:
                  batch: Mapping[str, Mapping[str, object]] | None = None) -> None:
         params = {}
         for node in ("plant", "estimator", "controller"):
-            params[node] = node_parameters(node) if use_config else {}
+            params[node] = config_parameters(node) if use_config else {}
             params[node].update(scenario.initial.get(node, {}))
         for node, values in (overrides or {}).items():
             if node not in params:

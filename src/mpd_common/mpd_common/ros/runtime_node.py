@@ -1,13 +1,16 @@
 """What every rig node does to put a runtime behind its ROS parameters.
 
-Declare the runtime's parameters and the node's own, apply the scenario file's section of
-this node (initial values, then its events into the runtime's schedule), and connect the
-parameter services, the applied-changes topic and the event topic to the runtime.
+Read the well file (``well_file``) for the defaults of the well-owned parameters, declare the
+runtime's parameters and the node's own, report every well value overridden, apply the
+scenario file's section of this node (initial values, then its events into the runtime's
+schedule), and connect the parameter services, the applied-changes topic and the event topic
+to the runtime.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -16,6 +19,7 @@ from rclpy.parameter import Parameter
 from ..parameters import ParamSpec
 from ..runtime import RuntimeBase
 from ..scenario import node_section
+from ..well import WELL_FILE_SPEC, default_well_file, load_well, overrides, well_defaults
 from .changes import ChangeReporter
 from .events import EventListener
 from .parameters import RuntimeBridge, as_parameters, declare
@@ -34,22 +38,43 @@ def refuse_renamed(node: Node, renamed: Mapping[str, str]) -> None:
             raise ValueError(f"parameter {name!r} no longer exists: {why}")
 
 
+def _well_specs(node: Node, specs: Mapping[str, ParamSpec], well: Mapping[str, str]
+                ) -> tuple[dict[str, ParamSpec], dict[str, object]]:
+    """The specs with the well file's values as defaults, and those values (WellError if the
+    file is not a well)."""
+    path = declare(node, [WELL_FILE_SPEC])["well_file"] or str(default_well_file())
+    defaults = well_defaults(load_well(path), well, specs, path)
+    node.get_logger().info(f"well file {path}: defaults of {len(defaults)} parameters")
+    return {n: replace(s, default=defaults.get(n, s.default)) for n, s in specs.items()}, defaults
+
+
+def _report_overrides(node: Node, values: Mapping[str, object],
+                      defaults: Mapping[str, object], source: str) -> None:
+    for param, (value, well) in overrides(values, defaults).items():
+        node.get_logger().info(f"{param} = {value} ({source}) overrides the well file's {well}")
+
+
 def attach_runtime(node: Node, name: str, specs: Mapping[str, ParamSpec],
                    node_specs: Mapping[str, ParamSpec],
-                   make_runtime: Callable[[dict], RuntimeBase]
+                   make_runtime: Callable[[dict], RuntimeBase],
+                   well: Mapping[str, str]
                    ) -> tuple[dict[str, object], RuntimeBase, RuntimeBridge]:
     """Return (the node's own parameter values, the runtime, its bridge).
 
+    ``well`` maps the parameters whose defaults come from the well file to its entries.
     ``node_specs`` must contain ``scenario_file``. Events addressed to unknown nodes are
     refused by the plant (the node named "plant").
     """
     require_sim_time(node)
+    specs, defaults = _well_specs(node, specs, well)
     values = declare(node, specs.values())
+    _report_overrides(node, values, defaults, "parameter file or -p")
     cfg = declare(node, node_specs.values())
     events = []
     if cfg["scenario_file"]:
         initial, events = node_section(cfg["scenario_file"], name, specs)
         node.set_parameters(as_parameters(initial))
+        _report_overrides(node, initial, defaults, "scenario")
         values.update(initial)
     runtime = make_runtime(values)
     refuse_renamed(node, runtime.params.renamed)

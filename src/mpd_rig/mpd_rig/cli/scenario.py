@@ -1,4 +1,4 @@
-"""``mpd-scenario``: list, validate and inspect scenario files."""
+"""``mpd-scenario``: list, validate and inspect scenario files and the well file."""
 
 from __future__ import annotations
 
@@ -7,8 +7,28 @@ import sys
 
 import yaml
 from mpd_common.scenario import ScenarioError
+from mpd_common.well import WellError, load_well, well_defaults
 
-from ..scenarios import get_scenario, scenario_names, scenario_path
+from ..scenarios import NODE_SPECS, NODE_WELL, get_scenario, scenario_names, scenario_path
+from ..scenarios import well_file as config_well_file
+
+
+def show_well(path: str | None) -> int:
+    """Check a well file and print, per node, each parameter it sets: node, parameter,
+    entry, value."""
+    path = path or str(config_well_file())
+    try:
+        well = load_well(path)
+        rows = [(node, name, entry, value) for node, mapping in NODE_WELL.items()
+                for (name, entry), value in zip(mapping.items(), well_defaults(
+                    well, mapping, NODE_SPECS[node], path).values(), strict=True)]
+    except WellError as exc:
+        print(f"mpd-scenario: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"# {path}")
+    for row in rows:
+        print("\t".join(str(x) for x in row))
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -20,7 +40,11 @@ def main(argv: list[str] | None = None) -> int:
                        ("path", "print the file of a scenario"),
                        ("duration", "print the duration of a scenario (s)")):
         sub.add_parser(name, help=text).add_argument("scenario", help="name or YAML file")
+    sub.add_parser("well", help="check a well file; print which node parameter each entry "
+                   "sets").add_argument("file", nargs="?", help="default: config's well.yaml")
     args = parser.parse_args(argv)
+    if args.command == "well":
+        return show_well(args.file)
     try:
         if args.command == "list":
             for name in scenario_names():

@@ -1,0 +1,32 @@
+"""The nominal plant, inputs and estimator model of the rig's configuration: the well file and
+the node parameter files, as the nodes start with them. Monte Carlo draws its plants around
+these, and the design numbers (:mod:`mpd_rig.design`) are computed for them."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+from mpd_estimator.params import EstimatorParams
+from mpd_plant_sim.params import Inputs, PlantParams
+
+from .scenarios import config_parameters
+
+
+def _build(cls: type, node: str):
+    values = config_parameters(node)
+    return cls(**{f.name: float(values[f.name]) for f in fields(cls) if f.name in values})
+
+
+def plant_params() -> PlantParams:
+    """The configured plant physics (well file, then config/plant.yaml)."""
+    return _build(PlantParams, "plant")
+
+
+def inputs() -> Inputs:
+    """The configured flows at the nominal operating point."""
+    return _build(Inputs, "plant")
+
+
+def estimator_params() -> EstimatorParams:
+    """The configured estimator model and gains (well file, then config/estimator.yaml)."""
+    return _build(EstimatorParams, "estimator")
