@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from mpd_rig import montecarlo as mc
+from mpd_rig import nominal
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
 
@@ -34,7 +35,7 @@ def test_batch_runs_equal_single_runs(name, controller_type):
 def test_draws_cover_the_stated_ranges():
     plants = mc.draw_plants(2000, seed=3)
     for name, (lo, hi, relative) in mc.RANGES.items():
-        scale = plants[name] / (getattr(mc._NOMINAL, name) if relative else 1.0)
+        scale = plants[name] / (getattr(nominal.plant_params(), name) if relative else 1.0)
         assert lo <= scale.min() < lo + 0.01 and hi - 0.01 < scale.max() <= hi, name
 
 
