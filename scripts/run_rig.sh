@@ -14,6 +14,9 @@
 #   --estimator-params FILE
 #   --controller-params FILE
 #   --well FILE            the well description every node reads (default config/well.yaml)
+#   --controller CMD       start the command line CMD as the controller, in place of ours
+#                          (README, "Bring your own controller"); --controller-params FILE
+#                          then gives it a parameter file of its own (default: none)
 #   --no-record            do not record the run (default: a bag in the run folder)
 #   --max-bag-duration S   split the bag into files of S sim seconds (default: one file)
 #   --max-bag-size BYTES   split the bag into files of about BYTES (default: one file)
@@ -34,6 +37,8 @@ QUIET=""
 RECORD=1
 SPLIT=()
 WELL="$ROOT/config/well.yaml"
+CONTROLLER=""
+CONTROLLER_PARAMS=""
 declare -A PARAMS=([plant]="$ROOT/config/plant.yaml" [estimator]="$ROOT/config/estimator.yaml"
                    [controller]="$ROOT/config/controller.yaml")
 
@@ -50,7 +55,8 @@ while [[ $# -gt 0 ]]; do
         --namespace) NAMESPACE="${2:?}"; shift 2 ;;
         --plant-params) PARAMS[plant]="${2:?}"; shift 2 ;;
         --estimator-params) PARAMS[estimator]="${2:?}"; shift 2 ;;
-        --controller-params) PARAMS[controller]="${2:?}"; shift 2 ;;
+        --controller-params) PARAMS[controller]="${2:?}"; CONTROLLER_PARAMS="$2"; shift 2 ;;
+        --controller) CONTROLLER="${2:?}"; shift 2 ;;
         --well) WELL="${2:?}"; shift 2 ;;
         --quiet) QUIET=--quiet; shift ;;
         --no-record) RECORD=0; shift ;;
@@ -123,8 +129,12 @@ PLAN=(--scenario-file "$SCENARIO_FILE" --mode "$MODE" --scale "$SCALE" --duratio
       --namespace "$NAMESPACE" --csv "$OUT/timeseries.csv" "${SPLIT[@]}")
 [[ -n "$QUIET" ]] || PLAN+=(--progress)
 [[ $RECORD -eq 0 ]] || PLAN+=(--bag "$OUT/bag")
-for node in plant estimator controller; do PLAN+=(--params-file "$node" "${PARAMS[$node]}"); done
+for node in plant estimator controller; do
+    [[ -n "$CONTROLLER" && $node == controller && -z "$CONTROLLER_PARAMS" ]] && continue
+    PLAN+=(--params-file "$node" "${PARAMS[$node]}")
+done
 PLAN+=(--well-file "$WELL")
+[[ -z "$CONTROLLER" ]] || PLAN+=(--controller "$CONTROLLER")
 PLAN_TEXT="$(mpd-rig-plan "${PLAN[@]}")" || die "could not plan the rig"
 while IFS=$'\t' read -r -a CMD; do
     start "${CMD[@]}"

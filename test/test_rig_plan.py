@@ -37,6 +37,22 @@ def test_a_namespace_moves_every_process_and_its_clock():
     assert monitor == ["--csv", "timeseries.csv"]  # no namespace: no ROS arguments at all
 
 
+def test_a_controller_of_your_own_takes_the_controllers_place():
+    run = RigRun("s.yaml", bag="b", controller_command=["python", "my_ctrl.py", "--fast"])
+    plan = dict((n.name, (n, args)) for n, args in run.plan())
+    node, args = plan["controller"]
+    assert (node.executable, node.package) == ("python", "")
+    assert args[:4] == ["my_ctrl.py", "--fast", "--ros-args", "-r"]
+    assert "__node:=controller" in args and "--params-file" not in args  # not ours
+    assert {"use_sim_time:=true", "scenario_file:=s.yaml"} <= set(args)
+    for observer in ("monitor", "recorder"):
+        assert "--no-controller-state" in plan[observer][1]  # it may publish no state
+    assert "--no-controller-state" not in dict(RigRun(bag="b").plan())[NODES[2]]
+    given = RigRun(controller_command=["ctrl"], params_files={"controller": "/c.yaml"})
+    args = dict((n.name, a) for n, a in given.plan())["controller"]
+    assert args[args.index("--params-file") + 1] == "/c.yaml"
+
+
 def test_bad_runs_are_refused():
     for bad in ({"mode": "fast"}, {"scale": 0.0}, {"duration": -1.0},
                 {"params_files": {"monitor": "x.yaml"}}):

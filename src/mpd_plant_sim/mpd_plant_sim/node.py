@@ -186,7 +186,7 @@ class PlantNode(Node):
         duration = float(self.cfg["duration"])
         if duration > 0.0 and self.runtime.t > duration + TIME_EPS:
             self.frames.publish()
-            self._report_observer_wait()
+            self._report_end()
             self.running = False
             self.publish_status(force=True)
             raise NodeExit(0, f"duration {duration:g} s reached")
@@ -235,13 +235,17 @@ class PlantNode(Node):
         """Announce the end of the run (a monitor or recorder stops on it); log how long time
         was held for lagging observers."""
         self.frames.publish()
-        self._report_observer_wait()
+        self._report_end()
         self.running = False
         self.publish_status(force=True)
 
-    def _report_observer_wait(self) -> None:
-        """Log (once) how long lock-step time was held for lagging observers."""
-        if not (self.running and self.lockstep):
+    def _report_end(self) -> None:
+        """Log (once, at the end of the run) the inputs accepted and refused and, in
+        lock-step, how long time was held for lagging observers."""
+        if not self.running:
+            return
+        self.get_logger().info(self.health.summary())
+        if not self.lockstep:
             return
         wall = time.monotonic() - self._started_wall
         held = self.lockstep_driver.observer_wait

@@ -1,5 +1,6 @@
 """``ros2 launch mpd_rig rig.launch.py [scenario:=NAME] [mode:=lockstep|free] [scale:=N]
-[namespace:=NS] [duration:=S] [record:=true|false] [out:=DIR] [well:=FILE]``: the whole rig.
+[namespace:=NS] [duration:=S] [record:=true|false] [out:=DIR] [well:=FILE]
+[controller:=CMD]``: the whole rig.
 
 For users on a full ROS 2 install (launch and launch_ros); ``scripts/run_rig.sh`` stays the
 primary start. Both start what :mod:`mpd_rig.rig_plan` lists, in its order and with its
@@ -13,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from mpd_rig.rig_plan import launch_run
@@ -27,6 +28,8 @@ ARGUMENTS = {
     "record": ("true", "record a bag in the run folder"),
     "out": ("runs/launch", "run folder: timeseries.csv and bag/"),
     "well": ("", "the well description of every node (default: the installed well.yaml)"),
+    "controller": ("", "command line of a controller node of your own, started in place of "
+                   "ours (README: Bring your own controller)"),
 }
 
 
@@ -34,7 +37,8 @@ def _nodes(context):
     values = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
     Path(values["out"]).mkdir(parents=True, exist_ok=True)
     return [Node(package=node.package, executable=node.executable, name=node.name,
-                 arguments=arguments, output="screen")
+                 arguments=arguments, output="screen") if node.package else
+            ExecuteProcess(cmd=[node.executable, *arguments], name=node.name, output="screen")
             for node, arguments in launch_run(values).plan()]
 
 

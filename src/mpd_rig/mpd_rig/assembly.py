@@ -52,10 +52,13 @@ class RunAssembler:
     """Collects samples by step; :meth:`columns` returns them as arrays, or
     :meth:`pop_final` and :meth:`pop_all` stream them (see the module docstring)."""
 
-    def __init__(self, bound: int = 12_000, keep: int = 200) -> None:
+    def __init__(self, bound: int = 12_000, keep: int = 200,
+                 controller_state: bool = True) -> None:
         """``bound`` [samples]: :meth:`pop_final` returns a row at the latest once it is more
         than this many steps behind the newest step seen, complete or not (lost messages must
-        not make memory grow); ``keep`` [rows]: popped rows kept for :meth:`latest`."""
+        not make memory grow); ``keep`` [rows]: popped rows kept for :meth:`latest`;
+        ``controller_state`` False: the controller publishes no state (one of your own), so
+        rows are final on commands alone."""
         self.rows: dict[int, dict[str, float]] = {}
         self.commands: dict[int, dict[str, float]] = {}
         self.states: dict[int, dict[str, float]] = {}
@@ -65,7 +68,8 @@ class RunAssembler:
         self.keep = keep
         self._newest = dict.fromkeys(_STREAMS, -1)  # the newest step of each sample stream
         self._newest_step = -1  # of every stream
-        self._answered = {ChokeCommand: -1, ControllerState: -1}  # the newest step of each
+        # the newest step of each kind of controller output that rows wait for
+        self._answered = {ChokeCommand: -1} | ({ControllerState: -1} if controller_state else {})
         self._latest_u = self._latest_r = _NAN  # u_c, r of the newest command, state
         self._done = -1  # the newest step popped
         self._held = dict.fromkeys(_HELD, _NAN)  # as of the newest row popped
@@ -121,8 +125,8 @@ class RunAssembler:
             self.late += 1
         else:
             store[step] = values
-        newest = step >= self._answered[kind]
-        if newest:
+        newest = step >= self._answered.get(kind, -1)
+        if newest and kind in self._answered:
             self._answered[kind] = step
         return newest
 

@@ -17,7 +17,7 @@ import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from .rig_plan import NODES, RigRun, namespace_args
+from .rig_plan import RigRun, namespace_args
 from .scenarios import scenario_path
 
 
@@ -41,7 +41,7 @@ class RigProcesses:
     def __init__(self, workdir: str | Path, domain_id: int, scenario: str | None = None,
                  params: Mapping[str, Mapping[str, object]] | None = None,
                  wait_for: Sequence[str] = ("estimator", "controller", "monitor"),
-                 namespace: str = "") -> None:
+                 namespace: str = "", controller_command: Sequence[str] = ()) -> None:
         self.workdir = Path(workdir)
         (self.workdir / "logs").mkdir(parents=True, exist_ok=True)
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
@@ -50,6 +50,7 @@ class RigProcesses:
         self.params = {k: dict(v) for k, v in (params or {}).items()}
         self.wait_for = ",".join(wait_for)
         self.namespace = "/" + namespace.strip("/") if namespace.strip("/") else ""
+        self.controller_command = tuple(controller_command)  #: a controller of your own
         self.procs: dict[str, subprocess.Popen] = {}
 
     def ros_args(self) -> list[str]:
@@ -61,15 +62,17 @@ class RigProcesses:
         """This rig as a :class:`RigRun` (the table every launcher starts from)."""
         return RigRun(self.scenario_file, namespace=self.namespace, csv=csv, bag=bag,
                       bag_split=bag_split, params=self.params,
-                      wait_for=[n for n in self.wait_for.split(",") if n])
+                      wait_for=[n for n in self.wait_for.split(",") if n],
+                      controller_command=self.controller_command)
 
     def _observer_args(self) -> list[str]:
         """The monitor's and the recorder's ROS arguments (only the remappings)."""
         return ["--ros-args", *self.ros_args()] if self.namespace else []
 
-    def _node_args(self, node: str) -> list[str]:
-        node_entry = next(n for n in NODES if n.name == node)
-        return self.run_plan().arguments(node_entry)
+    def _node_argv(self, node: str) -> list[str]:
+        run = self.run_plan()
+        entry = next(n for n in run.started() if n.name == node)
+        return [executable(entry.executable), *run.arguments(entry)]
 
     def start(self, name: str, argv: Sequence[str]) -> subprocess.Popen:
         """Start a process (its own process group), output to logs/NAME.log."""
@@ -85,7 +88,7 @@ class RigProcesses:
 
         ``label`` names the process and its log (default: the node), e.g. for a restart.
         """
-        return self.start(label or node, [executable(f"{node}_node"), *self._node_args(node)])
+        return self.start(label or node, self._node_argv(node))
 
     def start_recorder(self, bag: str = "bag", name: str = "recorder",
                        topics: Sequence[str] = ()) -> None:

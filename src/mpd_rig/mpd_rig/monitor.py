@@ -30,7 +30,7 @@ from mpd_interfaces.msg import (
 from rclpy.node import Node
 
 from .assembly import RunAssembler
-from .readiness import ProgressReporter, TopsideGate
+from .readiness import NO_STATE_OPTION, ProgressReporter, TopsideGate, required
 from .simulation import COLUMNS
 from .timeseries import CsvWriter
 
@@ -43,14 +43,14 @@ class Monitor(Node):
     reports progress once a wall second."""
 
     def __init__(self, name: str = "monitor", quiet: bool = False,
-                 csv: Path | None = None) -> None:
+                 csv: Path | None = None, controller_state: bool = True) -> None:
         super().__init__(name)
         self.quiet = quiet
         self.csv = csv
         self._drain_until: float | None = None
         self._quiet_since = 0.0
         self._seen = 0
-        self.run = RunAssembler()
+        self.run = RunAssembler(controller_state=controller_state)
         self.writer = CsvWriter(csv, COLUMNS) if csv else None
         self._last_store = 0.0
         self.status: RigStatus | None = None
@@ -71,7 +71,8 @@ class Monitor(Node):
         self.create_subscription(Alarm, topics.ALARMS.name, self._on_alarm, topics.ALARMS.qos)
         self.progress_reporter = ProgressReporter(self)
         TopsideGate(self, subs, lambda: self.create_subscription(
-            TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos))
+            TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos),
+            awaited=required(controller_state))
 
     def _on_topside(self, m: TopsideFrame) -> None:
         self.run.add(m)
@@ -180,5 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--csv", type=Path, help="write the time series here (as the run goes)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     parser.add_argument("--name", default="monitor", help="node name")
+    parser.add_argument(NO_STATE_OPTION, action="store_true", help="the controller publishes "
+                        "no ControllerState (one of your own): do not wait for it")
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
-    return run(lambda: Monitor(args.name, args.quiet, args.csv), [sys.argv[0], *ros_args])
+    return run(lambda: Monitor(args.name, args.quiet, args.csv, not args.no_controller_state),
+               [sys.argv[0], *ros_args])

@@ -11,7 +11,7 @@ first samples of a volatile topic such as the controller state.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 from mpd_common.ros import topics
 from mpd_interfaces.msg import ObserverProgress
@@ -22,6 +22,15 @@ from rclpy.subscription import Subscription
 #: topics whose publishers must exist and be matched before the gate opens.
 REQUIRED = ("/mpd/truth", "/mpd/estimate", "/mpd/choke_command", "/mpd/controller_state",
             "/mpd/rig_status", "/clock")
+#: the observers' option for a controller that publishes no ControllerState (one of your own)
+NO_STATE_OPTION = "--no-controller-state"
+
+
+def required(controller_state: bool = True) -> tuple[str, ...]:
+    """The topics the gate waits for; without the controller state if the controller
+    publishes none."""
+    return REQUIRED if controller_state else tuple(
+        t for t in REQUIRED if t != "/mpd/controller_state")
 
 
 #: wall time the match must hold before the gate opens: this node's readers see a writer
@@ -33,9 +42,10 @@ class TopsideGate:
     """Calls ``open_gate()`` once ``subscriptions`` are matched (or after ``timeout`` s)."""
 
     def __init__(self, node: Node, subscriptions: Mapping[str, Subscription],
-                 open_gate: Callable[[], None], timeout: float = 30.0) -> None:
+                 open_gate: Callable[[], None], timeout: float = 30.0,
+                 awaited: Sequence[str] = REQUIRED) -> None:
         self.node = node
-        self.subs = {n: s for n, s in subscriptions.items() if n in REQUIRED}
+        self.subs = {n: s for n, s in subscriptions.items() if n in awaited}
         self.open_gate = open_gate
         self.deadline = time.monotonic() + timeout
         self._matched_at: float | None = None

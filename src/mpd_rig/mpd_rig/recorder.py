@@ -25,7 +25,7 @@ from rclpy.serialization import deserialize_message
 
 from .bagio import BagWriter, qos_dicts, stamp_ns
 from .msgdefs import message_class
-from .readiness import ProgressReporter, TopsideGate
+from .readiness import NO_STATE_OPTION, ProgressReporter, TopsideGate, required
 
 PARAMETER_EVENTS = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent")
 
@@ -34,8 +34,8 @@ class Recorder(Node):
     """Records the given topics (default: all of the rig's, /clock and parameter events)."""
 
     def __init__(self, bag: Path, names: Sequence[str] | None = None, name: str = "recorder",
-                 flush_period: float = 1.0, max_duration: float = 0.0, max_size: int = 0
-                 ) -> None:
+                 flush_period: float = 1.0, max_duration: float = 0.0, max_size: int = 0,
+                 controller_state: bool = True) -> None:
         super().__init__(name)
         self.writer = BagWriter(bag, flush_period=flush_period,
                                 max_duration_ns=round(max_duration * 1e9), max_size=max_size)
@@ -63,7 +63,8 @@ class Recorder(Node):
         self.progress_reporter = ProgressReporter(self)
         self._topside = self.resolve_topic_name(topics.TOPSIDE.name)
         if gated is not None:
-            TopsideGate(self, subs, lambda: self._subscribe(*gated))
+            TopsideGate(self, subs, lambda: self._subscribe(*gated),
+                        awaited=required(controller_state))
         self.create_timer(flush_period, self._flush)
         self.get_logger().info(f"recording {len(self._types)} topics to {self.writer.path}")
 
@@ -133,7 +134,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-bag-size", type=non_negative(int, "bytes"), default=0,
                         metavar="BYTES", help="start a new file when the current one reaches "
                         "this size (bytes); 0 (default): no split")
+    parser.add_argument(NO_STATE_OPTION, action="store_true", help="the controller publishes "
+                        "no ControllerState (one of your own): do not wait for it")
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
     return run(lambda: Recorder(args.bag, args.topics, args.name,
                                 max_duration=args.max_bag_duration,
-                                max_size=args.max_bag_size), [sys.argv[0], *ros_args])
+                                max_size=args.max_bag_size,
+                                controller_state=not args.no_controller_state),
+               [sys.argv[0], *ros_args])

@@ -10,11 +10,13 @@ rclpy, no processes.
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .readiness import NO_STATE_OPTION
 from .scenarios import config_dir
 
 
@@ -73,6 +75,9 @@ class RigRun:
     params: Mapping[str, Mapping[str, object]] = field(default_factory=dict)  #: -p values
     wait_for: Sequence[str] | None = None  #: the plant's wait_for (None: the started nodes)
     well_file: str | None = None  #: the well description of every node (None: config's)
+    #: the command line of a controller of your own, started in place of ours (README, "Bring
+    #: your own controller"); () = ours
+    controller_command: Sequence[str] = ()
 
     def __post_init__(self) -> None:
         if self.mode is not None and self.mode not in MODES:
@@ -87,20 +92,27 @@ class RigRun:
             raise ValueError(f"parameter files for unknown nodes {sorted(unknown)}")
 
     def started(self) -> list[RigNode]:
-        """The processes of this run, in start order."""
+        """The processes of this run, in start order (an external controller as the
+        controller, its command's first word as the executable)."""
         skip = {"monitor"} if self.csv is None else set()
         if self.bag is None:
             skip.add("recorder")
-        return [n for n in NODES if n.name not in skip]
+        nodes = [n for n in NODES if n.name not in skip]
+        if self.controller_command:
+            nodes = [RigNode("controller", "", self.controller_command[0], False)
+                     if n.name == "controller" else n for n in nodes]
+        return nodes
 
     def arguments(self, node: RigNode) -> list[str]:
         """The command-line arguments of one process (after its executable)."""
         ros = namespace_args(self.namespace)
+        # a controller of your own need not publish a ControllerState: observers do not wait
+        no_state = [NO_STATE_OPTION] if self.controller_command else []
         if node.name == "monitor":
-            args = ["--csv", str(self.csv)] + (["--quiet"] if self.quiet else [])
+            args = ["--csv", str(self.csv)] + (["--quiet"] if self.quiet else []) + no_state
             return args + (["--ros-args", *ros] if ros else [])
         if node.name == "recorder":
-            args = [str(self.bag), *self.bag_split]
+            args = [str(self.bag), *self.bag_split, *no_state]
             return args + (["--ros-args", *ros] if ros else [])
         values = dict(self.params.get(node.name, {}))
         values.setdefault("well_file", self.well_file or str(config_dir() / "well.yaml"))
@@ -112,8 +124,17 @@ class RigRun:
                 if value is not None:
                     values.setdefault(name, float(value) if name != "time_mode" else value)
             values.setdefault("wait_for", ",".join(self.awaited()))
-        params_file = self.params_files.get(node.name) or str(config_dir() / f"{node.name}.yaml")
-        args = ["--ros-args", *ros, "--params-file", params_file]
+        if node.name == "controller" and self.controller_command:
+            # its own parameters only (ours would be ignored or refused), named "controller"
+            # for the plant's wait_for and the events, on the plant's clock
+            values.setdefault("use_sim_time", True)
+            file = self.params_files.get("controller")
+            args = [*self.controller_command[1:], "--ros-args", *ros, "-r", "__node:=controller"]
+            args += ["--params-file", file] if file else []
+        else:
+            params_file = self.params_files.get(node.name) or \
+                str(config_dir() / f"{node.name}.yaml")
+            args = ["--ros-args", *ros, "--params-file", params_file]
         for name, value in values.items():
             args += ["-p", f"{name}:={ros_value(value)}"]
         return args
@@ -131,8 +152,8 @@ class RigRun:
 
 def launch_run(values: Mapping[str, str]) -> RigRun:
     """The run that ``launch/rig.launch.py`` starts, from its launch arguments (text):
-    scenario, mode, scale, namespace, duration ("" = the scenario's), record, out and well
-    ("" = the installed config's)."""
+    scenario, mode, scale, namespace, duration ("" = the scenario's), record, out, well
+    ("" = the installed config's) and controller ("" = ours, else a command line)."""
     from .scenarios import get_scenario, scenario_path
 
     scenario = scenario_path(values["scenario"]).resolve()
@@ -146,7 +167,8 @@ def launch_run(values: Mapping[str, str]) -> RigRun:
     return RigRun(str(scenario), values["mode"], float(values["scale"]), duration,
                   values["namespace"], str(out / "timeseries.csv"), False,
                   str(out / "bag") if record == "true" else None,
-                  well_file=str(Path(well).resolve()) if well else None)
+                  well_file=str(Path(well).resolve()) if well else None,
+                  controller_command=shlex.split(values.get("controller", "")))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -166,6 +188,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--params-file", nargs=2, action="append", default=[],
                    metavar=("NODE", "FILE"))
     p.add_argument("--well-file", help="the well description (default: config's well.yaml)")
+    p.add_argument("--controller", default="", help="command line of a controller node of "
+                   "your own, started in place of ours")
     args = p.parse_args(argv)
     try:
         run = RigRun(args.scenario_file, args.mode, args.scale, args.duration, args.namespace,
@@ -174,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
                       if getattr(args, opt) is not None
                       for x in (f"--{opt.replace('_', '-')}", getattr(args, opt))],
                      {node: str(Path(f).resolve()) for node, f in args.params_file},
-                     well_file=str(Path(args.well_file).resolve()) if args.well_file else None)
+                     well_file=str(Path(args.well_file).resolve()) if args.well_file else None,
+                     controller_command=shlex.split(args.controller))
     except ValueError as exc:
         print(f"mpd-rig-plan: error: {exc}", file=sys.stderr)
         return 2

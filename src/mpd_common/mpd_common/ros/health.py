@@ -75,6 +75,14 @@ class NodeHealth:
         else:
             log.info(f"alarm {code} cleared at t = {stamp:.2f} s")
 
+    def summary(self) -> str:
+        """The inputs accepted and rejected so far, one line: "inputs: mpd/topside 100
+        accepted, 0 rejected; ..." (rejected counts are also on /diagnostics)."""
+        names = sorted(set(self.inputs.accepted) | set(self.inputs.rejected))
+        return "inputs: " + ("; ".join(f"{n} {self.inputs.accepted[n]} accepted, "
+                                       f"{self.inputs.rejected[n]} rejected" for n in names)
+                             or "none")
+
     def publish_diagnostics(self) -> None:
         """One DiagnosticArray with this node's status (called once a wall second)."""
         now = self.now()
