@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from mpd_rig.margins import identify_run, margins
 from mpd_rig.paper_claims import CHECKS, check
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
@@ -81,6 +82,21 @@ def test_lockstep_pi_baseline_matches_offline(rig):
     assert np.all(ros["mode"][~np.isnan(ros["mode"])] == 3.0)  # ChokeCommand.MODE_PI
     assert np.isnan(ros["omega_hat"]).all()  # the L1 fields of ControllerState carry NaN
     assert np.max(np.abs(ros["p_bit"][ros["t"] >= 60.0] - 340.0)) < 0.1
+
+
+def test_lockstep_run_with_an_excitation_matches_offline(rig, tmp_path):
+    # the plant node applies the scenario's excitation (benchmark T6/T7) before the input
+    # delay, as the offline rig does; the margins come from the recorded u_c and d(t)
+    scenario = tmp_path / "excited.yaml"
+    scenario.write_text("name: excited\nduration: 60.0\ninitial:\n  plant: {tau: 0.5}\n"
+                        "  controller: {controller_type: pi, r: 320.0}\n"
+                        "excitation: {kind: multisine, amplitude: 0.005, f_min: 0.05, "
+                        "f_max: 1.0, start: 5.0}\n", encoding="utf-8")
+    ros, _ = ros_run(rig, str(scenario))
+    offline = simulate(get_scenario(str(scenario)))
+    assert compare(ros, offline.data) == 0.0
+    excitation = offline.scenario.excitation
+    assert margins(identify_run(ros, excitation)) == margins(identify_run(offline, excitation))
 
 
 def test_two_namespaced_rigs_in_one_domain_run_without_crosstalk(rig):

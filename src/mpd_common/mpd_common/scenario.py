@@ -10,8 +10,11 @@ Format (YAML)::
       controller: {r: 340.0}
     events:                           # in non-decreasing time
       - {t: 40.0, node: plant, parameter: q_pump, value: 0.0041667, ramp_time: 0.0}
+    excitation:                       # optional: a test signal added to the choke command
+      {kind: multisine, amplitude: 0.005, f_min: 0.01, f_max: 1.0, start: 100.0}
 
-Errors name the file, the line and the key, and what was expected.
+The excitation (benchmark T6/T7, :class:`mpd_common.excitation.Excitation`) is applied by the
+plant. Errors name the file, the line and the key, and what was expected.
 """
 
 from __future__ import annotations
@@ -24,10 +27,11 @@ from pathlib import Path
 import yaml
 
 from . import yamlio
+from .excitation import Excitation, ExcitationError
 from .parameters import ParamSpec, Value
 
 NODES = ("plant", "estimator", "controller")
-_TOP_KEYS = {"name", "description", "duration", "initial", "events"}
+_TOP_KEYS = {"name", "description", "duration", "initial", "events", "excitation"}
 _EVENT_KEYS = {"t", "node", "parameter", "value", "ramp_time", "note"}
 
 
@@ -57,6 +61,7 @@ class Scenario:
     initial: dict[str, dict[str, Value]] = field(default_factory=dict)
     events: tuple[ScenarioEvent, ...] = ()
     path: str = ""
+    excitation: Excitation | None = None  #: test signal at the plant input (T6/T7)
 
     def events_for(self, node: str) -> list[ScenarioEvent]:
         """The events addressed to ``node``."""
@@ -207,9 +212,30 @@ def parse_scenario(text: str, source: str = "<scenario>",
             errors.append(str(exc))
             continue
         last_t = events[-1].t
+    excitation = None
+    if "excitation" in data:
+        try:
+            excitation = _excitation(data["excitation"], duration)
+        except ExcitationError as exc:
+            path = ("excitation", exc.key) if exc.key else ("excitation",)
+            where = _where(source, lines, path if path in lines else ("excitation",))
+            key = "" if path in lines else f".{exc.key}"  # a key the file does not give
+            errors.append(f"{where}{key}: {exc.why}")
     if errors:
         raise ScenarioError("\n".join(errors))
-    return Scenario(name, description, duration, initial, tuple(events), source)
+    return Scenario(name, description, duration, initial, tuple(events), source, excitation)
+
+
+def _excitation(data: object, duration: float) -> Excitation:
+    """The scenario's excitation, checked against the run's duration (s)."""
+    if not isinstance(data, dict):
+        raise ExcitationError("", "expected a mapping {kind: multisine | chirp, amplitude, "
+                                  "f_min, f_max, ...}")
+    excitation = Excitation.from_mapping(data)
+    if excitation.start >= duration:
+        raise ExcitationError("start", f"{excitation.start} s is not within the run "
+                                       f"[0, {duration})")
+    return excitation
 
 
 def load_scenario(path: str | Path,

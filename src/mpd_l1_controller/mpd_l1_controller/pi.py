@@ -85,6 +85,15 @@ class PIController:
         self.u_i = self.u_c - p.kp * (r - p_fb)
         self.initialised = True
 
+    def state_vector(self) -> list[float]:
+        """The controller's whole state (one run): the command u_c and the integral u_I."""
+        return [self.u_c, self.u_i]
+
+    def load_state_vector(self, x) -> None:
+        """Set the state from :meth:`state_vector`'s layout (for linearisation)."""
+        self.u_c, self.u_i = (float(v) for v in x)
+        self.initialised = True
+
     def step(self, p_fb, r: float) -> ControlOutput:
         """One control step from the fed-back p_fb and set-point r (bar)."""
         if not self.initialised:

@@ -22,6 +22,7 @@ from mpd_common.ros.main import NodeExit, run
 from mpd_common.ros.parameters import as_parameters
 from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg
+from mpd_common.scenario import load_scenario
 from mpd_common.schedule import TIME_EPS
 from mpd_common.validation import SampleGuard
 from mpd_interfaces.msg import ChokeCommand
@@ -59,8 +60,8 @@ NODE_SPECS = {s.name: s for s in (
     ParamSpec("frame_period", 0.05, "longest sim time a frame of samples spans when no control "
               "instant ends it sooner (before the first command, while a command is held)",
               "s", 0.001, 1.0, read_only=True),
-    ParamSpec("scenario_file", "", "scenario YAML whose plant section and events this node "
-              "applies", read_only=True),
+    ParamSpec("scenario_file", "", "scenario YAML whose plant section, events and excitation "
+              "this node applies", read_only=True),
     ParamSpec("observer_max_lag", 2000, "lock-step: hold time while the monitor or recorder "
               "is more than this many steps behind (their queues hold 10 000)", "steps", 100,
               9000),
@@ -76,6 +77,8 @@ class PlantNode(Node):
         super().__init__("plant")
         self.cfg, self.runtime, self.bridge = attach_runtime(self, "plant", SPECS, NODE_SPECS,
                                                              PlantRuntime, WELL)
+        if self.cfg["scenario_file"]:  # the scenario's test signal at the plant input (T6/T7)
+            self.runtime.plant.excitation = load_scenario(self.cfg["scenario_file"]).excitation
         self.add_post_set_parameters_callback(self._node_params)
         dt = self.runtime.plant.dt
         self.frames = FramePublisher(self, dt, float(self.cfg["frame_period"]),

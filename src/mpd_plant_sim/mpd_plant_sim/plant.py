@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from mpd_common.batch import all_finite, clip
+from mpd_common.excitation import Excitation
 
 from .delay import InputDelay
 from .hydraulics import choke_flow, orifice_root, p_bit_algebraic, steady_state
@@ -42,16 +43,18 @@ class Plant:
     """Kaasa's MPD hydraulics (eq. 1) with choke actuator z_c = F(s) e^{−τs} u_c.
 
     States p_pump (1a), p_choke (1b), q_bit ((1c)+(1d)), and the actuator's z_c, ż_c. The
-    command u_c is held between calls (ZOH) and delayed by τ. :meth:`step` advances by ``dt``
-    with ``substeps`` classic RK4 steps. The hydraulic modes of the paper's well are at most
-    about 0.3 rad/s and the fastest eigenvalue of the linearised plant is the actuator's,
-    about 1 rad/s (|λ h| ≈ 0.01 at h = 10 ms), far inside RK4's accuracy region; see the
-    step-halving test and ``docs/model.md``.
+    command u_c is held between calls (ZOH) and delayed by τ. An ``excitation`` d (benchmark
+    T6/T7, none by default) is added to the command before the delay: the actuator's input is
+    clip(u_c(t − τ) + d(t − τ), 0, 1), d sampled at the plant samples and held over each step.
+    :meth:`step` advances by ``dt`` with ``substeps`` classic RK4 steps. The hydraulic modes
+    of the paper's well are at most about 0.3 rad/s and the fastest eigenvalue of the
+    linearised plant is the actuator's, about 1 rad/s (|λ h| ≈ 0.01 at h = 10 ms), far inside
+    RK4's accuracy region; see the step-halving test and ``docs/model.md``.
     """
 
     def __init__(self, params: PlantParams, inputs: Inputs, dt: float = 0.01,
                  substeps: int = 1, tau: float = 0.0, state: PlantState | None = None,
-                 t0: float = 0.0) -> None:
+                 t0: float = 0.0, excitation: Excitation | None = None) -> None:
         if not (dt > 0.0 and math.isfinite(dt)):
             raise ValueError(f"plant sample time dt must be positive, got {dt}")
         if substeps < 1:
@@ -68,6 +71,26 @@ class Plant:
         self._x = [state.p_pump, state.p_choke, state.q_bit, state.z_c, state.z_c_dot]
         self.u_c = state.z_c
         self.delay = InputDelay(tau, state.z_c)
+        self.excitation = excitation
+
+    @property
+    def excitation(self) -> Excitation | None:
+        """The test signal added to the command before the input delay (None: none)."""
+        return self._excitation
+
+    @excitation.setter
+    def excitation(self, excitation: Excitation | None) -> None:
+        if excitation is not None and excitation.f_max >= 0.5 / self.dt:
+            raise ValueError(f"excitation f_max = {excitation.f_max} Hz must be below the "
+                             f"plant's Nyquist frequency {0.5 / self.dt:g} Hz")
+        self._excitation = excitation
+
+    def input_excitation(self) -> float:
+        """What the excitation adds to the held command at the current time (opening), after
+        the clamp to the valve's travel: clip(u_c + d(t), 0, 1) − u_c (0 without one)."""
+        if self._excitation is None:
+            return 0.0
+        return clip(self.u_c + self._excitation.value(self.t), 0.0, 1.0) - self.u_c
 
     @staticmethod
     def equilibrium(p_bit: float, params: PlantParams, inputs: Inputs) -> PlantState:
@@ -115,6 +138,8 @@ class Plant:
     def step(self) -> None:
         """Advance the plant by dt (s) with the delayed command held over the step (RK4)."""
         u = self.delay.value(self.t)
+        if self._excitation is not None:  # added before the delay: d(t − τ)
+            u = clip(u + self._excitation.value(self.t - self.delay.tau), 0.0, 1.0)
         f = self._f or self._derivative_function()
         self._f = f
         h = self.dt / self.substeps

@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 from mpd_common.changes import AppliedChange
+from mpd_common.excitation import Excitation
 from mpd_common.parameters import Value
 from mpd_common.ramps import Ramp
 from mpd_common.runtime import RuntimeBase
@@ -41,12 +42,14 @@ class PlantSample(NamedTuple):
 
 
 class PlantRuntime(RuntimeBase):
-    """A :class:`Plant` with validated live parameters, events, ramps, noise and telemetry."""
+    """A :class:`Plant` with validated live parameters, events, ramps, noise and telemetry,
+    and optionally a scenario's ``excitation`` at the plant input (benchmark T6/T7)."""
 
     node = "plant"
 
     def __init__(self, overrides: Mapping[str, object] = (), t0: float = 0.0,
-                 batch: Mapping[str, object] = ()) -> None:
+                 batch: Mapping[str, object] = (),
+                 excitation: Excitation | None = None) -> None:
         super().__init__(SPECS.values(), overrides, batch)
         if set(self.batch) - set(_PHYSICS) - {"tau"}:
             raise ValueError(f"only physics parameters and tau can vary per run, got "
@@ -56,7 +59,7 @@ class PlantRuntime(RuntimeBase):
         inputs = self._inputs()
         state = Plant.equilibrium(float(v["p_bit_0"]), physics, inputs)
         self.plant = Plant(physics, inputs, dt=float(v["dt"]), substeps=int(v["substeps"]),
-                           tau=self.value("tau"), state=state, t0=t0)
+                           tau=self.value("tau"), state=state, t0=t0, excitation=excitation)
         self.telemetry = MudPulseTelemetry(
             float(v["telemetry_period"]), float(v["telemetry_latency"]),
             float(v["telemetry_min_flow"]), bool(v["telemetry_enabled"]))
@@ -156,6 +159,11 @@ class PlantRuntime(RuntimeBase):
     def command(self, u_c: float) -> None:
         """Apply a choke command from the current time on (clamped to [0, 1])."""
         self.plant.set_command(u_c)
+
+    def input_excitation(self) -> float:
+        """The excitation added to the held command at this sample (opening; 0 without one),
+        as it enters the input delay; call it after :meth:`command`."""
+        return self.plant.input_excitation()
 
     def end_step(self) -> None:
         """Integrate over one sample."""

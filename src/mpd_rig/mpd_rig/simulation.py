@@ -28,11 +28,15 @@ from .scenarios import config_parameters
 COLUMNS = ("t", "r", "p_bit", "p_bit_est", "q_bit", "q_bit_est", "u_c", "z_c", "q_pump",
            "p_choke", "p_pump", "q_choke", "q_back", "zeta_est", "p_bit_correction",
            "p_bit_hat", "omega_hat", "theta_hat", "sigma_hat", "eta_hat", "saturated", "mode")
+#: the extra column of a run with an excitation (benchmark T6/T7): what it added to the held
+#: command u_c at each sample, before the input delay (opening)
+EXCITATION_COLUMN = "u_exc"
 
 
 @dataclass
 class SimResult:
-    """A finished run: one array per column and every applied change."""
+    """A finished run: one array per column (and ``u_exc`` if the scenario has an
+    excitation) and every applied change."""
 
     scenario: Scenario
     data: dict[str, np.ndarray]
@@ -68,7 +72,8 @@ class Rig:
         batch = dict(batch or {})
         if set(batch) - {"plant", "controller"}:
             raise KeyError(f"batch values only for plant and controller, got {sorted(batch)}")
-        self.plant = PlantRuntime(params["plant"], batch=batch.get("plant", {}))
+        self.plant = PlantRuntime(params["plant"], batch=batch.get("plant", {}),
+                                  excitation=scenario.excitation)
         self.estimator = EstimatorRuntime(params["estimator"])
         self.controller = ControllerRuntime(params["controller"], batch.get("controller", {}))
         runtimes = {"plant": self.plant, "estimator": self.estimator,
@@ -109,6 +114,8 @@ class Rig:
     def run(self) -> SimResult:
         """Simulate the scenario's duration and return the time series."""
         rows = []
+        exciting = self.scenario.excitation is not None
+        excitation: list[float] = []
         changes: list[AppliedChange] = []
         held = (np.nan,) * 9
         lost = (np.nan,) * 4
@@ -130,8 +137,13 @@ class Rig:
             rows.append((s.t, held[0], s.p_bit, est_cols[0], s.q_bit, est_cols[1], held[1],
                          y.z_c, y.q_pump, y.p_choke, y.p_pump, y.q_choke, y.q_back,
                          *est_cols[2:], *held[2:]))
+            if exciting:
+                excitation.append(self.plant.input_excitation())
         out = np.array(rows, dtype=float)
-        return SimResult(self.scenario, {c: out[:, i] for i, c in enumerate(COLUMNS)}, changes)
+        data = {c: out[:, i] for i, c in enumerate(COLUMNS)}
+        if exciting:
+            data[EXCITATION_COLUMN] = np.array(excitation, dtype=float)
+        return SimResult(self.scenario, data, changes)
 
 
 def simulate(scenario: Scenario,

@@ -59,11 +59,12 @@ def main(argv: list[str] | None = None) -> int:
     elif args.command == "duration":
         print(f"{scenario.duration:g}")
     elif args.command == "show":
-        print(yaml.safe_dump({
-            "name": scenario.name, "description": scenario.description,
-            "duration": scenario.duration, "initial": scenario.initial,
-            "events": [e.__dict__ for e in scenario.events]}, sort_keys=False,
-            allow_unicode=True), end="")
+        shown = {"name": scenario.name, "description": scenario.description,
+                 "duration": scenario.duration, "initial": scenario.initial,
+                 "events": [e.__dict__ for e in scenario.events]}
+        if scenario.excitation is not None:
+            shown["excitation"] = scenario.excitation.as_mapping()
+        print(yaml.safe_dump(shown, sort_keys=False, allow_unicode=True), end="")
     else:
         print(f"{scenario.path}: ok ({len(scenario.events)} events, "
               f"{scenario.duration:g} s)")

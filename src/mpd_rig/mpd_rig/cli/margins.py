@@ -1,0 +1,66 @@
+"""Stability margins of a scenario with an excitation (benchmark T6/T7): identified from a run
+(offline, or a recorded ROS run's timeseries.csv) and from the linearised loop."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+from mpd_common.scenario import ScenarioError
+
+from ..margins import analytic_response, identify_run, margins
+from ..scenarios import get_scenario
+from ..simulation import simulate
+from ..timeseries import read_csv
+from .sim import _override
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="mpd-margins", description=__doc__)
+    parser.add_argument("scenario", help="scenario name or YAML file with an excitation")
+    parser.add_argument("--set", type=_override, action="append", default=[],
+                        metavar="NODE.PARAM=VALUE", help="override a node parameter")
+    parser.add_argument("--amplitude", type=float,
+                        help="override the excitation's peak amplitude (opening)")
+    parser.add_argument("--csv", type=Path,
+                        help="identify from this recorded run instead of simulating")
+    parser.add_argument("--points", type=int, default=2000,
+                        help="frequencies of the dense analytic grid (default 2000)")
+    args = parser.parse_args(argv)
+    overrides: dict[str, dict[str, object]] = {}
+    for node, name, value in args.set:
+        overrides.setdefault(node, {})[name] = value
+    try:
+        scenario = get_scenario(args.scenario)
+        excitation = scenario.excitation
+        if excitation is None:
+            raise ScenarioError(f"{scenario.path}: the scenario has no excitation")
+        if args.amplitude is not None:
+            excitation = dataclasses.replace(excitation, amplitude=args.amplitude)
+            scenario = dataclasses.replace(scenario, excitation=excitation)
+        run = read_csv(args.csv) if args.csv else simulate(scenario, overrides)
+        identified = identify_run(run, excitation)
+        on_lines = analytic_response(scenario, identified.f, overrides)
+        dense = analytic_response(
+            scenario, np.geomspace(excitation.f_min, excitation.f_max, args.points), overrides)
+    except (ScenarioError, KeyError, ValueError, OSError) as exc:
+        print(f"mpd-margins: error: {exc}", file=sys.stderr)
+        return 2
+    ratio = identified.L / on_lines.L
+    print(f"{scenario.name}: {excitation.kind} of {excitation.amplitude:g} peak opening, "
+          f"{excitation.f_min:g}-{excitation.f_max:g} Hz, {len(identified.f)} frequencies"
+          + (f", from {args.csv}" if args.csv else ""))
+    for label, response in (("identified", identified), ("analytic, same f", on_lines),
+                            (f"analytic, {args.points} f", dense)):
+        print(f"  {label:18s} {margins(response)}")
+    print(f"  identified/analytic: |L| within {np.max(np.abs(np.abs(ratio) - 1.0)):.2%}, "
+          f"phase within {np.degrees(np.max(np.abs(np.angle(ratio)))):.2f} deg; "
+          f"coherence >= {np.min(identified.coherence):.4f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
