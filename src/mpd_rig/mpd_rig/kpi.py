@@ -142,7 +142,7 @@ class SegmentKPI:
 
     def to_dict(self) -> dict:
         """Plain types for JSON: NaN becomes None."""
-        return _jsonable(asdict(self))
+        return jsonable(asdict(self))
 
 
 @dataclass(frozen=True)
@@ -175,7 +175,7 @@ class RunKPI:
 
     def to_dict(self) -> dict:
         """Plain types for JSON: NaN becomes None."""
-        return _jsonable({
+        return jsonable({
             "segments": [asdict(s) for s in self.segments], "total": asdict(self.total),
             "band_fraction": self.band_fraction, "band_min": self.band_min,
             "command_period": self.command_period, "u_limits": list(self.u_limits),
@@ -183,11 +183,12 @@ class RunKPI:
             "missing_columns": self.missing_columns})
 
 
-def _jsonable(x):
+def jsonable(x):
+    """Plain JSON types of nested dicts, lists and numbers: NaN and inf become None."""
     if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
+        return {k: jsonable(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, bool | int | str) or x is None:
         return x
     if isinstance(x, float | np.floating):
@@ -283,19 +284,40 @@ def _first_reach(t: np.ndarray, p: np.ndarray, level: float, sign: float) -> flo
     return float(t[j - 1] + (level - p[j - 1]) / (p[j] - p[j - 1]) * (t[j] - t[j - 1]))
 
 
+def settling_time(t: np.ndarray, e: np.ndarray, band: float):
+    """The settling time, the one definition of the project (mpd-kpi, the paper claims,
+    Monte Carlo, mpd-benchmark): the time at which |e| last enters [−band, band],
+    interpolated between the last sample outside and the next; t[0] if e is never outside;
+    NaN if it is outside at the end. ``e`` of shape (K,) gives a float, of shape (K, N) one
+    value per run (column). NaN samples count as inside."""
+    t = np.asarray(t, dtype=float)
+    e = np.asarray(e, dtype=float)
+    e2 = e.reshape(len(t), -1)
+    outside = np.abs(e2) > band
+    last = len(t) - 1 - np.argmax(outside[::-1], axis=0)
+    nxt = np.minimum(last + 1, len(t) - 1)
+    cols = np.arange(e2.shape[1])
+    e_j, e_n = e2[last, cols], e2[nxt, cols]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = t[last] + (np.copysign(band, e_j) - e_j) / (e_n - e_j) * (t[nxt] - t[last])
+    when = np.where(~outside.any(axis=0), t[0], np.where(last == len(t) - 1, _NAN, cross))
+    return float(when[0]) if e.ndim == 1 else when
+
+
+def iae(t: np.ndarray, e: np.ndarray):
+    """IAE = ∫|e| dt with held samples (sample k stands for [t_k, t_{k+1}), the module's
+    integrals): a float for e of shape (K,), one per run for (K, N)."""
+    w = np.diff(np.asarray(t, dtype=float))
+    e = np.abs(np.asarray(e, dtype=float))[:-1]
+    out = np.tensordot(w, e, axes=(0, 0))
+    return float(out) if e.ndim == 1 else out
+
+
 def _settling(t: np.ndarray, e: np.ndarray, band: float) -> tuple[float, bool]:
-    """(time e last enters [−band, band], inside at the end) for e without NaN; time NaN if
-    it is outside at the end. Interpolated between the last sample outside and the next."""
+    """(settling_time, inside the band at the end) for e without NaN."""
     if not len(e):
         return _NAN, False
-    outside = np.abs(e) > band
-    if not outside.any():
-        return float(t[0]), True
-    j = int(np.nonzero(outside)[0][-1])
-    if j == len(e) - 1:
-        return _NAN, False
-    edge = math.copysign(band, e[j])
-    return float(t[j] + (edge - e[j]) / (e[j + 1] - e[j]) * (t[j + 1] - t[j])), True
+    return settling_time(t, e, band), bool(abs(e[-1]) <= band)
 
 
 def _travel_and_effort(t: np.ndarray, x: np.ndarray, owner: np.ndarray,

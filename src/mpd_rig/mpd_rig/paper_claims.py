@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from mpd_common.units import m3s_to_lpm
 
+from .kpi import settling_time
+
 Data = Mapping[str, np.ndarray]
 
 
@@ -34,12 +36,10 @@ def _max_abs(x: np.ndarray) -> float:
 
 
 def settle_time(t: np.ndarray, p: np.ndarray, r, band: float):
-    """First time after which |p − r| stays within band (s): a float for p of shape (K,),
-    one per run for p of shape (K, N) (r broadcast against p)."""
-    outside = np.abs(p - r) > band
-    last = len(t) - 1 - np.argmax(outside[::-1], axis=0)
-    when = np.where(outside.any(axis=0), t[np.minimum(last + 1, len(t) - 1)], t[0])
-    return float(when) if when.ndim == 0 else when
+    """The settling time of p into r ± band (s), :func:`mpd_rig.kpi.settling_time` (the one
+    definition): a float for p of shape (K,), one per run for p of shape (K, N) (r broadcast
+    against p); NaN if p is outside the band at the end."""
+    return settling_time(t, np.asarray(p) - r, band)
 
 
 def estimation(d: Data, after: float = 5.0) -> list[Claim]:

@@ -1,0 +1,223 @@
+"""``mpd-benchmark``: the seven-test MPD choke-control benchmark (T1-T7) for one or more
+controllers, and a side-by-side report.
+
+    mpd-benchmark --controller l1 --controller pi \\
+        --controller example="python examples/pi_controller.py" --out runs/bench
+
+``l1`` and ``pi`` are ours and run offline (``--ros``: in the ROS rig, lock-step); any other
+value is the command line of a controller node of your own (``NAME=CMD`` names it), run in the
+ROS rig in lock-step in place of ours (README, "Bring your own controller"). Writes, into
+--out: per controller and test the time series (``NAME/Tn.csv``), a figure per test
+(``Tn.png``, every controller in it), ``results.json``, and the side-by-side table
+``report.md`` and ``report.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from mpd_common.scenario import ScenarioError
+
+from .. import benchmark as bench
+from ..kpi import jsonable
+from ..margins import identify_run, margins
+from ..scenarios import config_parameters, get_scenario
+from ..simulation import simulate
+from ..timeseries import read_csv, write_csv
+
+OURS = ("l1", "pi")
+RUN_TIMEOUT = 1800.0  #: wall seconds for one lock-step test run
+
+
+@dataclass(frozen=True)
+class Contender:
+    """A controller under test: ours (law l1 or pi) or a command line of your own."""
+
+    name: str
+    law: str = ""  #: l1 or pi for ours
+    command: tuple[str, ...] = ()
+    regulates: str = "p_bit (estimate)"
+
+    def describe(self, ros: bool) -> dict[str, str]:
+        offline = self.law and not ros
+        return {"regulates": self.regulates,
+                "run": "offline (mpd-sim)" if offline else "ROS lock-step",
+                "command": f"controller_type={self.law}" if self.law else shlex.join(self.command)}
+
+
+def contender(text: str, regulates: dict[str, str]) -> Contender:
+    """``l1``, ``pi``, ``CMD`` or ``NAME=CMD``."""
+    if text in OURS:
+        return Contender(text, law=text, regulates=regulates.get(text, "p_bit (estimate)"))
+    name, sep, command = text.partition("=")
+    if not sep or " " in name:
+        name, command = Path(shlex.split(text)[-1]).stem, text
+    # the rig starts it in its run folder: a file named relative to here must still be found
+    argv = tuple(os.path.abspath(a) if not a.startswith("-") and Path(a).is_file() else a
+                 for a in shlex.split(command))
+    if not argv:
+        raise ValueError(f"empty controller command in {text!r}")
+    return Contender(name, command=argv, regulates=regulates.get(name, "p_bit (estimate)"))
+
+
+def run_ros(test: bench.BenchTest, who: Contender, workdir: Path) -> dict[str, np.ndarray]:
+    """One test in the ROS rig, lock-step, our controller or yours."""
+    from ..launcher import RigProcesses
+
+    scenario = get_scenario(test.scenario)
+    domain = int(os.environ.get("ROS_DOMAIN_ID", "0")) or (os.getpid() % 100 + 101)
+    params = {"plant": {"time_mode": "lockstep", "duration": float(scenario.duration)}}
+    if who.law:
+        params["controller"] = {"controller_type": who.law}
+    rig = RigProcesses(workdir, domain, scenario=test.scenario, params=params,
+                       controller_command=who.command)
+    try:
+        rig.start_rig()
+        deadline = time.monotonic() + RUN_TIMEOUT
+        while rig.alive("plant"):
+            if not rig.alive("controller"):
+                raise RuntimeError(f"{test.code}: the controller exited:\n"
+                                   f"{rig.log('controller')[-2000:]}")
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"{test.code}: no end after {RUN_TIMEOUT:g} s wall")
+            time.sleep(0.2)
+        if rig.wait("plant", 10.0) != 0:
+            raise RuntimeError(f"{test.code}: the plant failed:\n{rig.log('plant')[-2000:]}")
+        rig.wait("monitor", 120.0)
+    finally:
+        rig.stop_all()
+    return read_csv(workdir / "timeseries.csv")
+
+
+def run_test(test: bench.BenchTest, who: Contender, out: Path, ros: bool
+             ) -> dict[str, np.ndarray]:
+    """A test's time series: offline for ours unless ``ros``, else the ROS rig."""
+    if who.law and not ros:
+        return simulate(get_scenario(test.scenario),
+                        {"controller": {"controller_type": who.law}}).data
+    return run_ros(test, who, out / who.name / f"{test.code}_rig")
+
+
+def scores(test: bench.BenchTest, data: dict[str, np.ndarray]) -> dict[str, object]:
+    """The test's KPIs, with the identified margins for T6/T7."""
+    scenario = get_scenario(test.scenario)
+    result = bench.score(test, data, scenario, float(config_parameters("controller")["r"]))
+    if test.kind == bench.MARGINS:
+        m = margins(identify_run(data, scenario.excitation))
+        result.update(gain_margin_db=m.gm_db, phase_margin_deg=m.pm_deg, s_max=m.s_max,
+                      delay_margin=m.delay_margin, f_c=m.f_c,
+                      excitation_amplitude=scenario.excitation.amplitude)
+    return result
+
+
+def figure(path: Path, test: bench.BenchTest, runs: dict[str, dict[str, np.ndarray]]) -> None:
+    """p_bit and r, and the choke opening z_c, of every controller in one test."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+    for name, data in runs.items():
+        ax1.plot(data["t"], data["p_bit"], label=f"{name}: p_bit")
+        ax2.plot(data["t"], data["z_c"], label=name)
+    scenario = get_scenario(test.scenario)
+    t = next(iter(runs.values()))["t"]
+    r_0 = float(config_parameters("controller")["r"])
+    ax1.plot(t, bench.setpoint(scenario, t, r_0), "k--", lw=0.8, label="r")
+    ax1.set_ylabel("bar")
+    ax2.set_ylabel("choke opening z_c")
+    ax2.set_xlabel("t (s)")
+    ax1.set_title(f"{test.code} {test.title} ({test.scenario})")
+    ax1.legend(fontsize=8)
+    ax2.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def table_png(path: Path, results: dict, names: list[str]) -> None:
+    """The side-by-side table as an image."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = bench.table_rows(results)
+    fig, ax = plt.subplots(figsize=(4 + 1.8 * len(names), 0.3 * len(rows) + 1))
+    ax.axis("off")
+    cells = [[test.split(" ")[0], label, *values] for test, label, values in rows]
+    table = ax.table(cellText=cells, colLabels=["test", "KPI", *names], loc="center")
+    table.auto_set_font_size(False)
+    table.set_fontsize(7)
+    table.auto_set_column_width(list(range(len(names) + 2)))
+    fig.tight_layout()
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="mpd-benchmark", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--controller", action="append", required=True,
+                        help="l1, pi, or a controller node's command line (NAME=CMD names it); "
+                        "repeat to compare")
+    parser.add_argument("--out", type=Path, required=True, help="report folder")
+    parser.add_argument("--tests", help="comma-separated subset, e.g. T1,T6 (default: all)")
+    parser.add_argument("--ros", action="store_true", help="run ours in the ROS rig too")
+    parser.add_argument("--regulates", action="append", default=[], metavar="NAME=WHAT",
+                        help="what a controller regulates, for the report (default: "
+                        "'p_bit (estimate)'), e.g. mine='p_choke (top-side)'")
+    args = parser.parse_args(argv)
+    # SIGTERM unwinds like Ctrl-C, so a rig being run is stopped (its nodes run in their own
+    # process groups and would otherwise be left behind)
+    signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+    try:
+        chosen = bench.tests(args.tests.split(",") if args.tests else None)
+        regulates = dict(x.split("=", 1) for x in args.regulates)
+        who = [contender(c, regulates) for c in args.controller]
+        if len({w.name for w in who}) < len(who):
+            raise ValueError("two controllers with one name: use NAME=CMD")
+        for test in chosen:
+            get_scenario(test.scenario)
+    except (ValueError, ScenarioError) as exc:
+        print(f"mpd-benchmark: error: {exc}", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, dict[str, dict]] = {w.name: {} for w in who}
+    for test in chosen:
+        runs = {}
+        for w in who:
+            t0 = time.monotonic()
+            try:
+                data = run_test(test, w, args.out, args.ros)
+            except (RuntimeError, TimeoutError, OSError) as exc:
+                print(f"mpd-benchmark: {w.name} {test.code} failed: {exc}", file=sys.stderr)
+                continue
+            (args.out / w.name).mkdir(exist_ok=True)
+            write_csv(args.out / w.name / f"{test.code}.csv", data)
+            results[w.name][test.code] = scores(test, data)
+            runs[w.name] = data
+            print(f"{test.code} {w.name}: {time.monotonic() - t0:.1f} s", flush=True)
+        if runs:
+            figure(args.out / f"{test.code}.png", test, runs)
+    about = {w.name: w.describe(args.ros) for w in who}
+    (args.out / "results.json").write_text(json.dumps(jsonable(
+        {"controllers": about, "results": results}), indent=1))
+    report = bench.markdown(results, about)
+    (args.out / "report.md").write_text(report)
+    table_png(args.out / "report.png", results, [w.name for w in who])
+    print(report)
+    failed = sum(1 for w in who for t in chosen if t.code not in results[w.name])
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
