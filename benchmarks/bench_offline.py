@@ -39,9 +39,9 @@ def time_simulate(repeats: int) -> tuple[list[float], list[float], int, float, f
 def time_plant(repeats: int, steps: int) -> list[float]:
     """Seconds per step of PlantRuntime.begin_step + end_step (config parameters, no events)."""
     from mpd_plant_sim.runtime import PlantRuntime
-    from mpd_rig.scenarios import node_parameters
+    from mpd_rig.scenarios import config_parameters
 
-    params = node_parameters("plant")
+    params = config_parameters("plant")
     per_step = []
     for _ in range(repeats + 1):  # the first is a warm-up
         rt = PlantRuntime(params)

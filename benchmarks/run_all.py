@@ -50,6 +50,7 @@ BENCHMARKS = {
     "cpu": "bench_cpu.py",
     "recorder": "bench_recorder.py",
     "montecarlo": "bench_montecarlo.py",
+    "benchmark": "bench_benchmark.py",
 }
 #: run only when named in --only (long)
 OPTIONAL = {
