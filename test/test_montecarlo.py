@@ -1,4 +1,5 @@
-"""Monte Carlo batches: each run equals the single offline run of its plant; seeds repeat."""
+"""Monte Carlo batches: each run equals the single offline run of its plant; seeds repeat,
+chunk by chunk."""
 
 import numpy as np
 import pytest
@@ -6,6 +7,7 @@ from mpd_rig import montecarlo as mc
 from mpd_rig import nominal
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
+from mpd_rig.study_workers import InProcess, Study
 
 
 def single_run(scenario, plants, i, controller_type):
@@ -39,13 +41,41 @@ def test_draws_cover_the_stated_ranges():
         assert lo <= scale.min() < lo + 0.01 and hi - 0.01 < scale.max() <= hi, name
 
 
-def test_statistics_repeat_with_the_seed_and_change_without_it():
+def test_each_chunk_draws_from_its_own_spawned_seed():
+    n, chunk, seed = 5, 2, 3
+    children = np.random.SeedSequence(seed).spawn(3)
+    base = nominal.plant_params()
+    expected = {name: [] for name in mc.RANGES}
+    for child, size in zip(children, (2, 2, 1), strict=True):
+        rng = np.random.default_rng(child)
+        for name, (lo, hi, relative) in mc.RANGES.items():
+            draw = rng.uniform(lo, hi, chunk)[:size]
+            expected[name].append(draw * (getattr(base, name) if relative else 1.0))
+    plants = mc.draw_plants(n, seed, chunk)
+    for name in mc.RANGES:
+        np.testing.assert_array_equal(plants[name], np.concatenate(expected[name]), name)
+    # plant j of a seed is the same whatever N; no two plants are alike
+    fewer = mc.draw_plants(3, seed, chunk)
+    assert all(np.array_equal(fewer[k], plants[k][:3]) for k in mc.RANGES)
+    assert len(set(plants["tau"])) == n
+
+
+def test_bad_study_sizes_and_seeds_are_refused():
+    with pytest.raises(ValueError, match="at least one run"):
+        mc.chunk_sizes(0)
+    with pytest.raises(ValueError, match="non-negative"):
+        mc.chunk_seeds(-1, 1)
+    assert mc.chunk_sizes(2500) == [1000, 1000, 500]
+
+
+def test_statistics_repeat_with_the_seed_and_change_without_it(tmp_path):
     scenario = get_scenario("paper_integrated")
     scenario = type(scenario)(**{**scenario.__dict__, "duration": 40.0})
-    mc.BOUNDS.setdefault(scenario.name, mc.BOUNDS["paper_integrated"])
-    a = mc.study(scenario, 6, seed=11)
-    b = mc.study(scenario, 6, seed=11)
-    c = mc.study(scenario, 6, seed=12)
+
+    def study(seed, folder):
+        return Study(scenario, 6, seed, tmp_path / folder, chunk=4).run(InProcess())
+
+    a, b, c = study(11, "a"), study(11, "b"), study(12, "c")
     assert a["summary"] == b["summary"] and a["per_run"] == b["per_run"]
     assert a["summary"] != c["summary"]
     table = mc.format_table(a)
@@ -58,7 +88,11 @@ def test_metrics_on_a_known_response():
     r = np.full_like(t, 340.0)
     p = np.column_stack([340.0 - 20.0 * np.exp(-t / 5.0), np.full_like(t, 342.0)])
     m = mc.metrics(t, r, p, mc.BOUNDS["paper_integrated"])
-    assert m["iae"][0] == pytest.approx(100.0 * (1 - np.exp(-10.0)), rel=1e-4)  # ∫20 e^{-t/5}
+    # ∫20 e^{-t/5} dt over held samples (mpd_rig.kpi): the geometric left sum, 0.1 % above the
+    # integral 100 (1 − e^{-10}) at dt = 10 ms
+    q = np.exp(-0.01 / 5.0)
+    assert m["iae"][0] == pytest.approx(20.0 * 0.01 * (1 - q ** 5000) / (1 - q), rel=1e-9)
+    assert m["iae"][0] == pytest.approx(100.0 * (1 - np.exp(-10.0)), rel=2e-3)
     assert m["settle"][0] == pytest.approx(5.0 * np.log(20.0), abs=0.02)
     assert m["overshoot"][1] == pytest.approx(2.0) and m["settle"][1] == t[-1]
     assert m["ok"].tolist() == [True, False]

@@ -21,6 +21,10 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>mcap-ros2-support</exec_depend>
   <!-- mcap has no rosdep key: mcap-ros2-support's pip key installs it -->
+  <exec_depend>dask</exec_depend>
+  <exec_depend>distributed</exec_depend>
+  <!-- dask and distributed (mpd-montecarlo on Dask workers) have no rosdep key yet: the
+       PyPI names, installed from requirements/requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -1,25 +1,30 @@
 """Monte Carlo robustness study: a scenario over N random plants, L1 against the PI baseline.
 
-The N plants run as one batch through the rig's own runtimes (:class:`~mpd_rig.simulation.Rig`
-with per-run arrays), so each run is, to rounding, the single offline run of that plant.
+The N plants run in chunks of :data:`CHUNK` plants; each chunk is one batch through the rig's
+own runtimes (:class:`~mpd_rig.simulation.Rig` with per-run arrays), so each run is, to
+rounding, the single offline run of that plant. Where the chunks run (in process or on Dask
+workers) and how they are stored is :mod:`mpd_rig.study_workers` and :mod:`mpd_rig.study_store`.
 
-Plant draws (independent, uniform, numpy ``default_rng(seed)``, drawn in the order of
-:data:`RANGES`): F_a, ρ_a, β_a, M_a scaled by U(0.7, 1.3), U(0.95, 1.05), U(0.7, 1.3),
-U(0.8, 1.2) of the nominal values; input delay τ ~ U(0, 1) s; actuator damping ζ ~ U(0.5, 1.0).
-The L1 predictor's delay is τ_0 = 0.9 τ (the paper's Remark 2 setting: a known delay, 10 %
-under-estimated). The estimator and both controllers keep their nominal design.
+Plant draws (independent, uniform): chunk i draws with ``default_rng`` of the i-th child of
+``numpy.random.SeedSequence(seed).spawn(...)``, CHUNK values per parameter in the order of
+:data:`RANGES`, and keeps the first as many as it has plants; so plant j of a seed is the same
+whatever N and wherever its chunk runs. F_a, ρ_a, β_a, M_a are scaled by U(0.7, 1.3),
+U(0.95, 1.05), U(0.7, 1.3), U(0.8, 1.2) of the nominal values; input delay τ ~ U(0, 1) s;
+actuator damping ζ ~ U(0.5, 1.0). The L1 predictor's delay is τ_0 = 0.9 τ (the paper's Remark 2
+setting: a known delay, 10 % under-estimated). The estimator and both controllers keep their
+nominal design.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from mpd_common.scenario import Scenario
 
 from . import nominal
-from .paper_claims import settle_time
+from .kpi import iae, settling_time
 from .simulation import Rig
 
 #: per plant parameter: (low, high) of the uniform draw, and whether it scales the nominal.
@@ -32,7 +37,12 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "actuator_zeta": (0.5, 1.0, False),
 }
 TAU_0_FRACTION = 0.9  #: the L1 predictor's τ_0 as a fraction of the plant's input delay
+#: plants per chunk, one vectorised batch per controller: 2 × 1000 runs of 100 s take about
+#: 8 s, half of it the per-step cost the batch shares; a 1000-plant study stays one batch, and
+#: a 100 000-plant one is 100 chunks to spread over workers, show progress and resume from.
+CHUNK = 1000
 CONTROLLERS = ("l1", "pi")
+METRICS = ("iae", "overshoot", "settle", "ok")  #: per-run metrics, see :func:`metrics`
 PERCENTILES = (5, 50, 95)
 BAND = 1.0  #: settling band around r (bar)
 
@@ -62,17 +72,41 @@ BOUNDS["paper_pump_drop"] = Bounds(65.0, 1.0, 3.0, 40.0, 5.0, source="paper Fig.
                                    "after the drop at 40 s, ±1 bar from 65 s; overshoot ≤ 3 bar")
 
 
-def draw_plants(n: int, seed: int) -> dict[str, np.ndarray]:
-    """N random plants: per-run plant parameters (arrays of N), in the order of RANGES."""
+def chunk_sizes(n: int, chunk: int = CHUNK) -> list[int]:
+    """Plants per chunk of an N-plant study: full chunks, then the rest."""
     if n < 1:
         raise ValueError(f"need at least one run, got {n}")
+    if chunk < 1:
+        raise ValueError(f"need at least one plant per chunk, got {chunk}")
+    return [min(chunk, n - start) for start in range(0, n, chunk)]
+
+
+def chunk_seeds(seed: int, chunks: int) -> list[np.random.SeedSequence]:
+    """The seed of each chunk: the children of ``SeedSequence(seed)``, in chunk order."""
+    if seed < 0:
+        raise ValueError(f"the seed must be a non-negative integer, got {seed}")
+    return np.random.SeedSequence(seed).spawn(chunks)
+
+
+def draw_chunk(seed: np.random.SeedSequence, size: int, chunk: int = CHUNK
+               ) -> dict[str, np.ndarray]:
+    """One chunk's plants (arrays of size): per parameter, in the order of RANGES, the first
+    size of chunk draws, so a partial chunk holds the first plants of the full one."""
     rng = np.random.default_rng(seed)
     base = nominal.plant_params()
     plants = {}
     for name, (lo, hi, relative) in RANGES.items():
-        draw = rng.uniform(lo, hi, n)
+        draw = rng.uniform(lo, hi, chunk)[:size]
         plants[name] = draw * getattr(base, name) if relative else draw
     return plants
+
+
+def draw_plants(n: int, seed: int, chunk: int = CHUNK) -> dict[str, np.ndarray]:
+    """N random plants: per-run plant parameters (arrays of N), chunk after chunk."""
+    sizes = chunk_sizes(n, chunk)
+    parts = [draw_chunk(s, size, chunk)
+             for s, size in zip(chunk_seeds(seed, len(sizes)), sizes, strict=True)]
+    return {name: np.concatenate([part[name] for part in parts]) for name in RANGES}
 
 
 def controller_batch(plants: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -100,28 +134,52 @@ def run_batch(scenario: Scenario, plants: Mapping[str, np.ndarray], controller_t
 
 def metrics(t: np.ndarray, r: np.ndarray, p: np.ndarray, bounds: Bounds) -> dict[str, np.ndarray]:
     """Per run: IAE (bar·s), overshoot max(p − r, 0) (bar), settling time into ±BAND of r for
-    good (s; the duration if never), and whether the run meets the bounds."""
+    good (s; the duration if never), and whether the run meets the bounds. IAE and the
+    settling time are mpd_rig.kpi's (the one definition: held samples, interpolated entry)."""
     err = p - r[:, None]
-    dt = np.diff(t)[:, None]
-    iae = np.sum(0.5 * (np.abs(err[1:]) + np.abs(err[:-1])) * dt, axis=0)
     overshoot = np.maximum(err.max(axis=0), 0.0)
-    settle = settle_time(t, p, r[:, None], BAND)
+    settle = settling_time(t, err, BAND)
+    settle = np.where(np.isnan(settle), t[-1], settle)
     late = t >= bounds.t_settle
     after_event = t >= bounds.t_event
     ok = (np.abs(err[late]).max(axis=0) <= bounds.band) & (overshoot <= bounds.overshoot)
     if after_event.any():
         ok &= np.abs(err[after_event]).max(axis=0) <= bounds.event_band
-    return {"iae": iae, "overshoot": overshoot, "settle": settle, "ok": ok}
+    return {"iae": iae(t, err), "overshoot": overshoot, "settle": settle, "ok": ok}
 
 
-def study(scenario: Scenario, n: int, seed: int) -> dict:
-    """Both controllers on the same N plants: per-run metrics, summary statistics, win rate."""
-    if scenario.name not in BOUNDS:
-        raise ValueError(f"no Monte Carlo bounds for scenario {scenario.name!r}; known: "
+def bounds_for(scenario_name: str) -> Bounds:
+    """The Monte Carlo bounds of a scenario; ValueError for a scenario without them."""
+    if scenario_name not in BOUNDS:
+        raise ValueError(f"no Monte Carlo bounds for scenario {scenario_name!r}; known: "
                          f"{', '.join(sorted(BOUNDS))}")
-    bounds = BOUNDS[scenario.name]
-    plants = draw_plants(n, seed)
-    runs = {c: metrics(*run_batch(scenario, plants, c), bounds) for c in CONTROLLERS}
+    return BOUNDS[scenario_name]
+
+
+@dataclass(frozen=True)
+class ChunkResult:
+    """One chunk's plants (parameter → (size,)) and per-run metrics (controller → metric →
+    (size,))."""
+
+    plants: dict[str, np.ndarray]
+    runs: dict[str, dict[str, np.ndarray]]
+
+
+def run_chunk(scenario: Scenario, bounds: Bounds, seed: np.random.SeedSequence, size: int,
+              chunk: int = CHUNK) -> ChunkResult:
+    """Draw one chunk's plants and run both controllers on them."""
+    plants = draw_chunk(seed, size, chunk)
+    return ChunkResult(plants, {c: metrics(*run_batch(scenario, plants, c), bounds)
+                                for c in CONTROLLERS})
+
+
+def study_result(scenario_name: str, seed: int, bounds: Bounds,
+                 chunks: Sequence[ChunkResult]) -> dict:
+    """The study from its chunks (in chunk order): per-run metrics, summary statistics, win
+    rate."""
+    plants = {k: np.concatenate([c.plants[k] for c in chunks]) for k in RANGES}
+    runs = {c: {k: np.concatenate([part.runs[c][k] for part in chunks])
+                for k in METRICS} for c in CONTROLLERS}
     summary = {}
     for c, m in runs.items():
         summary[c] = {"pass_rate": float(np.mean(m["ok"]))}
@@ -130,7 +188,7 @@ def study(scenario: Scenario, n: int, seed: int) -> dict:
                                        np.percentile(m[key], PERCENTILES).tolist(), strict=True))
     diff = runs["l1"]["iae"] - runs["pi"]["iae"]
     win = float(np.mean(diff < 0.0) + 0.5 * np.mean(diff == 0.0))
-    return {"scenario": scenario.name, "runs": n, "seed": seed,
+    return {"scenario": scenario_name, "runs": len(diff), "seed": seed,
             "ranges": {k: {"low": lo, "high": hi, "relative_to_nominal": rel}
                        for k, (lo, hi, rel) in RANGES.items()},
             "tau_0_fraction": TAU_0_FRACTION,

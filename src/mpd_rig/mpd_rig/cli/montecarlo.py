@@ -1,4 +1,9 @@
-"""``mpd-montecarlo``: a scenario over N random plants with L1 and with PI; table, JSON, PNG."""
+"""``mpd-montecarlo``: a scenario over N random plants with L1 and with PI; table, JSON, PNG.
+
+Runs in process, on a local Dask cluster (--workers N) or on the workers of a Dask scheduler
+(--scheduler ADDRESS), with the same results for a seed. Each chunk of plants is stored in
+OUT/chunks as it finishes: the same command resumes a study that was stopped.
+"""
 
 from __future__ import annotations
 
@@ -7,15 +12,63 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import TextIO
 
 from mpd_common.scenario import ScenarioError
 
-from ..montecarlo import BOUNDS, format_table, plot, study
+from ..montecarlo import BOUNDS, format_table, plot
 from ..scenarios import get_scenario
+from ..study_store import StoreError
+from ..study_workers import Study, WorkersError, open_workers
+
+
+def _duration(seconds: float) -> str:
+    minutes, secs = divmod(round(seconds), 60)
+    return f"{minutes}m{secs:02d}s" if minutes else f"{secs}s"
+
+
+class ProgressBar:
+    """Plants done, elapsed and remaining time on a stream: redrawn in place on a terminal,
+    a line per tenth of the study otherwise."""
+
+    WIDTH = 30
+
+    def __init__(self, stream: TextIO = sys.stderr) -> None:
+        self.stream = stream
+        self.tty = stream.isatty()
+        self.start: float | None = None
+        self.first = 0  #: plants done when the bar started (resumed)
+        self.tenths = -1  #: last tenth written (not on a terminal)
+        self.open = False  #: a line redrawn in place is not finished yet
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        if self.start is None:
+            self.start, self.first = now, done
+        filled = self.WIDTH * done // total
+        line = (f"[{'#' * filled}{'.' * (self.WIDTH - filled)}] {done}/{total} plants, "
+                f"{_duration(now - self.start)}")
+        if self.first < done < total:
+            left = (now - self.start) / (done - self.first) * (total - done)
+            line += f", about {_duration(left)} left"
+        if self.tty:
+            self.stream.write("\r" + line.ljust(80) + ("\n" if done == total else ""))
+            self.open = done < total
+        elif 10 * done // total > self.tenths:
+            self.tenths = 10 * done // total
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def end_line(self) -> None:
+        """End a line left open on a terminal (before an error message)."""
+        if self.open:
+            self.stream.write("\n")
+            self.open = False
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="mpd-montecarlo", description=__doc__)
+    parser = argparse.ArgumentParser(prog="mpd-montecarlo", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario", nargs="?", default="paper_integrated",
                         help=f"scenario with Monte Carlo bounds: {', '.join(sorted(BOUNDS))} "
                              "(default paper_integrated)")
@@ -23,24 +76,44 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1, help="seed of the plant draws (1)")
     parser.add_argument("--out", type=Path, help="output folder (default runs/montecarlo_<name>)")
     parser.add_argument("--no-plot", action="store_true", help="skip the PNG")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="run on an embedded Dask LocalCluster of N worker processes")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on the workers of this Dask scheduler (tcp://HOST:8786, "
+                            "tls://HOST:8786 with the TLS settings of the Dask config)")
     args = parser.parse_args(argv)
+    bar = ProgressBar()
+    out = args.out
     try:
         scenario = get_scenario(args.scenario)
+        out = out or Path("runs") / f"montecarlo_{scenario.name}"
+        study = Study(scenario, args.runs, args.seed, out / "chunks")
         start = time.perf_counter()
-        result = study(scenario, args.runs, args.seed)
+        with open_workers(args.workers, args.scheduler) as workers:
+            result = study.run(workers, bar)
         wall = time.perf_counter() - start
-    except (ScenarioError, KeyError, ValueError) as exc:
+    except (ScenarioError, KeyError, ValueError, StoreError, WorkersError) as exc:
+        bar.end_line()
         print(f"mpd-montecarlo: error: {exc}", file=sys.stderr)
         return 2
-    result["wall_seconds"] = wall
-    out = args.out or Path("runs") / f"montecarlo_{scenario.name}"
-    out.mkdir(parents=True, exist_ok=True)
+    except KeyboardInterrupt:
+        bar.end_line()
+        print("mpd-montecarlo: interrupted" + (f"; the finished chunks are in {out / 'chunks'}: "
+              "the same command resumes the study" if out else ""), file=sys.stderr)
+        return 130
+    chunks = len(study.sizes)
+    result |= {"wall_seconds": wall, "where": workers.description,
+               "resumed_chunks": study.resumed}
     (out / "results.json").write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
     if not args.no_plot:
         plot(out / "distributions.png", result)
     b = result["bounds"]
+    resumed = (f"; {study.resumed} of {chunks} chunks resumed from {out / 'chunks'}"
+               if study.resumed else "")
     print(f"{scenario.name}: {args.runs} plants x 2 controllers, {scenario.duration:g} s each, "
-          f"in {wall:.1f} s wall; bounds: {b['source']}")
+          f"in {wall:.1f} s wall {workers.description} ({chunks} chunk"
+          f"{'s' if chunks > 1 else ''}{resumed}); bounds: {b['source']}")
     print(format_table(result))
     print(f"wrote {out / 'results.json'}" + ("" if args.no_plot else
                                               f" and {out / 'distributions.png'}"))
