@@ -70,6 +70,18 @@ def test_a_slow_controller_changes_nothing_in_lock_step(rig, tmp_path):
     assert "command_stale" not in r.log("plant")
 
 
+def test_a_controller_late_with_its_first_command_is_waited_for(rig, tmp_path):
+    # before the first command there is nothing to hold: the lock-step plant waits up to its
+    # start_timeout (re-sending the frame), not command_timeout, so the run is the normal one
+    fast, _, _ = run(rig, tmp_path, [sys.executable, str(EXAMPLE)], duration=10.0,
+                     label="prompt")
+    late, r, _ = run(rig, tmp_path, [sys.executable, str(FAULTY)], duration=10.0,
+                     label="late", controller={"fault": "late", "delay": 4.0})
+    assert np.array_equal(fast["p_bit"], late["p_bit"])
+    log = r.log("plant")
+    assert "re-sending the frame of sample 0" in log and "command_stale" not in log
+
+
 def test_garbage_commands_are_refused_and_change_nothing(rig, tmp_path):
     clean, r, _ = run(rig, tmp_path, [sys.executable, str(EXAMPLE)], duration=20.0,
                       label="clean")

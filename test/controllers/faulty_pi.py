@@ -1,6 +1,7 @@
 """The example controller (examples/pi_controller.py) with a fault, for the contract's tests.
 
 Parameters: ``fault`` none | slow (sleep ``delay`` wall seconds before each command) |
+late (sleep ``delay`` wall seconds before the first command only) |
 garbage (before each command, commands the plant must refuse: NaN, outside [0, 1], a step
 ahead of the plant, a stamp that does not match the step) | die (exit with code 3 at the
 first command at or after ``fault_at`` sim seconds).
@@ -27,12 +28,14 @@ class FaultyPublisher:
 
     def __init__(self, node: "FaultyPI", real) -> None:
         self.node, self.real = node, real
+        self.started = False
 
     def publish(self, msg) -> None:
         fault = self.node.fault
-        if fault == "slow":
+        if fault == "slow" or (fault == "late" and not self.started):
             time.sleep(self.node.delay)
-        elif fault == "garbage":
+        self.started = True
+        if fault == "garbage":
             for change in ({"u_c": math.nan}, {"u_c": 1.5}, {"u_c": -0.1},
                            {"step": msg.step + 1000}, {"step": max(msg.step, 1) - 1}):
                 bad = copy.deepcopy(msg)

@@ -37,6 +37,7 @@ class LockstepDriver:
         self.node = node
         self.held_from: int | None = None  #: first step of a command hold
         self.last_command_wall = time.monotonic()
+        self.commanded = False  #: a command has been applied (the wait for the first is longer)
         self.observer_wait = 0.0  #: wall time (s) spent holding time for lagging observers
         self._wall0 = self._sim0 = 0.0
 
@@ -106,9 +107,12 @@ class LockstepDriver:
 
         Normally the due instant is ``s`` itself. After a hold the controller may still be
         answering samples the plant has passed: their commands are taken (late) until it has
-        caught up. None after command_timeout (wall).
+        caught up. None after command_timeout (wall); before the first command ever, after
+        start_timeout: there is no command to hold yet, and a controller whose feedback
+        subscription is still being discovered answers a re-sent frame.
         """
         node = self.node
+        timeout = float(node.cfg["command_timeout" if self.commanded else "start_timeout"])
         start = time.monotonic()
         resend = start + _RESEND_PERIOD
         while True:
@@ -117,12 +121,13 @@ class LockstepDriver:
                                     <= from_time_msg(cmd.header.stamp) <= s.t + TIME_EPS):
                 node.take_command()
                 self.last_command_wall = time.monotonic()
+                self.commanded = True
                 return cmd
             executor.spin_once(timeout_sec=0.05)
             if shutdown_requested():
                 raise NodeExit(0, "stopped by signal while waiting for a command")
             now = time.monotonic()
-            if now - start > float(node.cfg["command_timeout"]):
+            if now - start > timeout:
                 return None
             if now > resend:
                 node.get_logger().warning(f"re-sending the frame of sample {s.step} (no "
