@@ -141,7 +141,12 @@ def test_a_live_event_reaches_the_example_controller(rig, tmp_path, ros, spin_un
     r = rig("live", scenario=str(scenario), params=params,
             controller_command=[sys.executable, str(EXAMPLE)])
     r.start_rig()
-    events = node.create_publisher(ScenarioEvent, "/mpd/events", 100)
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+
+    # transient local, as mpd-event publishes: it matches the nodes' volatile and
+    # transient-local event subscriptions alike
+    events = node.create_publisher(ScenarioEvent, "/mpd/events", QoSProfile(
+        depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     spin_until(lambda: any(i.node_name == "controller" for i in
                            node.get_subscriptions_info_by_topic("/mpd/events")),
                "the controller's event subscription")
