@@ -9,12 +9,14 @@ file, scenario, ``-p``) is an explicit override, and the caller reports it.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 from collections.abc import Mapping
 from pathlib import Path
 
 import yaml
+from ament_index_python.packages import get_package_share_directory
 
 from . import yamlio
 from .parameters import ParamSpec, Value
@@ -49,14 +51,8 @@ class WellError(ValueError):
 def default_well_file() -> Path:
     """The installed well file, ``share/mpd_common/config/well.yaml`` (ament index, else the
     running environment's prefix)."""
-    try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-        try:
-            return Path(get_package_share_directory("mpd_common")) / "config" / "well.yaml"
-        except (PackageNotFoundError, LookupError, ValueError):
-            pass
-    except ImportError:
-        pass
+    with contextlib.suppress(LookupError, ValueError):  # PackageNotFoundError: a KeyError
+        return Path(get_package_share_directory("mpd_common")) / "config" / "well.yaml"
     return Path(sys.prefix) / "share" / "mpd_common" / "config" / "well.yaml"
 
 
