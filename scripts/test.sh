@@ -11,6 +11,18 @@ bash "$ROOT/scripts/setup_env.sh"
 source "$ROOT/scripts/env.sh"
 export MPD_ENV_SYNCED=1  # tells conftest.py not to run setup_env.sh again
 
+# test_hosts.py puts the nodes on hosts of their own (network namespaces, nftables faults):
+# as root, install the two Debian packages it needs if they are missing
+if [ "$(id -u)" = 0 ] && { ! command -v nft >/dev/null || ! command -v ip >/dev/null; } \
+        && command -v apt-get >/dev/null; then
+    echo "[test] installing iproute2 and nftables (Debian packages) for test_hosts.py"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get install -y -qq --no-install-recommends iproute2 nftables >/dev/null 2>&1 || {
+        apt-get update -qq >/dev/null && \
+            apt-get install -y -qq --no-install-recommends iproute2 nftables >/dev/null; } \
+        || echo "[test] could not install iproute2/nftables: test_hosts.py will say why" >&2
+fi
+
 # A DDS domain of this run's own unless the caller chose one (tests may still pick their own).
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( RANDOM % 100 + 1 ))}"
 echo "[test] ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE"

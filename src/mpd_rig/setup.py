@@ -69,6 +69,7 @@ setup(
             'mpd-replay = mpd_rig.replay:main',
             'mpd-bag = mpd_rig.cli.bag:main',
             'mpd-rig-plan = mpd_rig.rig_plan:main',
+            'mpd-hosts-env = mpd_rig.hosts:main',
             'mpd-benchmark = mpd_rig.cli.benchmark:main',
             'mpd-margins = mpd_rig.cli.margins:main',
         ],

@@ -1,8 +1,11 @@
 """Free-running time: the plant runs ``time_scale`` times faster than the wall clock.
 
 Commands are applied when they arrive (between frames, when the plant lets its executor
-run). When the plant falls far behind (more than 200 samples) it re-anchors its clock instead
-of bursting forever; the rig status reports the real-time factor achieved.
+run). Without a valid command for ``command_timeout`` s of wall time (a cut link, a dead
+controller) the plant keeps the last one, as a PLC's watchdog would, and raises
+``command_stale`` until commands come back. When the plant falls far behind (more than 200
+samples) it re-anchors its clock instead of bursting forever; the rig status reports the
+real-time factor achieved.
 """
 
 from __future__ import annotations
@@ -10,6 +13,7 @@ from __future__ import annotations
 import time
 from typing import TYPE_CHECKING
 
+from mpd_common.health import Alarms
 from mpd_common.ros.main import shutdown_requested
 from mpd_common.schedule import TIME_EPS
 
@@ -27,10 +31,31 @@ class FreeRunningDriver:
     def __init__(self, node: PlantNode) -> None:
         self.node = node
         self._wall0 = self._sim0 = 0.0
+        self._last_command_wall = 0.0
+        self.stale = False  #: command_stale is raised
+
+    def commanded(self, t: float) -> None:
+        """A valid command arrived (sim time ``t`` of the plant): feed the watchdog."""
+        self._last_command_wall = time.monotonic()
+        if self.stale:
+            self.stale = False
+            self.node.health.alarm("command_stale", False, t=t)
+
+    def _watchdog(self) -> None:
+        """Raise ``command_stale`` once no command has come for ``command_timeout`` s."""
+        timeout = float(self.node.cfg["command_timeout"])
+        age = time.monotonic() - self._last_command_wall
+        if not self.stale and age > timeout:
+            self.stale = True
+            rt = self.node.runtime
+            self.node.health.alarm(
+                "command_stale", True, f"no choke command for {age:.2f} s (wall): holding "
+                f"the last opening {rt.plant.u_c:.4f}", Alarms.ERROR, age, timeout, t=rt.t)
 
     def anchor(self) -> None:
-        """Start the scaled clock from now and the plant's current sim time."""
+        """Start the scaled clock (and the watchdog) from now and the plant's sim time."""
         self._wall0, self._sim0 = time.monotonic(), self.node.runtime.t
+        self._last_command_wall = self._wall0
 
     def run(self, executor) -> None:
         """Integrate the samples that are due, then wait (at most 50 ms) for the next one."""
@@ -54,3 +79,4 @@ class FreeRunningDriver:
             self._wall0, self._sim0 = now, rt.t
         wait = (rt.t + dt - target) / scale
         executor.spin_once(timeout_sec=max(0.0, min(wait, 0.05)))
+        self._watchdog()

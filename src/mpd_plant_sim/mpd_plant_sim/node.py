@@ -45,7 +45,9 @@ NODE_SPECS = {s.name: s for s in (
               "the speed while the command is held)", "", 0.01, 1000.0),
     ParamSpec("command_timeout", 3.0, "lock-step: wall time to wait for a command before "
               "holding the last one and running on at time_scale (alarm command_stale) until "
-              "commands return (for the very first command: start_timeout)", "s", 0.1, 600.0),
+              "commands return (for the very first command: start_timeout); free-running: "
+              "wall time without a command before command_stale is raised (the plant keeps "
+              "the last command)", "s", 0.1, 600.0),
     ParamSpec("lockstep_timeout", 60.0, "lock-step: wall time without any command after "
               "which the plant stops with an error", "s", 0.1, 3600.0),
     ParamSpec("duration", 0.0, "sim time after which the plant stops the run (0: never)", "s",
@@ -130,6 +132,7 @@ class PlantNode(Node):
             self._command = msg
         else:
             self.apply_command(msg)
+            self.free_driver.commanded(self.runtime.t)
 
     def _command_problem(self, msg: ChokeCommand) -> str:
         """Why a command must be refused ("" if it can be applied)."""

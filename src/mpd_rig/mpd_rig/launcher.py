@@ -41,11 +41,18 @@ class RigProcesses:
     def __init__(self, workdir: str | Path, domain_id: int, scenario: str | None = None,
                  params: Mapping[str, Mapping[str, object]] | None = None,
                  wait_for: Sequence[str] = ("estimator", "controller", "monitor"),
-                 namespace: str = "", controller_command: Sequence[str] = ()) -> None:
+                 namespace: str = "", controller_command: Sequence[str] = (),
+                 hosts: Mapping[str, Sequence[str]] | None = None,
+                 env: Mapping[str, str] | None = None) -> None:
+        """``hosts`` maps a process name to the command prefix that runs it on its host (e.g.
+        ``ip netns exec NS``); ``env`` adds to or overrides the processes' environment (e.g.
+        ROS_STATIC_PEERS for discovery across hosts)."""
         self.workdir = Path(workdir)
         (self.workdir / "logs").mkdir(parents=True, exist_ok=True)
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+        self.env.update(env or {})
+        self.hosts = {k: tuple(v) for k, v in (hosts or {}).items()}
         self.scenario_file = str(scenario_path(scenario).resolve()) if scenario else ""
         self.params = {k: dict(v) for k, v in (params or {}).items()}
         self.wait_for = ",".join(wait_for)
@@ -74,10 +81,13 @@ class RigProcesses:
         entry = next(n for n in run.started() if n.name == node)
         return [executable(entry.executable), *run.arguments(entry)]
 
-    def start(self, name: str, argv: Sequence[str]) -> subprocess.Popen:
-        """Start a process (its own process group), output to logs/NAME.log."""
+    def start(self, name: str, argv: Sequence[str], host: str | None = None
+              ) -> subprocess.Popen:
+        """Start a process (its own process group) on the host of ``host`` (default: of
+        ``name``), output to logs/NAME.log."""
         log = (self.workdir / "logs" / f"{name}.log").open("w")
-        proc = subprocess.Popen(list(argv), cwd=self.workdir, env=self.env, stdout=log,
+        prefix = self.hosts.get(host or name, ())
+        proc = subprocess.Popen([*prefix, *argv], cwd=self.workdir, env=self.env, stdout=log,
                                 stderr=subprocess.STDOUT, start_new_session=True)
         log.close()
         self.procs[name] = proc
@@ -88,7 +98,7 @@ class RigProcesses:
 
         ``label`` names the process and its log (default: the node), e.g. for a restart.
         """
-        return self.start(label or node, self._node_argv(node))
+        return self.start(label or node, self._node_argv(node), host=node)
 
     def start_recorder(self, bag: str = "bag", name: str = "recorder",
                        topics: Sequence[str] = ()) -> None:

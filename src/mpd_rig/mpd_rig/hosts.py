@@ -1,0 +1,106 @@
+"""The DDS settings of a rig whose nodes run on several hosts (README, "Across hosts").
+
+One host (the plant's) is the time source; the others reach it over UDP. What every process
+of such a rig needs, as environment variables, is:
+
+* ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and ``ROS_STATIC_PEERS`` = the other hosts'
+  addresses: discovery by unicast to those peers only (no multicast, nothing beyond them);
+* ``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``: no shared-memory transport, so samples between hosts
+  that share /dev/shm (containers, network namespaces) still cross the network;
+* ``FASTDDS_DEFAULT_PROFILES_FILE``: a Fast DDS profile (:func:`profile_xml`) that makes
+  reliable writers send heartbeats every ``heartbeat_period`` s instead of Fast DDS's 3 s, so
+  that a sample lost on a link is repaired within a fraction of a control period's worth of
+  frames, not seconds later.
+
+Pure: no rclpy; ``mpd-hosts-env`` prints the lines for a shell.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import shlex
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+HEARTBEAT_PERIOD = 0.05  #: s, the reliable writers' heartbeat period (Fast DDS default: 3 s)
+
+
+def profile_xml(heartbeat_period: float = HEARTBEAT_PERIOD) -> str:
+    """A Fast DDS XML profile: the default data writer sends heartbeats every
+    ``heartbeat_period`` s, the default data reader answers them at once. Nothing else is
+    changed (the participant's transports and discovery come from the environment)."""
+    if not 0.001 <= heartbeat_period <= 10.0:
+        raise ValueError(f"heartbeat_period must be in [0.001, 10] s, got {heartbeat_period!r}")
+    sec = int(heartbeat_period)
+    nanosec = round((heartbeat_period - sec) * 1e9)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<!-- written by mpd-hosts-env: reliable repair within {heartbeat_period:g} s on lossy links -->
+<dds xmlns="http://www.eprosima.com">
+  <profiles>
+    <data_writer profile_name="mpd_rig_writer" is_default_profile="true">
+      <times>
+        <heartbeat_period><sec>{sec}</sec><nanosec>{nanosec}</nanosec></heartbeat_period>
+      </times>
+    </data_writer>
+    <data_reader profile_name="mpd_rig_reader" is_default_profile="true">
+      <times>
+        <heartbeat_response_delay><sec>0</sec><nanosec>0</nanosec></heartbeat_response_delay>
+      </times>
+    </data_reader>
+  </profiles>
+</dds>
+"""
+
+
+def host_env(peers: Sequence[str], profile: str | Path | None = None) -> dict[str, str]:
+    """The environment of a rig process that reaches ``peers`` (IPv4 addresses or host
+    names of the other hosts) by unicast UDP only; ``profile``: a file of
+    :func:`profile_xml`."""
+    if not peers:
+        raise ValueError("at least one peer (another host's address) is needed")
+    for peer in peers:
+        if not peer or any(c in peer for c in "; \t"):
+            raise ValueError(f"not a host address: {peer!r}")
+    env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+           "ROS_STATIC_PEERS": ";".join(peers),
+           "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+    if profile is not None:
+        env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(Path(profile).resolve())
+    return env
+
+
+def _address(text: str) -> str:
+    try:
+        return str(ipaddress.IPv4Address(text))
+    except ValueError:
+        if text and all(c.isalnum() or c in "-." for c in text):
+            return text  # a host name
+        raise argparse.ArgumentTypeError(f"not an IPv4 address or host name: {text!r}") \
+            from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``mpd-hosts-env``: write the Fast DDS profile and print the ``export`` lines of a rig
+    process on this host (``eval "$(mpd-hosts-env --peer 10.0.0.2 --peer 10.0.0.3)"``)."""
+    p = argparse.ArgumentParser(prog="mpd-hosts-env", description=main.__doc__)
+    p.add_argument("--peer", action="append", type=_address, required=True,
+                   help="address of another host of the rig (repeat for each)")
+    p.add_argument("--profile", default="mpd_fastdds.xml",
+                   help="the Fast DDS profile to write (default: ./mpd_fastdds.xml)")
+    p.add_argument("--heartbeat", type=float, default=HEARTBEAT_PERIOD,
+                   help=f"reliable writers' heartbeat period, s (default {HEARTBEAT_PERIOD})")
+    args = p.parse_args(argv)
+    try:
+        xml = profile_xml(args.heartbeat)
+    except ValueError as e:
+        p.error(str(e))
+    Path(args.profile).write_text(xml)
+    for name, value in host_env(args.peer, args.profile).items():
+        print(f"export {name}={shlex.quote(value)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
