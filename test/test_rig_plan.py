@@ -3,6 +3,7 @@ tests' launcher start from it."""
 
 import ast
 import re
+import shlex
 import subprocess
 from pathlib import Path
 
@@ -95,3 +96,17 @@ def test_mpd_rig_plan_prints_the_table_for_run_rig_sh(tmp_path):
     bad = subprocess.run([executable("mpd-rig-plan"), "--params-file", "pump", "x.yaml"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "unknown nodes ['pump']" in bad.stderr
+
+
+def test_mpd_rig_plan_prints_one_hosts_processes_as_shell_lines(tmp_path):
+    # README "Across hosts": each host starts its own processes of the one plan
+    base = [executable("mpd-rig-plan"), "--mode", "free", "--csv", str(tmp_path / "t s.csv")]
+    out = subprocess.run(base + ["--only", "plant,monitor", "--shell"], capture_output=True,
+                         text=True, timeout=60, check=True).stdout.splitlines()
+    assert [shlex.split(line)[0] for line in out] == ["mpd-monitor", "plant_node"]
+    assert shlex.split(out[0])[1:3] == ["--csv", str(tmp_path / "t s.csv")]  # quoted
+    assert "time_mode:=free" in shlex.split(out[1])
+    # the plant still waits for every process of the run, wherever it runs
+    assert "wait_for:=estimator,controller,monitor" in shlex.split(out[1])
+    bad = subprocess.run(base + ["--only", "pump"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "['pump']" in bad.stderr

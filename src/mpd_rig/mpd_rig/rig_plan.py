@@ -190,6 +190,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--well-file", help="the well description (default: config's well.yaml)")
     p.add_argument("--controller", default="", help="command line of a controller node of "
                    "your own, started in place of ours")
+    p.add_argument("--only", default="", help="comma-separated processes to print (the ones "
+                   "of one host, README \"Across hosts\"; default: all)")
+    p.add_argument("--shell", action="store_true", help="print each process as a shell "
+                   "command line (executable and quoted arguments) instead of the table")
     args = p.parse_args(argv)
     try:
         run = RigRun(args.scenario_file, args.mode, args.scale, args.duration, args.namespace,
@@ -203,6 +207,19 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"mpd-rig-plan: error: {exc}", file=sys.stderr)
         return 2
-    for node, arguments in run.plan():
-        print("\t".join([node.name, node.executable, *arguments]))
+    plan = run.plan()
+    only = [n.strip() for n in args.only.split(",") if n.strip()]
+    unknown = set(only) - {node.name for node, _ in plan}
+    if unknown:
+        print(f"mpd-rig-plan: error: --only names processes not in this run: "
+              f"{sorted(unknown)}; the run has {[node.name for node, _ in plan]}",
+              file=sys.stderr)
+        return 2
+    for node, arguments in plan:
+        if only and node.name not in only:
+            continue
+        if args.shell:
+            print(shlex.join([node.executable, *arguments]))
+        else:
+            print("\t".join([node.name, node.executable, *arguments]))
     return 0
