@@ -17,7 +17,7 @@ KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yam
         "pytest": "python3-pytest", "rosbags": "python3-rosbags-pip"}
 #: used without an import: pytest plugins the suite's configuration loads
 PLUGINS = {"python3-pytest-timeout"}
-LOCAL = {"test", "conftest", "benchlib"}
+LOCAL = {"test", "conftest", "benchlib", "netlab"}  # netlab: test/hosts/netlab.py
 
 
 def imported(paths) -> set[str]:
