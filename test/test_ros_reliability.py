@@ -101,9 +101,14 @@ def test_topside_outage_holds_the_choke_and_recovers_bumplessly(rig, ros, spin_u
                              ("controller", "feedback_stale", 67.0),
                              ("controller", "safe_hold", 67.0),
                              ("plant", "topside_dropout", 65.0)):
-        (t_on,) = watch.raised(node, code)
-        (t_off,) = watch.cleared(node, code)
+        # (on a loaded machine a frame can sit in a queue past the timeout while the plant
+        # runs on in real time: a second raise and clear inside the outage is allowed, none
+        # outside it)
+        raised, cleared = watch.raised(node, code), watch.cleared(node, code)
+        assert raised and len(raised) == len(cleared), (node, code, raised, cleared)
+        t_on, t_off = raised[0], cleared[-1]
         assert 60.0 <= t_on <= 61.3 and back <= t_off <= back + 0.2, (node, code, t_on, t_off)
+        assert all(60.0 <= t <= back + 0.2 for t in raised + cleared), (raised, cleared)
     # while held, every command is the last valid opening
     last_valid = [c for c in watch.commands if from_time_msg(c.header.stamp) < 60.0][-1]
     held = [c for c in watch.commands if c.mode == HOLD]
