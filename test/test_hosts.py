@@ -117,14 +117,15 @@ def test_lockstep_across_hosts_is_the_single_host_run(lab, rig, tmp_path):
 def test_five_percent_loss_on_every_link(lab, rig, tmp_path):
     for host in NODES:
         lab.nft(host, netlab.loss(5))
-    # free-running, where a lost sample costs time: x4 (reliable repair after a 50 ms
-    # heartbeat keeps up; with Fast DDS's default 3 s heartbeat p_bit left by 37 bar)
-    r = start_across(rig, lab, tmp_path, time_mode="free", time_scale=4.0)
+    # free-running, where a lost sample costs time: x5, through the pump drop at 40 s
+    # (reliable repair after a 50 ms heartbeat keeps up; with Fast DDS's default 3 s
+    # heartbeat p_bit left by 30-37 bar)
+    r = start_across(rig, lab, tmp_path, time_mode="free", time_scale=5.0, duration=60.0)
     data, frames, _ = finish(r)
     dropped = {host: lab.counters(host)["loss"] for host in NODES}
     assert all(n > 0 for n in dropped.values()), dropped
-    # bound: p_bit within 2 bar of the fault-free run at every sample (measured: 0.32 bar)
-    assert len(data["t"]) == len(offline_p_bit(10**9))
+    # bound: p_bit within 2 bar of the fault-free run at every sample (measured: 0.23 bar)
+    assert len(data["t"]) == 6001
     assert np.max(np.abs(data["p_bit"] - offline_p_bit(len(data["t"])))) < 2.0
     assert not np.isnan(data["p_bit_est"]).any() and not np.isnan(data["u_c"]).any()
     assert_bag_complete(r, frames, data)
@@ -136,7 +137,7 @@ def _times(alarms, node, code, active):
 
 
 def test_cut_controller_and_partitioned_estimator_rejoin(lab, rig, tmp_path):
-    cut_at, partition_at, length, scale = 25.0, 55.0, 5.0, 2.0
+    cut_at, partition_at, length, scale = 20.0, 30.0, 5.0, 4.0
     plant_ns, est_ns = lab.ns("plant"), lab.ns("estimator")
     faults = [
         {"t": cut_at, "ns": plant_ns, "script": netlab.cut(lab.address["controller"])},
@@ -146,16 +147,17 @@ def test_cut_controller_and_partitioned_estimator_rejoin(lab, rig, tmp_path):
         {"t": partition_at + length, "ns": est_ns, "script": netlab.remove("partition"),
          "read": "mpd_partition"},
     ]
-    # x2 and a 1 s (wall) command_timeout: the 5 s cut (2.5 s wall) outlasts it
+    # x4 and a 0.5 s (wall) command_timeout: the 5 s cut (1.25 s wall) outlasts it; both
+    # faults at the set-point, before the pump drop
     r = start_across(rig, lab, tmp_path, faults, time_mode="free", time_scale=scale,
-                     command_timeout=1.0, duration=80.0)
+                     command_timeout=0.5, duration=40.0)
     data, frames, alarms = finish(r)
     assert r.wait("faults", 30.0) == 0, r.log("faults")
     applied = json.loads((tmp_path / "applied.json").read_text())
     assert applied[1]["counters"]["cut"] > 0 and applied[3]["counters"]["partition"] > 0
 
     # the cut: the plant held the last command, raised command_stale within command_timeout
-    # (1 s wall = 2 sim s) and cleared it when the commands came back
+    # (0.5 s wall = 2 sim s) and cleared it when the commands came back
     (raised,) = _times(alarms, "plant", "command_stale", True)
     (cleared,) = _times(alarms, "plant", "command_stale", False)
     assert cut_at < raised <= cut_at + 2.5 and cut_at + length < cleared <= cut_at + length + 1
@@ -164,8 +166,16 @@ def test_cut_controller_and_partitioned_estimator_rejoin(lab, rig, tmp_path):
     assert any(partition_at < t <= partition_at + 2.0 for t in holds), holds
     assert _times(alarms, "controller", "safe_hold", False)
 
+    # every alarm raised was cleared, raise and clear alternating in the bag's stamp order
+    # (after the partition the nodes work through a backlog of older samples: a clear is
+    # stamped no earlier than its raise, or the bag would show an alarm that never cleared)
+    for key in {(a.node, a.code) for a in alarms}:
+        states = [a.active for a in alarms if (a.node, a.code) == key]
+        changes = zip(states, states[1:], strict=False)
+        assert not states[-1] and all(x != y for x, y in changes), (key, states)
+
     # rejoining is bumpless: no step of the applied opening beyond one rate-limited control
-    # step (rate_limit 1/s x T 0.05 s), the rejoins included (measured: 0.002 and 0.011)
+    # step (rate_limit 1/s x T 0.05 s), the rejoins included (measured: 0.008 and 0.014)
     t = np.array([x for f in frames for x in f.t])
     u = np.array([x for f in frames for x in f.u_c_held])
     step = np.abs(np.diff(u))
@@ -173,8 +183,8 @@ def test_cut_controller_and_partitioned_estimator_rejoin(lab, rig, tmp_path):
     for end in (cut_at + length, partition_at + length):
         after = (t[1:] >= end) & (t[1:] < end + 3.0)
         assert np.max(step[after]) <= 0.05
-    # p_bit: within 0.5 bar of the fault-free run throughout (measured: 0.12 bar), and back
-    # at the set-point at the end
-    assert np.max(np.abs(data["p_bit"] - offline_p_bit(len(data["t"])))) < 0.5
-    assert np.max(np.abs(data["p_bit"][data["t"] >= 70.0] - 340.0)) < 1.0
+    # p_bit: within 1 bar of the fault-free run throughout (measured: 0.58 bar, the held
+    # opening while p_bit still settled) and of the set-point from 15 s on (0.76 bar)
+    assert np.max(np.abs(data["p_bit"] - offline_p_bit(len(data["t"])))) < 1.0
+    assert np.max(np.abs(data["p_bit"][data["t"] >= 15.0] - 340.0)) < 1.0
     assert_bag_complete(r, frames, data)

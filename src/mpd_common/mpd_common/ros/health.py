@@ -33,6 +33,7 @@ class NodeHealth:
         self.node = node
         self.inputs = InputHealth()
         self.alarms = Alarms()
+        self._stamps: dict[str, float] = {}  # code -> stamp of its last change
         self.extra = extra
         self.pub_alarm = node.create_publisher(Alarm, topics.ALARMS.name, topics.ALARMS.qos)
         self.pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name,
@@ -57,13 +58,20 @@ class NodeHealth:
 
     def alarm(self, code: str, active: bool, message: str = "", level: int = Alarms.WARN,
               value: float = math.nan, limit: float = math.nan, t: float | None = None) -> None:
-        """Raise or clear an alarm; publish and log it when its state changes."""
+        """Raise or clear an alarm; publish and log it when its state changes.
+
+        The stamp is ``t`` (default: now), but never before the alarm's previous change: a
+        node working through a backlog of older samples (after a partition) clears an alarm
+        raised at the current time, and a clear stamped before its raise would read, in a
+        bag ordered by stamp, as an alarm that never cleared.
+        """
         change = self.alarms.set(code, active, message, level, value, limit)
         if change is None:
             return
         msg = Alarm(node=self.node.get_name(), code=code, level=level, active=active,
                     value=float(value), limit=float(limit), message=message)
         stamp = t if t is not None else (self.now() or 0.0)
+        stamp = self._stamps[code] = max(stamp, self._stamps.get(code, stamp))
         msg.header.stamp = to_time_msg(stamp)
         self.pub_alarm.publish(msg)
         log = self.node.get_logger()
