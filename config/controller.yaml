@@ -51,6 +51,10 @@
     a_r: -0.2
     # time constant of the lead of D(s) = d_F(s)/(wn^2 s (lead_tau s + 1)^2), which cancels the modelled actuator lag; 0: D(s) = 1/s [s]
     lead_tau: 0.0
+    # opening seen by the predictor (10), the omega_hat regressor (11a) and eta_hat of the control law (12): the command u_c, or the opening the design actuator model F(s) (design_actuator_wn, design_actuator_zeta) predicts from it (one of: command, actuator_model)
+    predictor_input: command
+    # error feedback k_sp of the predictor (10), -k_sp (p_hat - p_bar_bit): the prediction error decays at a_m - k_sp, which damps the adaptation loop; 0: the paper's predictor [1/s]
+    predictor_gain: 0.0
     # proportional gain of the PI baseline; negative since the input gain is (SIMC tuning, see pi.py) [opening/bar]
     pi_kp: -0.0465
     # integral time of the PI baseline [s]

@@ -75,6 +75,17 @@ def test_telemetry_correction_removes_bias_end_to_end(rig):
     assert compare(corrected, offline) == 0.0
 
 
+def test_lockstep_with_the_actuator_model_in_the_predictor_matches_offline(rig):
+    # the opt-in design of docs/model.md (F̂ u_c in the predictor, k_sp, Γ_ω x4): its extra
+    # states go through the node as the default's do
+    design = {"predictor_input": "actuator_model", "predictor_gain": 0.1, "gamma_omega": 4.63}
+    ros, _ = ros_run(rig, "paper_pump_drop", params={"controller": design})
+    offline = simulate(get_scenario("paper_pump_drop"), {"controller": design}).data
+    assert compare(ros, offline) == 0.0
+    default = simulate(get_scenario("paper_pump_drop")).data
+    assert compare(ros, default) > 0.01  # the design does change the run
+
+
 def test_lockstep_pi_baseline_matches_offline(rig):
     ros, _ = ros_run(rig, "pi_integrated")
     offline = simulate(get_scenario("pi_integrated")).data

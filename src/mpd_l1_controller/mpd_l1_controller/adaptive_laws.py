@@ -26,15 +26,17 @@ from .params import L1Params
 
 
 def gradient_loop_number(params: L1Params, T: float) -> float:
-    """Φ(a_m, T) T R_Γ / (2 (1 + e^{a_m T})) at u = u_max, p = p_max: < 1 is stable at T (s).
+    """Φ(a_p, T) T R_Γ / (2 (1 + e^{a_p T})) at u = u_max, p = p_max: < 1 is stable at T (s).
+
+    a_p = a_m − k_sp is the predictor's pole (a_m without the error feedback k_sp).
 
     R_Γ = Γ_ω u_max² + Γ_θ p_max² + Γ_σ. Each channel's share of the number is its term of
     R_Γ; the adaptation frequency of the loop is about sqrt(R_Γ) (rad/s).
     """
-    e = math.exp(params.a_m * T)
+    e = math.exp(params.a_p * T)
     r_gamma = (params.gamma_omega * params.u_max ** 2 + params.gamma_theta * params.p_max ** 2
                + params.gamma_sigma)
-    return phi(params.a_m, T) * T * r_gamma / (2.0 * (1.0 + e))
+    return phi(params.a_p, T) * T * r_gamma / (2.0 * (1.0 + e))
 
 
 class _SampledLaw:
@@ -43,8 +45,8 @@ class _SampledLaw:
     def __init__(self, params: L1Params, T: float) -> None:
         self.params = params
         self.T = T
-        self._e = math.exp(params.a_m * T)
-        self._phi = phi(params.a_m, T)
+        self._e = math.exp(params.a_p * T)
+        self._phi = phi(params.a_p, T)
         self.p_hat = 0.0
         self.omega_hat = params.omega_0
         self.theta_hat = 0.0
@@ -95,10 +97,21 @@ class GradientLaw(_SampledLaw):
         """η̂ = ω̂ u_c + θ̂ p̄_bit + σ̂ (bar/s)."""
         return self.omega_hat * u_c + self.theta_hat * p_fb + self.sigma_hat
 
-    def predict(self, p_fb: float, u_delayed: float, r: float) -> None:
-        """(10) / Remark 2 stepped exactly over T with the input u_c(t − τ_0) held."""
-        drive = self.omega_hat * u_delayed + self.theta_hat * p_fb + self.sigma_hat
-        self.p_hat = self._e * self.p_hat + self._phi * drive
+    def predict(self, p_fb: float, u_delayed: float, r: float, u_integral=None) -> None:
+        """(10) / Remark 2 stepped exactly over T with the input u_c(t − τ_0) held.
+
+        With the error feedback k_sp, (10) reads p̂' = a_m p̂ + ω̂ v + θ̂ p̄ + σ̂ − k_sp (p̂ − p̄),
+        i.e. pole a_p = a_m − k_sp and p̄ entering with θ̂ + k_sp. ``u_integral`` is
+        ∫₀ᵀ e^{a_p (T − s)} v(s) ds of the predictor's input v over the period (the actuator
+        model's, actuator_model.py); None: v = u_c(t − τ_0) held, whose integral is Φ u.
+        """
+        theta = self.theta_hat + self.params.predictor_gain
+        if u_integral is None:
+            drive = self.omega_hat * u_delayed + theta * p_fb + self.sigma_hat
+            self.p_hat = self._e * self.p_hat + self._phi * drive
+        else:
+            drive = theta * p_fb + self.sigma_hat
+            self.p_hat = self._e * self.p_hat + self._phi * drive + self.omega_hat * u_integral
 
 
 class PiecewiseConstantLaw(_SampledLaw):

@@ -9,6 +9,7 @@ from typing import NamedTuple
 import numpy as np
 from mpd_common.batch import clip, exp, is_batch
 
+from .actuator_model import ActuatorModel
 from .adaptive_laws import make_law
 from .lead import Lead
 from .limits import limit_command
@@ -43,6 +44,10 @@ class L1Controller:
     and the predictor sees the opening actually commanded. With τ_0 > 0 the predictor and ω̂'s
     regressor use u_c(t − τ_0) (Remark 2) while η̂ uses u_c(t): the predictor then models the
     delay and the loop through η̂ sees the undelayed command, as a Smith predictor does.
+    With ``predictor_input: actuator_model`` the predictor and ω̂'s regressor use the opening
+    the design actuator model predicts, F̂(s) u_c(t − τ_0), instead of u_c(t − τ_0), and η̂
+    uses ω̂ F̂(s) u_c(t): η̂ is then no longer affine in u_c, and the integrator advances by
+    −k T (η̂ − k_g r) (D = 1/s) or −k T L[η̂ − k_g r] (lead).
     Fed arrays (a batch of runs), it steps every run at once; τ_0 may then be an array too.
     """
 
@@ -62,6 +67,11 @@ class L1Controller:
         self._n_max = n_max
         self.lead = (Lead(params.lead_tau, params.design_actuator_wn,
                           params.design_actuator_zeta, T) if params.lead_tau > 0.0 else None)
+        model = (params.design_actuator_wn, params.design_actuator_zeta, params.a_p, T)
+        #: F̂ of u_c(t − τ_0) for the predictor and (11a); F̂ of u_c(t) for η̂ in (12)
+        on = params.predictor_input == "actuator_model"
+        self.actuator = ActuatorModel(*model) if on else None
+        self.actuator_law = ActuatorModel(*model) if on else None
         self._e_r = math.exp(params.a_r * T) if params.a_r < 0.0 else 0.0
         self.r_d = 0.0
         self.u_c = 0.0
@@ -77,17 +87,24 @@ class L1Controller:
         self._history = deque([self.u_c] * (self._n_max + 1), maxlen=self._n_max + 1)
         if self.lead is not None:
             self.lead.reset(np.shape(self.u_c))
+        for model in self._models():
+            model.reset(self.u_c)
         self.r_d = p_fb if self.params.a_r < 0.0 else r
         self.law.reset(p_fb, self.u_c, self.r_d)
         self.initialised = True
 
+    def _models(self) -> list[ActuatorModel]:
+        return [m for m in (self.actuator, self.actuator_law) if m is not None]
+
     def state_vector(self) -> list[float]:
         """The controller's whole state (one run): u_c, r_d, p̂, ω̂, θ̂, σ̂, the lead's two
-        states (0 without a lead) and the past commands of Remark 2, oldest first."""
+        states (0 without a lead), the past commands of Remark 2, oldest first, and the
+        actuator models' (v, v̇) if the predictor uses them."""
         law = self.law
         lead = (self.lead.x0, self.lead.x1) if self.lead is not None else (0.0, 0.0)
+        models = [x for m in self._models() for x in (m.v, m.v_dot)]
         return [self.u_c, self.r_d, law.p_hat, law.omega_hat, law.theta_hat, law.sigma_hat,
-                *lead, *self._history]
+                *lead, *self._history, *models]
 
     def load_state_vector(self, x) -> None:
         """Set the state from :meth:`state_vector`'s layout (for linearisation)."""
@@ -96,7 +113,10 @@ class L1Controller:
         self.u_c, self.r_d, law.p_hat, law.omega_hat, law.theta_hat, law.sigma_hat = x[:6]
         if self.lead is not None:
             self.lead.x0, self.lead.x1 = x[6:8]
-        self._history = deque(x[8:], maxlen=self._n_max + 1)
+        end = 9 + self._n_max
+        self._history = deque(x[8:end], maxlen=self._n_max + 1)
+        for i, model in enumerate(self._models()):
+            model.v, model.v_dot = x[end + 2 * i:end + 2 * i + 2]
         self.initialised = True
 
     def _delayed(self):
@@ -122,11 +142,18 @@ class L1Controller:
             raise RuntimeError("L1Controller.step called before reset()")
         p, T, law = self.params, self.T, self.law
         r = self._reference(r)
-        # (11): adaptive laws from p̃ at this sample, regressor u_c(t − τ_0)
-        law.update(p_fb, self._delayed(), r)
+        model = self.actuator
+        # (11): adaptive laws from p̃ at this sample, regressor u_c(t − τ_0) or F̂ u_c(t − τ_0)
+        law.update(p_fb, self._delayed() if model is None else model.v, r)
         # (12): u̇ = −k D-filtered (ω u + rest), then saturation and rate limit
         omega_u, rest = law.control_terms(p_fb, r)
-        if self.lead is None:  # D = 1/s: exact over T
+        v_law = None
+        if self.actuator_law is not None:  # η̂ = ω̂ F̂ u_c + ...: not affine in u_c
+            v_law = self.actuator_law.v
+            eta_r = omega_u * v_law + rest
+            u_wanted = self.u_c - p.k * T * (eta_r if self.lead is None
+                                             else self.lead.step(eta_r))
+        elif self.lead is None:  # D = 1/s: exact over T
             u_inf = -rest / omega_u
             u_wanted = u_inf + (self.u_c - u_inf) * exp(-p.k * omega_u * T)
         else:
@@ -135,7 +162,16 @@ class L1Controller:
                                                        p.rate_limit * T)
         self.u_c = u_new
         self._history.append(u_new)
-        # (10) / Remark 2: predictor over [t, t + T] with u_c(t − τ_0)
-        law.predict(p_fb, self._delayed(), r)
+        # (10) / Remark 2: predictor over [t, t + T] with u_c(t − τ_0), or with the opening
+        # F̂ u_c(t − τ_0) the actuator model predicts over the period
+        u_delayed = self._delayed()
+        if model is None:
+            law.predict(p_fb, u_delayed, r)
+        else:
+            law.predict(p_fb, u_delayed, r, model.integral(u_delayed))
+            model.step(u_delayed)
+        if self.actuator_law is not None:
+            self.actuator_law.step(u_new)
         return ControlOutput(u_new, saturated, rate_limited, law.p_hat, law.omega_hat,
-                             law.theta_hat, law.sigma_hat, law.eta(u_new, p_fb))
+                             law.theta_hat, law.sigma_hat,
+                             law.eta(u_new if v_law is None else v_law, p_fb))

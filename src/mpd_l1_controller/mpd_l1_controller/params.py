@@ -7,6 +7,10 @@ from dataclasses import dataclass, fields, replace
 from mpd_common.batch import all_finite, smallest
 
 LAWS = ("gradient", "piecewise_constant")
+#: what the predictor (10), the regressor of ω̂ (11a) and η̂ of the control law (12) see of
+#: the opening: the command u_c, or the opening the design actuator model predicts, F̂(s) u_c
+#: (actuator_model.py, docs/model.md)
+PREDICTOR_INPUTS = ("command", "actuator_model")
 GAMMAS = ("gamma_omega", "gamma_theta", "gamma_sigma")  #: one adaptation gain per channel
 #: parameters that were replaced, and by what (a set of one is refused with this text)
 RENAMED = {"gamma_c": "the single gain gamma_c was replaced by one gain per channel: "
@@ -44,8 +48,10 @@ class L1Params:
     p_max: float = 500.0  #: largest p_bit fed back (bar), for the sampled-law stability check
     a_r: float = -0.2  #: pole of the reference trajectory r_d (1/s, < 0); 0: r is used as is
     lead_tau: float = 0.0  #: 0: D(s) = 1/s, else d_F(s)/(wn² s (lead_tau s + 1)²) (s), lead.py
-    design_actuator_wn: float = 1.0  #: actuator model F(s) of the lead and of condition (9) (rad/s)
+    design_actuator_wn: float = 1.0  #: actuator model F(s): lead, condition (9), predictor (rad/s)
     design_actuator_zeta: float = 0.7  #: its damping
+    predictor_input: str = "command"  #: u_c, or F̂ u_c in (10), (11a) and (12): PREDICTOR_INPUTS
+    predictor_gain: float = 0.0  #: k_sp ≥ 0 (1/s): error feedback −k_sp (p̂ − p̄_bit) in (10)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -81,6 +87,14 @@ class L1Params:
             raise ValueError(f"lead_tau must be >= 0 (0: D(s) = 1/s), got {self.lead_tau}")
         if self.design_actuator_wn <= 0.0 or self.design_actuator_zeta <= 0.0:
             raise ValueError("the design actuator model needs wn > 0 and zeta > 0")
+        if self.predictor_input not in PREDICTOR_INPUTS:
+            raise ValueError(f"predictor_input must be one of {PREDICTOR_INPUTS}, "
+                             f"got {self.predictor_input!r}")
+        if self.predictor_gain < 0.0:
+            raise ValueError(f"predictor_gain must be >= 0, got {self.predictor_gain}")
+        if self.law != "gradient" and (self.predictor_input != "command"
+                                       or self.predictor_gain > 0.0):
+            raise ValueError("predictor_input and predictor_gain apply to law = gradient only")
         if not 0.0 < self.proj_eps < 1.0:
             raise ValueError(f"proj_eps must be in (0, 1), got {self.proj_eps}")
 
@@ -88,6 +102,11 @@ class L1Params:
     def k_g(self) -> float:
         """DC gain k_g = −a_m: at equilibrium η̂ = k_g r makes the predictor settle at p̂ = r."""
         return -self.a_m
+
+    @property
+    def a_p(self) -> float:
+        """The predictor's pole a_m − k_sp (1/s): the prediction error decays at it."""
+        return self.a_m - self.predictor_gain
 
     @property
     def theta_bound(self) -> float:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from mpd_common.parameters import ParamSpec
 from mpd_common.validation import INPUT_SPECS
 
-from .params import LAWS, L1Params
+from .params import LAWS, PREDICTOR_INPUTS, L1Params
 from .pi import PIParams
 
 _D = L1Params()
@@ -55,10 +55,19 @@ CORE = (
               "(lead_tau s + 1)^2), which cancels the modelled actuator lag; 0: D(s) = 1/s",
               "s", 0.0, 10.0),
     ParamSpec("design_actuator_wn", _D.design_actuator_wn, "natural frequency of the actuator "
-              "model F(s) used by the lead of D(s) and by the L1-norm condition (9)", "rad/s",
+              "model F(s) used by the lead of D(s), the L1-norm condition (9) and "
+              "predictor_input: actuator_model", "rad/s",
               0.01, 100.0),
     ParamSpec("design_actuator_zeta", _D.design_actuator_zeta, "damping of the actuator model "
-              "F(s) used by the lead of D(s) and by condition (9)", "", 0.01, 10.0),
+              "F(s) used by the lead of D(s), condition (9) and predictor_input: "
+              "actuator_model", "", 0.01, 10.0),
+    ParamSpec("predictor_input", _D.predictor_input, "opening seen by the predictor (10), the "
+              "omega_hat regressor (11a) and eta_hat of the control law (12): the command u_c, "
+              "or the opening the design actuator model F(s) (design_actuator_wn, "
+              "design_actuator_zeta) predicts from it", choices=PREDICTOR_INPUTS),
+    ParamSpec("predictor_gain", _D.predictor_gain, "error feedback k_sp of the predictor (10), "
+              "-k_sp (p_hat - p_bar_bit): the prediction error decays at a_m - k_sp, which damps "
+              "the adaptation loop; 0: the paper's predictor", "1/s", 0.0, 100.0),
 )
 
 PI = (

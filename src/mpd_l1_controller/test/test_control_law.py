@@ -130,9 +130,14 @@ def test_state_vector_layout(lead_tau):
     assert x[8:] == [o.u_c for o in outs[-3:]]  # τ_0 = 2 samples: 3 commands, oldest first
 
 
+#: the predictor fed with the actuator model's opening (its two states join the state vector)
+ACTUATOR_MODEL = {"predictor_input": "actuator_model", "predictor_gain": 0.1}
+
+
+@pytest.mark.parametrize("predictor", [{}, ACTUATOR_MODEL])
 @pytest.mark.parametrize("lead_tau", [0.0, 0.4])
-def test_loading_a_state_vector_continues_the_run_exactly(lead_tau):
-    params = L1Params(tau_0=0.3, lead_tau=lead_tau, a_r=-0.2)
+def test_loading_a_state_vector_continues_the_run_exactly(lead_tau, predictor):
+    params = L1Params(tau_0=0.3, lead_tau=lead_tau, a_r=-0.2, **predictor)
     p_fb, r = _inputs(90)
     a = L1Controller(params, T)
     a.reset(331.0, 0.42, 340.0)
@@ -146,10 +151,11 @@ def test_loading_a_state_vector_continues_the_run_exactly(lead_tau):
         assert b.state_vector() == a.state_vector()
 
 
+@pytest.mark.parametrize("predictor", [{}, ACTUATOR_MODEL])
 @pytest.mark.parametrize("lead_tau", [0.0, 0.4])
-def test_a_batch_with_per_run_delays_equals_the_single_runs(lead_tau):
+def test_a_batch_with_per_run_delays_equals_the_single_runs(lead_tau, predictor):
     taus = np.array([0.0, 0.1, 0.45, 0.2])
-    base = L1Params(lead_tau=lead_tau)
+    base = L1Params(lead_tau=lead_tau, **predictor)
     batch = L1Controller(base.replace(tau_0=taus), T)
     np.testing.assert_array_equal(batch.n_delay, [0, 2, 9, 4])
     p0 = np.array([331.0, 336.0, 329.0, 340.0])

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from mpd_l1_controller.params import GAMMAS, LAWS, RENAMED, L1Params
+from mpd_l1_controller.params import GAMMAS, LAWS, PREDICTOR_INPUTS, RENAMED, L1Params
 from mpd_l1_controller.pi import PIParams
 
 SHIPPED_L1 = {  # docs/model.md, 'L1 controller' and 'Adaptation'
@@ -14,7 +14,8 @@ SHIPPED_L1 = {  # docs/model.md, 'L1 controller' and 'Adaptation'
     "theta_min": -1.0, "theta_max": 1.0, "sigma_min": -500.0, "sigma_max": 500.0,
     "tau_0": 0.0, "law": "gradient", "u_min": 0.0, "u_max": 1.0, "rate_limit": 1.0,
     "proj_eps": 0.1, "p_max": 500.0, "a_r": -0.2, "lead_tau": 0.0,
-    "design_actuator_wn": 1.0, "design_actuator_zeta": 0.7}
+    "design_actuator_wn": 1.0, "design_actuator_zeta": 0.7, "predictor_input": "command",
+    "predictor_gain": 0.0}
 SHIPPED_PI = {"kp": -0.0465, "ti": 17.7, "u_min": 0.0, "u_max": 1.0, "rate_limit": 1.0}
 
 
@@ -25,6 +26,8 @@ def test_the_defaults_are_the_shipped_design():
     assert p.k_g == 0.15 and p.theta_bound == 1.0
     assert LAWS == ("gradient", "piecewise_constant")
     assert GAMMAS == ("gamma_omega", "gamma_theta", "gamma_sigma")
+    assert PREDICTOR_INPUTS == ("command", "actuator_model")
+    assert p.a_p == -0.15 and L1Params(predictor_gain=0.1).a_p == pytest.approx(-0.25)
 
 
 def test_the_parameters_are_immutable():
@@ -90,6 +93,13 @@ L1_REFUSALS = [
     ({"design_actuator_zeta": 0.0}, "the design actuator model needs wn > 0 and zeta > 0"),
     ({"proj_eps": 0.0}, "proj_eps must be in (0, 1), got 0.0"),
     ({"proj_eps": 1.0}, "proj_eps must be in (0, 1), got 1.0"),
+    ({"predictor_input": "opening"},
+     "predictor_input must be one of ('command', 'actuator_model'), got 'opening'"),
+    ({"predictor_gain": -0.1}, "predictor_gain must be >= 0, got -0.1"),
+    ({"law": "piecewise_constant", "predictor_input": "actuator_model"},
+     "predictor_input and predictor_gain apply to law = gradient only"),
+    ({"law": "piecewise_constant", "predictor_gain": 0.1},
+     "predictor_input and predictor_gain apply to law = gradient only"),
 ]
 
 
