@@ -96,3 +96,43 @@ def test_metrics_on_a_known_response():
     assert m["settle"][0] == pytest.approx(5.0 * np.log(20.0), abs=0.02)
     assert m["overshoot"][1] == pytest.approx(2.0) and m["settle"][1] == t[-1]
     assert m["ok"].tolist() == [True, False]
+
+
+def test_settings_change_every_run_and_are_part_of_the_study(tmp_path):
+    # mpd-montecarlo --set: an L1 design for the whole study, as the scenario's initial values
+    import json
+    import subprocess
+
+    from mpd_rig.cli.montecarlo import with_settings
+    from mpd_rig.launcher import executable
+
+    design = {"controller": {"gamma_omega": 4.63, "predictor_input": "actuator_model",
+                             "predictor_gain": 0.1}}
+    scenario = get_scenario("paper_integrated")
+    changed = with_settings(scenario, design)
+    assert changed.initial["controller"]["gamma_omega"] == 4.63
+    assert changed.initial["controller"]["r"] == scenario.initial["controller"]["r"]
+    for bad in ({"controller": {"gamma_omgea": 1.0}}, {"controller": {"gamma_omega": -1.0}}):
+        with pytest.raises((KeyError, ValueError)):
+            with_settings(scenario, bad)
+
+    def run(out, *sets):
+        argv = [executable("mpd-montecarlo"), "paper_integrated", "-n", "6", "--no-plot",
+                "--out", str(out)] + [x for s in sets for x in ("--set", s)]
+        return subprocess.run(argv, capture_output=True, text=True, timeout=300)
+
+    sets = [f"controller.{k}={v}" for k, v in design["controller"].items()]
+    done = run(tmp_path / "a", *sets)
+    assert done.returncode == 0, done.stderr
+    assert "settings: controller.gamma_omega=4.63" in done.stdout
+    plain = run(tmp_path / "b")
+    assert plain.returncode == 0, plain.stderr
+    a, b = (json.loads((tmp_path / x / "results.json").read_text()) for x in ("a", "b"))
+    assert a["settings"] == design and b["settings"] == {}
+    assert a["per_run"]["l1"]["iae"] != b["per_run"]["l1"]["iae"]  # the design changed the runs
+    assert a["per_run"]["pi"]["iae"] == b["per_run"]["pi"]["iae"]  # and not the PI's
+    # a stored study resumes only with the same settings
+    again = run(tmp_path / "a")
+    assert again.returncode == 2 and "scenario_sha256" in again.stderr, again.stderr
+    bad = run(tmp_path / "c", "pump.q_pump=0.01")
+    assert bad.returncode == 2 and "unknown node 'pump'" in bad.stderr

@@ -15,14 +15,14 @@ from ..margins import analytic_response, identify_run, margins
 from ..scenarios import get_scenario
 from ..simulation import simulate
 from ..timeseries import read_csv
-from .sim import _override
+from .overrides import HELP, collect, parse_override
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-margins", description=__doc__)
     parser.add_argument("scenario", help="scenario name or YAML file with an excitation")
-    parser.add_argument("--set", type=_override, action="append", default=[],
-                        metavar="NODE.PARAM=VALUE", help="override a node parameter")
+    parser.add_argument("--set", type=parse_override, action="append", default=[],
+                        metavar="NODE.PARAM=VALUE", help=HELP)
     parser.add_argument("--amplitude", type=float,
                         help="override the excitation's peak amplitude (opening)")
     parser.add_argument("--csv", type=Path,
@@ -30,9 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--points", type=int, default=2000,
                         help="frequencies of the dense analytic grid (default 2000)")
     args = parser.parse_args(argv)
-    overrides: dict[str, dict[str, object]] = {}
-    for node, name, value in args.set:
-        overrides.setdefault(node, {})[name] = value
+    overrides = collect(args.set)
     try:
         scenario = get_scenario(args.scenario)
         excitation = scenario.excitation

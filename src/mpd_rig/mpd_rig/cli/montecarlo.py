@@ -2,24 +2,30 @@
 
 Runs in process, on a local Dask cluster (--workers N) or on the workers of a Dask scheduler
 (--scheduler ADDRESS), with the same results for a seed. Each chunk of plants is stored in
-OUT/chunks as it finishes: the same command resumes a study that was stopped.
+OUT/chunks as it finishes: the same command resumes a study that was stopped. ``--set``
+changes a parameter of every run (both controllers' runs: e.g. an L1 design) as part of the
+scenario's initial values, so a study resumes only with the same settings.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TextIO
 
-from mpd_common.scenario import ScenarioError
+from mpd_common.scenario import Scenario, ScenarioError
 
 from ..montecarlo import BOUNDS, format_table, plot
 from ..scenarios import get_scenario
+from ..simulation import Rig
 from ..study_store import StoreError
 from ..study_workers import Study, WorkersError, open_workers
+from .overrides import HELP, collect, parse_override
 
 
 def _duration(seconds: float) -> str:
@@ -66,6 +72,20 @@ class ProgressBar:
             self.open = False
 
 
+def with_settings(scenario: Scenario, overrides: Mapping[str, Mapping[str, object]]
+                  ) -> Scenario:
+    """The scenario with ``overrides`` added to its initial values (checked: a bad name or
+    value raises ValueError or KeyError here, not in a worker)."""
+    if not overrides:
+        return scenario
+    initial = {node: dict(values) for node, values in scenario.initial.items()}
+    for node, values in overrides.items():
+        initial.setdefault(node, {}).update(values)
+    changed = dataclasses.replace(scenario, initial=initial)
+    Rig(changed)  # every runtime validates its parameters on construction
+    return changed
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-montecarlo", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -76,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1, help="seed of the plant draws (1)")
     parser.add_argument("--out", type=Path, help="output folder (default runs/montecarlo_<name>)")
     parser.add_argument("--no-plot", action="store_true", help="skip the PNG")
+    parser.add_argument("--set", type=parse_override, action="append", default=[],
+                        metavar="NODE.PARAM=VALUE", help=HELP)
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N",
                        help="run on an embedded Dask LocalCluster of N worker processes")
@@ -86,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     bar = ProgressBar()
     out = args.out
     try:
-        scenario = get_scenario(args.scenario)
+        overrides = collect(args.set)
+        scenario = with_settings(get_scenario(args.scenario), overrides)
         out = out or Path("runs") / f"montecarlo_{scenario.name}"
         study = Study(scenario, args.runs, args.seed, out / "chunks")
         start = time.perf_counter()
@@ -104,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     chunks = len(study.sizes)
     result |= {"wall_seconds": wall, "where": workers.description,
-               "resumed_chunks": study.resumed}
+               "resumed_chunks": study.resumed, "settings": overrides}
     (out / "results.json").write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
     if not args.no_plot:
         plot(out / "distributions.png", result)
@@ -114,6 +137,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{scenario.name}: {args.runs} plants x 2 controllers, {scenario.duration:g} s each, "
           f"in {wall:.1f} s wall {workers.description} ({chunks} chunk"
           f"{'s' if chunks > 1 else ''}{resumed}); bounds: {b['source']}")
+    if overrides:
+        print("settings: " + ", ".join(f"{node}.{name}={value}" for node, values in
+                                       overrides.items() for name, value in values.items()))
     print(format_table(result))
     print(f"wrote {out / 'results.json'}" + ("" if args.no_plot else
                                               f" and {out / 'distributions.png'}"))

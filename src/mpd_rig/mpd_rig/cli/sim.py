@@ -7,7 +7,6 @@ import sys
 import time
 from pathlib import Path
 
-from mpd_common import yamlio
 from mpd_common.scenario import ScenarioError
 
 from ..paper_claims import check
@@ -15,16 +14,7 @@ from ..plotting import plot_run
 from ..scenarios import get_scenario, scenario_names
 from ..simulation import simulate
 from ..timeseries import write_csv
-
-
-def _override(text: str) -> tuple[str, str, object]:
-    """Parse NODE.PARAM=VALUE (VALUE as YAML scalar)."""
-
-    key, sep, value = text.partition("=")
-    node, dot, name = key.partition(".")
-    if not sep or not dot or not node or not name:
-        raise argparse.ArgumentTypeError(f"expected NODE.PARAM=VALUE, got {text!r}")
-    return node, name, yamlio.load(value)
+from .overrides import HELP, collect, parse_override
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,8 +22,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("scenario", nargs="?", help="scenario name or YAML file")
     parser.add_argument("--list", action="store_true", help="list the shipped scenarios")
     parser.add_argument("--out", type=Path, help="output folder (default runs/sim_<name>)")
-    parser.add_argument("--set", type=_override, action="append", default=[],
-                        metavar="NODE.PARAM=VALUE", help="override a node parameter")
+    parser.add_argument("--set", type=parse_override, action="append", default=[],
+                        metavar="NODE.PARAM=VALUE", help=HELP)
     parser.add_argument("--duration", type=float, help="override the scenario duration (s)")
     parser.add_argument("--no-plot", action="store_true", help="skip the PNG")
     args = parser.parse_args(argv)
@@ -43,18 +33,13 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if not args.scenario:
         parser.error("a scenario is required (see --list)")
-    overrides: dict[str, dict[str, object]] = {}
-    for node, name, value in args.set:
-        overrides.setdefault(node, {})[name] = value
+    overrides = collect(args.set)
     try:
         scenario = get_scenario(args.scenario)
         if args.duration is not None:
             if not args.duration > 0.0:
                 raise ScenarioError(f"--duration must be positive, got {args.duration}")
             scenario = type(scenario)(**{**scenario.__dict__, "duration": args.duration})
-        unknown = set(overrides) - {"plant", "estimator", "controller"}
-        if unknown:
-            raise ScenarioError(f"--set: unknown node {sorted(unknown)[0]!r}")
         start = time.perf_counter()
         result = simulate(scenario, overrides)
         wall = time.perf_counter() - start
