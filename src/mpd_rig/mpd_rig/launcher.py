@@ -9,6 +9,7 @@ processes and their arguments come from :mod:`mpd_rig.rig_plan`, as for ``run_ri
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -145,10 +146,22 @@ class RigProcesses:
                 pass
         return proc.wait()
 
-    def stop_all(self) -> None:
-        """Stop every process still running."""
-        for name in list(self.procs):
-            self.stop(name)
+    def stop_all(self, timeout: float = 10.0) -> None:
+        """Stop every process still running: SIGTERM to all at once (a node may wait up to
+        5 s at shutdown for subscribers to acknowledge its last messages: in parallel, not
+        one after the other), then SIGKILL what has not exited within ``timeout``."""
+        running = [p for p in self.procs.values() if p.poll() is None]
+        for proc in running:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGTERM)
+        deadline = time.monotonic() + timeout
+        for proc in running:
+            try:
+                proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
 
     def __enter__(self) -> RigProcesses:
         return self

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from collections.abc import Callable
 
 import rclpy
@@ -48,13 +49,19 @@ def flush(node: Node, timeout: float = 5.0) -> None:
     """Wait until every subscriber has acknowledged what the node published (reliable QoS).
 
     A process that exits with samples still unacknowledged in its writers' queues takes them
-    with it; a lagging monitor or recorder would lose the end of the run.
+    with it; a lagging monitor or recorder would lose the end of the run. ``timeout`` (s,
+    wall) bounds the whole wait, not each writer's: a subscriber that died without leaving
+    discovery acknowledges nothing, and the node must still exit promptly.
     """
-    deadline = Duration(seconds=timeout)
+    end = time.monotonic() + timeout
+    late = []
     for publisher in list(node.publishers):
-        if not publisher.wait_for_all_acked(deadline):
-            node.get_logger().warning(f"{publisher.topic_name}: subscribers did not acknowledge "
-                                      f"everything within {timeout} s")
+        left = max(0.0, end - time.monotonic())
+        if not publisher.wait_for_all_acked(Duration(seconds=left)):
+            late.append(publisher.topic_name)
+    if late:
+        node.get_logger().warning(f"subscribers did not acknowledge everything within "
+                                  f"{timeout} s on {', '.join(late)}")
 
 
 def run(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
