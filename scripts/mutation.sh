@@ -9,7 +9,9 @@
 #            plant      src/mpd_plant_sim/mpd_plant_sim/{hydraulics,plant,delay,telemetry}.py
 #            estimator  src/mpd_estimator/mpd_estimator/{estimator,telemetry_correction}.py
 #            controller src/mpd_l1_controller/mpd_l1_controller/{controller,adaptive_laws,lead,
-#                       pi,limits,l1_norm,design_check,params}.py
+#                       pi,limits,l1_norm,design_check,params,actuator_model}.py
+#            actuator   src/mpd_l1_controller/mpd_l1_controller/actuator_model.py alone (the
+#                       opt-in predictor input; a short run)
 #            all        the four above, one after the other
 #     --incremental  keep mutmut's cache of the previous run of the group (mutants of unchanged
 #                    lines are not re-tested while the tests are unchanged); default: fresh run
@@ -59,7 +61,7 @@ group_tests() {
         numerics) echo mpd_common ;;
         plant) echo mpd_plant_sim ;;
         estimator) echo mpd_estimator ;;
-        controller) echo mpd_l1_controller ;;
+        controller|actuator) echo mpd_l1_controller ;;
     esac
 }
 group_modules() {
@@ -69,7 +71,8 @@ group_modules() {
         # telemetry_correction.py last: it is the module most likely to change during a run
         estimator) printf 'src/mpd_estimator/mpd_estimator/%s.py\n' estimator telemetry_correction ;;
         controller) printf 'src/mpd_l1_controller/mpd_l1_controller/%s.py\n' \
-            controller adaptive_laws lead pi limits l1_norm design_check params ;;
+            controller adaptive_laws lead pi limits l1_norm design_check params actuator_model ;;
+        actuator) echo src/mpd_l1_controller/mpd_l1_controller/actuator_model.py ;;
     esac
 }
 
@@ -77,7 +80,7 @@ GROUPS_TO_RUN=()
 INCREMENTAL=0
 for arg in "$@"; do
     case "$arg" in
-        numerics|plant|estimator|controller) GROUPS_TO_RUN+=("$arg") ;;
+        numerics|plant|estimator|controller|actuator) GROUPS_TO_RUN+=("$arg") ;;
         all) GROUPS_TO_RUN+=(numerics plant estimator controller) ;;
         --incremental) INCREMENTAL=1 ;;
         -h|--help) usage; exit 0 ;;
