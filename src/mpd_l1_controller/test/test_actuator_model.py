@@ -111,3 +111,19 @@ def test_frozen_adaptation_follows_the_exact_predictor_and_law_with_the_model(ta
         assert ctl.actuator.v == pytest.approx(x[1], rel=1e-11)
         assert ctl.actuator_law.v == pytest.approx(v_law[0], rel=1e-11)
         u = new
+
+
+def test_a_fresh_model_is_at_rest_at_the_closed_choke():
+    model = ActuatorModel(1.0, 0.7, -0.15, T)
+    assert (model.v, model.v_dot) == (0.0, 0.0)
+    assert model.integral(0.0) == 0.0
+    model.step(0.0)
+    assert (model.v, model.v_dot) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize(("wn", "zeta", "a"), [(0.0, 0.7, -0.15), (1.0, 0.0, -0.15),
+                                               (1.0, -0.1, -0.15), (math.nan, 0.7, -0.15),
+                                               (1.0, 0.7, math.inf)])
+def test_a_model_without_a_positive_wn_and_zeta_is_refused(wn, zeta, a):
+    with pytest.raises(ValueError, match=r"^actuator model needs wn > 0 and zeta > 0, got "):
+        ActuatorModel(wn, zeta, a, T)
