@@ -1,6 +1,7 @@
 """Bad data fed into a running rig: rejected with a logged reason, nothing crashes."""
 
 import math
+import time
 
 from mpd_common.ros import topics
 from mpd_common.ros.frames import make_frame
@@ -16,8 +17,8 @@ def test_nan_command_and_nan_measurement_are_rejected(rig, ros, spin_until):
     status, states = [], []
     node.create_subscription(RigStatus, topics.RIG_STATUS.name, status.append,
                              topics.RIG_STATUS.qos)
-    node.create_subscription(ControllerState, topics.CONTROLLER_STATE.name, states.append,
-                             topics.CONTROLLER_STATE.qos)
+    state_sub = node.create_subscription(ControllerState, topics.CONTROLLER_STATE.name,
+                                         states.append, topics.CONTROLLER_STATE.qos)
     node.create_subscription(TopsideFrame, topics.TOPSIDE.name, lambda m: None,
                              topics.TOPSIDE.qos)
     pub_cmd = node.create_publisher(ChokeCommand, topics.COMMAND.name, topics.COMMAND.qos)
@@ -28,8 +29,12 @@ def test_nan_command_and_nan_measurement_are_rejected(rig, ros, spin_until):
         r.start_node(name)
 
     spin_until(lambda: status and status[-1].paused, "the pause at 5 s")
+    # matched both ways: the controller state is volatile, so a state published before the
+    # controller's writer has matched this reader is lost (seen once on a loaded CI machine)
     spin_until(lambda: pub_top.get_subscription_count() >= 2 and pub_cmd.get_subscription_count()
-               >= 1, "subscribers")
+               >= 1 and state_sub.get_publisher_count() >= 1, "subscribers and publishers")
+    settled = time.monotonic() + 0.5  # the writers' side of the match, as the observers' gate
+    spin_until(lambda: time.monotonic() > settled, "the match to settle")
     bad_cmd = ChokeCommand(step=500, u_c=math.nan)
     pub_cmd.publish(bad_cmd)
     pub_cmd.publish(ChokeCommand(step=500, u_c=1.7))
