@@ -9,28 +9,13 @@ exits once every entry is applied, or after 600 s of wall time.
 """
 
 import json
-import subprocess
 import sys
 import time
 
 import rclpy
+from mpd_common.ros.time import from_time_msg
+from netlab import drop_counts, nft  # beside this script (its folder is on sys.path)
 from rosgraph_msgs.msg import Clock
-
-
-def _nft(ns: str, *args: str, stdin: str | None = None) -> str:
-    done = subprocess.run(["ip", "netns", "exec", ns, "nft", *args], input=stdin,
-                          capture_output=True, text=True, check=True)
-    return done.stdout
-
-
-def _counters(ns: str, table: str) -> dict[str, int]:
-    found: dict[str, int] = {}
-    for item in json.loads(_nft(ns, "-j", "list", "table", "inet", table))["nftables"]:
-        rule = item.get("rule")
-        if rule and "comment" in rule:
-            packets = sum(e["counter"]["packets"] for e in rule["expr"] if "counter" in e)
-            found[rule["comment"]] = found.get(rule["comment"], 0) + packets
-    return found
 
 
 def main() -> int:
@@ -40,15 +25,16 @@ def main() -> int:
     rclpy.init()
     node = rclpy.create_node("fault_agent")
     now = [0.0]
-    node.create_subscription(Clock, "/clock", lambda m: now.__setitem__(
-        0, m.clock.sec + 1e-9 * m.clock.nanosec), 10)
+    node.create_subscription(Clock, "/clock",
+                             lambda m: now.__setitem__(0, from_time_msg(m.clock)), 10)
     deadline = time.monotonic() + 600.0
     while schedule and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.01)
         while schedule and now[0] >= schedule[0]["t"]:
             entry = schedule.pop(0)
-            read = _counters(entry["ns"], entry["read"]) if entry.get("read") else {}
-            _nft(entry["ns"], "-f", "-", stdin=entry["script"])
+            ns, table = entry["ns"], entry.get("read")
+            read = drop_counts(nft(ns, "-j", "list", "table", "inet", table)) if table else {}
+            nft(ns, "-f", "-", stdin=entry["script"])
             done.append({**entry, "applied_at": now[0], "counters": read})
             print(f"t = {now[0]:.3f} s: applied in {entry['ns']}:\n{entry['script']}",
                   flush=True)

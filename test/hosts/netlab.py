@@ -40,6 +40,22 @@ def _run(argv: Sequence[str], stdin: str | None = None) -> str:
     return done.stdout
 
 
+def nft(ns: str, *args: str, stdin: str | None = None) -> str:
+    """Run ``nft ARGS`` in the namespace ``ns``; its output."""
+    return _run(["ip", "netns", "exec", ns, "nft", *args], stdin=stdin)
+
+
+def drop_counts(ruleset_json: str) -> dict[str, int]:
+    """Packets counted by each commented rule of an ``nft -j list ...`` output, by comment."""
+    found: dict[str, int] = {}
+    for item in json.loads(ruleset_json)["nftables"]:
+        rule = item.get("rule")
+        if rule and "comment" in rule:
+            packets = sum(e["counter"]["packets"] for e in rule["expr"] if "counter" in e)
+            found[rule["comment"]] = found.get(rule["comment"], 0) + packets
+    return found
+
+
 class NetLab:
     """Hosts (network namespaces) on one bridge; a context manager that removes them."""
 
@@ -92,19 +108,11 @@ class NetLab:
     # ----- faults
     def nft(self, host: str, script: str) -> None:
         """Load an nftables script into a host's namespace."""
-        _run([*self.prefix(host), "nft", "-f", "-"], stdin=script)
+        nft(self.ns(host), "-f", "-", stdin=script)
 
     def counters(self, host: str) -> dict[str, int]:
-        """Packets dropped so far by each fault rule of a host, by the rule's comment."""
-        text = _run([*self.prefix(host), "nft", "-j", "list", "ruleset"])
-        found: dict[str, int] = {}
-        for item in json.loads(text)["nftables"]:
-            rule = item.get("rule")
-            if not rule or "comment" not in rule:
-                continue
-            packets = sum(e["counter"]["packets"] for e in rule["expr"] if "counter" in e)
-            found[rule["comment"]] = found.get(rule["comment"], 0) + packets
-        return found
+        """Packets counted so far by each rule of a host, by the rule's comment."""
+        return drop_counts(nft(self.ns(host), "-j", "list", "ruleset"))
 
 
 def table(name: str, input_rules: Sequence[str] = (), output_rules: Sequence[str] = (),

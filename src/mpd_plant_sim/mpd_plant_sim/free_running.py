@@ -32,21 +32,18 @@ class FreeRunningDriver:
         self.node = node
         self._wall0 = self._sim0 = 0.0
         self._last_command_wall = 0.0
-        self.stale = False  #: command_stale is raised
 
     def commanded(self, t: float) -> None:
         """A valid command arrived (sim time ``t`` of the plant): feed the watchdog."""
         self._last_command_wall = time.monotonic()
-        if self.stale:
-            self.stale = False
+        if "command_stale" in self.node.health.alarms.active:
             self.node.health.alarm("command_stale", False, t=t)
 
     def _watchdog(self) -> None:
         """Raise ``command_stale`` once no command has come for ``command_timeout`` s."""
         timeout = float(self.node.cfg["command_timeout"])
         age = time.monotonic() - self._last_command_wall
-        if not self.stale and age > timeout:
-            self.stale = True
+        if age > timeout and "command_stale" not in self.node.health.alarms.active:
             rt = self.node.runtime
             self.node.health.alarm(
                 "command_stale", True, f"no choke command for {age:.2f} s (wall): holding "

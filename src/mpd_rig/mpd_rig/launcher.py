@@ -136,38 +136,37 @@ class RigProcesses:
     def stop(self, name: str, sig: int = signal.SIGTERM, timeout: float = 10.0) -> int:
         """Signal a process group and wait; SIGKILL if it does not exit in time."""
         proc = self.procs[name]
-        if proc.poll() is None:
-            try:
-                os.killpg(proc.pid, sig)
-                return proc.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+        _terminate([proc], sig, timeout)
         return proc.wait()
 
     def stop_all(self, timeout: float = 10.0) -> None:
         """Stop every process still running: SIGTERM to all at once (a node may wait up to
         5 s at shutdown for subscribers to acknowledge its last messages: in parallel, not
         one after the other), then SIGKILL what has not exited within ``timeout``."""
-        running = [p for p in self.procs.values() if p.poll() is None]
-        for proc in running:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGTERM)
-        deadline = time.monotonic() + timeout
-        for proc in running:
-            try:
-                proc.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                with contextlib.suppress(ProcessLookupError):
-                    os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
+        _terminate(list(self.procs.values()), signal.SIGTERM, timeout)
 
     def __enter__(self) -> RigProcesses:
         return self
 
     def __exit__(self, *exc) -> None:
         self.stop_all()
+
+
+def _terminate(procs: Sequence[subprocess.Popen], sig: int, timeout: float) -> None:
+    """Send ``sig`` to the process group of each process still running, then wait for them
+    all together; SIGKILL the groups of those still running after ``timeout`` s."""
+    running = [p for p in procs if p.poll() is None]
+    for proc in running:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, sig)
+    deadline = time.monotonic() + timeout
+    for proc in running:
+        try:
+            proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
 
 
 def wait_until(predicate, timeout: float, what: str, period: float = 0.05) -> None:
