@@ -61,8 +61,11 @@ def condition_9(params: L1Params, omegas: Iterable[float], L: float | None = Non
         c_den = np.polyadd(loop, [k_omega])
         stable = bool(np.all(np.roots(c_den).real < 0.0))
         if stable:
-            c_norm = l1_norm([k_omega], c_den)
-            g_norm = l1_norm(loop, np.polymul(c_den, [1.0, -params.a_m]))
+            try:
+                c_norm = l1_norm([k_omega], c_den)
+                g_norm = l1_norm(loop, np.polymul(c_den, [1.0, -params.a_m]))
+            except ValueError:  # C(s) at the stability boundary: its norms are unbounded
+                c_norm = g_norm = float("inf")
         else:
             c_norm = g_norm = float("nan")
         points.append(DesignPoint(float(omega), k_omega, stable, c_norm, g_norm, L))

@@ -3,12 +3,18 @@
 g is the impulse response. It is evaluated on a uniform grid by exact state-space stepping
 (x[k+1] = e^{A h} x[k], g = C x), integrated with the trapezoid rule over a horizon of 40
 time constants of the slowest pole; the grid step resolves the fastest pole and oscillation.
+The sum runs block by block, so memory does not grow with the horizon; a pole so near the
+imaginary axis that the grid would exceed MAX_SAMPLES points is refused (ValueError).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy import linalg, signal
+
+#: most grid points an L1 norm may take (about 1 s of work): poles nearer the imaginary axis
+#: are refused instead
+MAX_SAMPLES = 20_000_000
 
 
 def l1_norm(num, den) -> float:
@@ -30,6 +36,11 @@ def l1_norm(num, den) -> float:
     horizon = 40.0 / slowest
     h = min(horizon / 2e5, 0.02 / fastest)
     n = int(np.ceil(horizon / h)) + 1
+    if n > MAX_SAMPLES:
+        raise ValueError(f"transfer function too close to the stability boundary for its L1 "
+                         f"norm: its slowest pole decays at {slowest:.3g} 1/s and its fastest "
+                         f"is {fastest:.3g} rad/s, {n:.3g} samples needed (limit "
+                         f"{MAX_SAMPLES:.0e})")
     a, b, c, _ = signal.tf2ss(num, den)
     ad = linalg.expm(a * h)
     block = 1000
@@ -39,9 +50,13 @@ def l1_norm(num, den) -> float:
         rows[j] = rows[j - 1] @ ad
     jump = np.linalg.matrix_power(ad, block)
     x = b[:, 0].copy()
-    chunks = []
-    for _ in range(-(-n // block)):
-        chunks.append(rows @ x)
+    total = 0.0  # sum of |g| over the grid, block by block (memory stays one block)
+    first = last = 0.0
+    for start in range(0, n, block):
+        g = np.abs(rows[:min(block, n - start)] @ x)
+        if start == 0:
+            first = g[0]
+        total += float(g.sum())
+        last = g[-1]
         x = jump @ x
-    g = np.concatenate(chunks)[:n]
-    return float(np.trapezoid(np.abs(g), dx=h))
+    return (total - 0.5 * (first + last)) * h  # the trapezoid rule

@@ -54,6 +54,30 @@ def test_l1_norm_refuses_a_pole_on_the_imaginary_axis_and_a_proper_function():
                                "(numerator degree 2, denominator 2)")
 
 
+def test_l1_norm_refuses_a_pole_too_near_the_imaginary_axis_instead_of_exhausting_memory():
+    # s² + 2·1e-7·s + 1: a lightly damped pair, 40/1e-7 s of horizon at 0.02 s steps (2e10
+    # points, 160 GB as one array): refused at once with the figures
+    with pytest.raises(ValueError, match="too close to the stability boundary") as info:
+        l1_norm([1.0], [1.0, 2e-7, 1.0])
+    assert "1e-07 1/s" in str(info.value)
+
+
+def test_l1_norm_of_a_lightly_damped_pair_summed_block_by_block():
+    # 1/(s² + 2ζs + 1), ζ = 0.01: ∫|g| = coth(πζ / (2 sqrt(1 − ζ²))), 2e5 points in 200 blocks
+    zeta = 0.01
+    expected = 1.0 / math.tanh(math.pi * zeta / (2.0 * math.sqrt(1.0 - zeta ** 2)))
+    assert l1_norm([1.0], [1.0, 2.0 * zeta, 1.0]) == pytest.approx(expected, rel=1e-6)
+
+
+def test_condition_9_at_the_stability_boundary_of_c_is_not_met():
+    # D = 1/s and F with ζ = 0.7, wn = 1: C is stable for kω < 1.4; just inside, its norm is
+    # unbounded for the grid, and the point is reported as not met (not a crash)
+    params = L1Params(k=-1.4 / 4.97 * (1 - 1e-9), design_actuator_wn=1.0,
+                      design_actuator_zeta=0.7)
+    (point,) = condition_9(params, [-4.97], 0.3)
+    assert point.c_stable and math.isinf(point.g_norm) and not point.satisfied
+
+
 @pytest.mark.parametrize("lead_tau", [0.0, 0.6])
 def test_condition_9_evaluates_the_l1_norms_of_c_and_g(lead_tau):
     wn, zeta, k, a_m = 1.6, 0.45, -0.05, -0.3
