@@ -1,6 +1,10 @@
 # Controller node (mpd_l1_controller): eqs. (8)-(12) and Remark 2. Why these gains: README.md, 'Gains'.
-# a_m = -0.15 1/s and k = -0.0775 give k*omega = 0.385 1/s at the 340 bar point (omega = -4.97 bar/s);
-# a_r = -0.2 1/s shapes set-point steps; one gain per adaptation channel (docs/model.md, "Adaptation").
+# The default design (docs/model.md, "The default design"): the design actuator model in the
+# predictor (predictor_input, predictor_gain), a lead in D(s) (lead_tau) and k = -0.1, so that
+# k*omega = 0.497 1/s at the 340 bar point (omega = -4.97 bar/s); a_r = -0.25 1/s shapes
+# set-point steps; one gain per adaptation channel (docs/model.md, "Adaptation").
+# The paper's structure as printed (command-fed predictor, D(s) = 1/s): predictor_input: command,
+# predictor_gain: 0.0, lead_tau: 0.0, k: -0.0775, gamma_omega: 1.157, a_r: -0.2.
 
 # "/**/controller": the section applies to a controller node in any namespace (e.g. /rig1/controller)
 /**/controller:
@@ -12,9 +16,9 @@
     # reference-model pole a_m (< 0) [1/s]
     a_m: -0.15
     # feedback gain k of the control law (12); negative since the input gain is [1/bar]
-    k: -0.0775
+    k: -0.1
     # adaptation gain of omega_hat, (11a); 0 freezes omega_hat at omega_0 [1/(bar s)]
-    gamma_omega: 1.157
+    gamma_omega: 4.63
     # adaptation gain of theta_hat, (11b); 0 freezes theta_hat at 0 [1/(bar^3 s)]
     gamma_theta: 1.3e-5
     # adaptation gain of sigma_hat, (11c); 0 freezes sigma_hat at its start value [1/s]
@@ -48,13 +52,13 @@
     # largest fed-back pressure, for the stability check of the sampled gradient law [bar]
     p_max: 500.0
     # pole of the reference trajectory r_d that the law (12) makes the predictor follow (a set-point prefilter); 0: the set-point r directly [1/s]
-    a_r: -0.2
+    a_r: -0.25
     # time constant of the lead of D(s) = d_F(s)/(wn^2 s (lead_tau s + 1)^2), which cancels the modelled actuator lag; 0: D(s) = 1/s [s]
-    lead_tau: 0.0
+    lead_tau: 0.7
     # opening seen by the predictor (10), the omega_hat regressor (11a) and eta_hat of the control law (12): the command u_c, or the opening the design actuator model F(s) (design_actuator_wn, design_actuator_zeta) predicts from it (one of: command, actuator_model)
-    predictor_input: command
+    predictor_input: actuator_model
     # error feedback k_sp of the predictor (10), -k_sp (p_hat - p_bar_bit): the prediction error decays at a_m - k_sp, which damps the adaptation loop; 0: the paper's predictor [1/s]
-    predictor_gain: 0.0
+    predictor_gain: 0.1
     # proportional gain of the PI baseline; negative since the input gain is (SIMC tuning, see pi.py) [opening/bar]
     pi_kp: -0.0465
     # integral time of the PI baseline [s]

@@ -5,37 +5,41 @@ import functools
 
 import numpy as np
 import pytest
+from mpd_l1_controller.params import PAPER_DESIGN
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
 
 #: a stiff annulus (β_a +30 %, F_a −30 %): a plant the adaptation must work for
 STIFF = {"beta_a": 14000.0 * 1.3, "F_a": 20800.0 * 0.7}
+#: the stiff annulus with a 30 % larger choke (K_c): input gain 1.69 times ω_0 (−8.4 bar/s)
+STRONG = STIFF | {"K_c": 4.63e-3 * 1.3}
+PLANTS = {"nominal": {}, "stiff": STIFF, "strong": STRONG}
 
 
 @functools.cache
-def _iae(name: str, frozen: str = "", stiff: bool = False) -> float:
+def _iae(name: str, frozen: str = "", plant: str = "nominal") -> float:
     controller = {frozen: 0.0} if frozen else {}
-    res = simulate(get_scenario(name), {"controller": controller,
-                                        "plant": STIFF if stiff else {}})
+    res = simulate(get_scenario(name), {"controller": controller, "plant": PLANTS[plant]})
     return float(np.trapezoid(np.abs(res["p_bit"] - res["r"]), res["t"]))
 
 
-def test_frozen_omega_compensates_the_delay_worse_on_a_stiff_annulus():
+def test_frozen_omega_compensates_the_delay_worse_where_the_input_gain_is_off():
     # ω̂ carries the Smith-predictor correction ω̂ (u(t) − u(t − τ_0)) of Remark 2: where the
-    # plant's input gain is off ω_0 (β_a +30 %) a frozen ω̂ leaves it wrong (measured +16 %)
-    frozen = _iae("paper_delay_compensated", "gamma_omega", stiff=True)
-    assert frozen > 1.05 * _iae("paper_delay_compensated", stiff=True)
+    # plant's input gain is far off ω_0 (1.69 x) a frozen ω̂ leaves it wrong and the 1 s
+    # delay is no longer compensated (measured: 5.7 times the IAE; stiff annulus alone +5 %)
+    frozen = _iae("paper_delay_compensated", "gamma_omega", plant="strong")
+    assert frozen > 1.5 * _iae("paper_delay_compensated", plant="strong")
 
 
 @pytest.mark.parametrize("frozen", ["gamma_theta", "gamma_sigma"])
 @pytest.mark.parametrize("name", ["kick", "loss"])
 def test_frozen_theta_or_sigma_rejects_a_reservoir_flow_worse(name, frozen):
-    # on the stiff annulus half the adaptation rate is lost with either channel (measured:
-    # kick x2.5 / x4.0, loss x5.5 / x9.5 IAE)
-    assert _iae(name, frozen, stiff=True) > 1.05 * _iae(name, stiff=True)
+    # on the stiff annulus either channel carries the rejection (measured: kick +11 % / +13 %,
+    # loss +16 % / +21 % IAE)
+    assert _iae(name, frozen, plant="stiff") > 1.05 * _iae(name, plant="stiff")
 
 
-@pytest.mark.parametrize(("a_r", "largest"), [(-0.2, 0.7), (-0.3, None)])
+@pytest.mark.parametrize(("a_r", "largest"), [(-0.25, 0.85), (-0.4, None)])
 def test_reference_trajectory_pole_trades_speed_for_overshoot_on_downward_steps(a_r, largest):
     from mpd_rig.kpi import compute_kpis
 
@@ -44,15 +48,14 @@ def test_reference_trajectory_pole_trades_speed_for_overshoot_on_downward_steps(
     steps = compute_kpis(data, [e.t for e in scenario.events]).steps
     worst = max(s.overshoot for s in steps if s.step < 0)
     if largest is None:
-        assert worst > 1.5  # the faster trajectory overshoots a 10 bar downward step by 2 bar
+        assert worst > 1.5  # a faster trajectory overshoots a 10 bar downward step by 2 bar
     else:
         assert worst <= largest
 
 
-#: the opt-in design that meets issue 10, item 1 (docs/model.md, 'The actuator model in the
-#: predictor'): F̂ u_c in (10), (11a) and (12), error feedback k_sp = 0.1, Γ_ω four times 1.157
-ACTUATOR_MODEL = {"predictor_input": "actuator_model", "predictor_gain": 0.1,
-                  "gamma_omega": 4.63}
+#: the paper's structure as printed (u_c in (10)-(12), D(s) = 1/s) with the gains shipped
+#: before the default design (docs/model.md, 'The default design')
+PAPER = PAPER_DESIGN
 T_PLUG, WINDOW = 100.0, 120.0
 
 
@@ -101,43 +104,43 @@ def _lumped_ratio(name: str, controller: dict) -> float:
 
 
 def test_omega_learns_a_choke_plugging_only_with_the_actuator_model_in_the_predictor():
-    # the default's ω̂ learns the actuator lag: 3 % in 120 s (measured 3.1 %); with F̂ u_c
-    # and Γ_ω x4 16 % (measured 16.3 %)
-    assert _plugging_fraction({}) < 0.05
-    assert _plugging_fraction(ACTUATOR_MODEL) >= 0.1
+    # the default (F̂ u_c in the predictor, Γ_ω = 4.63): 16.1 % in 120 s (measured); the
+    # paper's command-fed predictor learns the actuator lag instead: 3.1 %
+    assert _plugging_fraction({}) >= 0.1
+    assert _plugging_fraction(PAPER) < 0.05
 
 
 @pytest.mark.parametrize("name", ["kick", "loss"])
 def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name):
-    # eq. (7) at the two steady states; the default: kick 1.39, loss 1.02 (measured); with the
-    # actuator model 0.93 and 1.03
-    assert abs(_lumped_ratio(name, ACTUATOR_MODEL) - 1.0) <= 0.2
+    # eq. (7) at the two steady states; the default: kick 1.07, loss 0.96 (measured); the
+    # paper's command-fed predictor: kick 1.39, loss 1.02
+    assert abs(_lumped_ratio(name, {}) - 1.0) <= 0.2
     if name == "kick":
-        assert _lumped_ratio(name, {}) > 1.3
+        assert _lumped_ratio(name, PAPER) > 1.3
 
 
-def test_the_actuator_model_keeps_the_step_and_the_delay_claims():
+def test_the_default_design_keeps_the_step_and_the_delay_claims():
     from mpd_rig.kpi import compute_kpis
     from mpd_rig.paper_claims import check, settle_time
 
-    res = simulate(get_scenario("paper_integrated"), {"controller": ACTUATOR_MODEL})
-    assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.5  # measured 14.84 s
-    assert res["p_bit"].max() - 340.0 <= 0.5  # measured 0.32 bar
+    res = simulate(get_scenario("paper_integrated"))
+    assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.0  # measured 14.69 s
+    assert res["p_bit"].max() - 340.0 <= 0.5  # measured 0.17 bar
     for name in ("paper_delay_unmodified", "paper_delay_compensated"):
-        data = simulate(get_scenario(name), {"controller": ACTUATOR_MODEL}).data
+        data = simulate(get_scenario(name)).data
         assert all(c.holds for c in check(name, data)), name
     scenario = get_scenario("setpoint_steps")
-    data = simulate(scenario, {"controller": ACTUATOR_MODEL}).data
+    data = simulate(scenario).data
     assert max(s.overshoot for s in compute_kpis(data, [e.t for e in scenario.events]).steps) \
-        <= 0.7  # measured 0.58 bar
+        <= 0.85  # measured 0.79 bar (330 -> 320 bar)
 
 
-def test_the_actuator_model_keeps_the_sampled_loop_poles():
+def test_the_default_design_keeps_the_sampled_loop_poles():
     from mpd_l1_controller.params import L1Params
     from mpd_rig.linear_loop import loop_poles
 
-    design = L1Params(**ACTUATOR_MODEL)
-    # measured: 0.99302 (1.88 rad/s), 1.00028 (0.45 rad/s, unstable), 0.99584 (1.87 rad/s)
-    assert loop_poles(design, 0.0).radius < 0.995
-    assert loop_poles(design, 1.0).radius > 1.0  # the paper's claim is still exercised
+    design = L1Params()
+    # measured: 0.99157 (0.59 rad/s), 1.00117 (0.51 rad/s, unstable), 0.99636 (1.92 rad/s)
+    assert loop_poles(design, 0.0).radius < 0.993
+    assert loop_poles(design, 1.0).radius > 1.001  # the paper's claim is still exercised
     assert loop_poles(design.replace(tau_0=0.9), 1.0).radius < 0.997

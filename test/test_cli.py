@@ -92,8 +92,8 @@ def test_mpd_l1_check_reports_condition_9_and_the_loop_poles():
     out = cli("mpd-l1-check")
     assert out.returncode == 0, out.stderr
     assert "L1-norm condition (9)" in out.stdout and "Plant envelope" in out.stdout
-    assert "input delay 1.0 s, tau_0 = 0.0 s: |z| = 1.0009" in out.stdout
-    assert "unstable" in out.stdout.split("tau_0 = 0.0 s: |z| = 1.0009")[1].splitlines()[0]
+    assert "input delay 1.0 s, tau_0 = 0.0 s: |z| = 1.0011" in out.stdout
+    assert "unstable" in out.stdout.split("tau_0 = 0.0 s: |z| = 1.0011")[1].splitlines()[0]
 
 
 def test_the_executables_are_in_lib_pkg_of_the_venv():

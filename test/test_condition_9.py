@@ -1,13 +1,18 @@
-"""Condition (9) of the shipped design and of the lead design that meets it (README, 'Gains')."""
+"""Condition (9) of the default design, of the paper's structure, and of designs that meet it
+(docs/model.md, 'Condition (9)')."""
 
 import numpy as np
 from mpd_l1_controller.design_check import condition_9
-from mpd_l1_controller.params import L1Params
+from mpd_l1_controller.params import PAPER_DESIGN, L1Params
 from mpd_rig.design import envelope
+from mpd_rig.montecarlo import bounds_for, draw_plants, metrics, run_batch
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
 
-LEAD = {"lead_tau": 0.3, "k": -0.163}
+#: the paper's structure with a lead that meets (9) over the plant envelope
+PAPER_LEAD = PAPER_DESIGN | {"lead_tau": 0.3, "k": -0.163}
+#: the default design with a smaller lead and more gain: meets (9) over the plant envelope
+DEFAULT_LEAD = {"lead_tau": 0.3, "k": -0.18}
 
 
 def _products(params):
@@ -17,15 +22,31 @@ def _products(params):
     return [p.product for p in points], all(p.satisfied for p in points)
 
 
-def test_the_shipped_design_does_not_meet_condition_9():
+def test_the_default_design_does_not_meet_condition_9_but_comes_closer_than_the_paper_gains():
     products, holds = _products(L1Params())
-    assert not holds and min(products) > 1.1 and max(products) < 1.7
+    # measured 0.92 / 1.05 / 1.40 at ω = −8.37 / −4.97 / −2.45; the paper's gains 1.20-1.57
+    assert not holds and 1.3 < max(products) < 1.5 and min(products) < 1.0
+    paper, _ = _products(L1Params.paper())
+    assert max(paper) > 1.5 and min(paper) > 1.1
     assert not all(p.satisfied for p in condition_9(L1Params(), (-8.5, -4.97, -2.4)))  # L = Θ
 
 
-def test_the_lead_design_meets_condition_9_but_its_sampled_loop_oscillates():
-    products, holds = _products(L1Params(**LEAD))
+def test_the_paper_structure_with_a_lead_meets_condition_9_but_its_sampled_loop_oscillates():
+    products, holds = _products(L1Params(**PAPER_LEAD))
     assert holds and max(products) < 0.96
-    res = simulate(get_scenario("paper_integrated"), {"controller": LEAD})
+    res = simulate(get_scenario("paper_integrated"), {"controller": PAPER_LEAD})
     late = res["t"] >= 50.0
     assert np.ptp(res["p_bit"][late]) > 1.0  # why it is not the default
+
+
+def test_a_default_design_that_meets_condition_9_misses_the_robustness_target():
+    # more gain through a smaller lead meets (9) (measured 0.90) but, over 200 Monte Carlo
+    # plants, passes the paper_integrated bounds on 89 % (the default: 100 %; target 99 %)
+    products, holds = _products(L1Params(**DEFAULT_LEAD))
+    assert holds and max(products) < 0.95
+    scenario, bounds = get_scenario("paper_integrated"), bounds_for("paper_integrated")
+    plants = draw_plants(200, seed=1)
+    passed = {name: float(np.mean(metrics(*run_batch(scenario, plants, "l1", {
+        "controller": design}), bounds)["ok"])) for name, design in
+        (("lead", DEFAULT_LEAD), ("default", {}))}
+    assert passed["lead"] < 0.95 and passed["default"] >= 0.99

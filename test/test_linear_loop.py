@@ -42,10 +42,11 @@ def test_a_delay_that_is_not_whole_periods_is_refused():
 
 
 def test_a_faster_adaptation_needs_omega_hat_at_its_bound_with_the_compensated_delay():
-    # the gains of the first design (twice the adaptation rate): unstable at the nominal
+    # the paper's structure with the gains of its first design (twice the adaptation rate),
+    # as found in session 3: unstable at the nominal
     # ω̂ = ω_0, stable only where ω̂ ran to its projection bound −2.4 in the simulated run
-    fast = L1Params(gamma_sigma=3.0, gamma_theta=3.0 / 340.0 ** 2, gamma_omega=0.3 / 0.36 ** 2,
-                    tau_0=0.9)
+    fast = L1Params.paper(gamma_sigma=3.0, gamma_theta=3.0 / 340.0 ** 2,
+                          gamma_omega=0.3 / 0.36 ** 2, tau_0=0.9)
     assert loop_poles(fast, 1.0).radius > 1.0
     assert loop_poles(fast.replace(omega_0=-2.45), 1.0).radius < 1.0
-    assert loop_poles(L1Params(tau_0=0.9), 1.0).radius < 1.0  # the shipped gains need no bound
+    assert loop_poles(L1Params.paper(tau_0=0.9), 1.0).radius < 1.0  # its shipped gains need none

@@ -106,11 +106,11 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path):
     from mpd_rig.cli.montecarlo import with_settings
     from mpd_rig.launcher import executable
 
-    design = {"controller": {"gamma_omega": 4.63, "predictor_input": "actuator_model",
-                             "predictor_gain": 0.1}}
+    design = {"controller": {"gamma_omega": 1.157, "predictor_input": "command",
+                             "predictor_gain": 0.0}}
     scenario = get_scenario("paper_integrated")
     changed = with_settings(scenario, design)
-    assert changed.initial["controller"]["gamma_omega"] == 4.63
+    assert changed.initial["controller"]["gamma_omega"] == 1.157
     assert changed.initial["controller"]["r"] == scenario.initial["controller"]["r"]
     for bad in ({"controller": {"gamma_omgea": 1.0}}, {"controller": {"gamma_omega": -1.0}}):
         with pytest.raises((KeyError, ValueError)):
@@ -124,7 +124,7 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path):
     sets = [f"controller.{k}={v}" for k, v in design["controller"].items()]
     done = run(tmp_path / "a", *sets)
     assert done.returncode == 0, done.stderr
-    assert "settings: controller.gamma_omega=4.63" in done.stdout
+    assert "settings: controller.gamma_omega=1.157" in done.stdout
     plain = run(tmp_path / "b")
     assert plain.returncode == 0, plain.stderr
     a, b = (json.loads((tmp_path / x / "results.json").read_text()) for x in ("a", "b"))

@@ -16,6 +16,13 @@ GAMMAS = ("gamma_omega", "gamma_theta", "gamma_sigma")  #: one adaptation gain p
 RENAMED = {"gamma_c": "the single gain gamma_c was replaced by one gain per channel: "
                       "gamma_omega, gamma_theta, gamma_sigma (see docs/model.md, 'Adaptation')"}
 
+#: the paper's structure as printed, with the gains this rig shipped before the default design
+#: (docs/model.md, 'The default design'): the command u_c in (10)-(12), D(s) = 1/s, no
+#: predictor error feedback. L1Params(**PAPER_DESIGN) is the design the paper's equations
+#: describe; the unit tests of eqs. (10)-(12) as printed use it.
+PAPER_DESIGN = {"k": -0.0775, "gamma_omega": 1.157, "a_r": -0.2, "lead_tau": 0.0,
+                "predictor_input": "command", "predictor_gain": 0.0}
+
 
 @dataclass(frozen=True)
 class L1Params:
@@ -28,8 +35,8 @@ class L1Params:
     """
 
     a_m: float = -0.15  #: reference-model pole (1/s), < 0
-    k: float = -0.0775  #: feedback gain of u_c = −k D(s)(η̂ − k_g r), D(s) = 1/s (1/bar)
-    gamma_omega: float = 1.157  #: adaptation gain of ω̂, (11a); 0 freezes ω̂ at omega_0
+    k: float = -0.1  #: feedback gain of u_c = −k D(s)(η̂ − k_g r) (1/bar)
+    gamma_omega: float = 4.63  #: adaptation gain of ω̂, (11a); 0 freezes ω̂ at omega_0
     gamma_theta: float = 1.3e-5  #: adaptation gain of θ̂, (11b); 0 freezes θ̂ at 0
     gamma_sigma: float = 1.5  #: adaptation gain of σ̂, (11c); 0 freezes σ̂ at its start value
     omega_0: float = -4.97  #: nominal / initial ω̂ at 340 bar, 600 l/min (bar/s per opening)
@@ -46,12 +53,12 @@ class L1Params:
     rate_limit: float = 1.0  #: maximum command rate (opening per s)
     proj_eps: float = 0.1
     p_max: float = 500.0  #: largest p_bit fed back (bar), for the sampled-law stability check
-    a_r: float = -0.2  #: pole of the reference trajectory r_d (1/s, < 0); 0: r is used as is
-    lead_tau: float = 0.0  #: 0: D(s) = 1/s, else d_F(s)/(wn² s (lead_tau s + 1)²) (s), lead.py
+    a_r: float = -0.25  #: pole of the reference trajectory r_d (1/s, < 0); 0: r is used as is
+    lead_tau: float = 0.7  #: 0: D(s) = 1/s, else d_F(s)/(wn² s (lead_tau s + 1)²) (s), lead.py
     design_actuator_wn: float = 1.0  #: actuator model F(s): lead, condition (9), predictor (rad/s)
     design_actuator_zeta: float = 0.7  #: its damping
-    predictor_input: str = "command"  #: u_c, or F̂ u_c in (10), (11a) and (12): PREDICTOR_INPUTS
-    predictor_gain: float = 0.0  #: k_sp ≥ 0 (1/s): error feedback −k_sp (p̂ − p̄_bit) in (10)
+    predictor_input: str = "actuator_model"  #: F̂ u_c, or u_c, in (10), (11a), (12)
+    predictor_gain: float = 0.1  #: k_sp ≥ 0 (1/s): error feedback −k_sp (p̂ − p̄_bit) in (10)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -94,7 +101,9 @@ class L1Params:
             raise ValueError(f"predictor_gain must be >= 0, got {self.predictor_gain}")
         if self.law != "gradient" and (self.predictor_input != "command"
                                        or self.predictor_gain > 0.0):
-            raise ValueError("predictor_input and predictor_gain apply to law = gradient only")
+            raise ValueError("law = piecewise_constant needs predictor_input = command and "
+                             "predictor_gain = 0 (they apply to law = gradient only); set them "
+                             "with it, or start from PAPER_DESIGN")
         if not 0.0 < self.proj_eps < 1.0:
             raise ValueError(f"proj_eps must be in (0, 1), got {self.proj_eps}")
 
@@ -112,6 +121,12 @@ class L1Params:
     def theta_bound(self) -> float:
         """Θ, the bound on |θ| (1/s), which is L in condition (9)."""
         return max(abs(self.theta_min), abs(self.theta_max))
+
+    @classmethod
+    def paper(cls, **changes) -> L1Params:
+        """The paper's structure as printed (:data:`PAPER_DESIGN`), with some parameters
+        changed."""
+        return cls(**{**PAPER_DESIGN, **changes})
 
     def replace(self, **changes) -> L1Params:
         """Return a copy with some parameters changed (validated)."""

@@ -68,7 +68,7 @@ def test_the_model_needs_a_positive_frequency_and_damping():
 
 
 def test_the_loop_number_uses_the_predictor_pole():
-    base = L1Params(gamma_omega=3.0, gamma_theta=2e-5, gamma_sigma=0.7)
+    base = L1Params.paper(gamma_omega=3.0, gamma_theta=2e-5, gamma_sigma=0.7)
     fed_back = base.replace(predictor_gain=0.35)
     assert gradient_loop_number(fed_back, T) == pytest.approx(
         gradient_loop_number(base.replace(a_m=-0.5), T), rel=1e-12)
@@ -78,7 +78,7 @@ def test_the_loop_number_uses_the_predictor_pole():
 @pytest.mark.parametrize("k_sp", [0.0, 0.3])
 def test_frozen_adaptation_follows_the_exact_predictor_and_law_with_the_model(tau_0, k_sp):
     wn, zeta = 1.7, 0.55
-    params = L1Params(tau_0=tau_0, a_r=0.0, rate_limit=0.1, design_actuator_wn=wn,
+    params = L1Params.paper(tau_0=tau_0, a_r=0.0, rate_limit=0.1, design_actuator_wn=wn,
                       design_actuator_zeta=zeta, predictor_input="actuator_model",
                       predictor_gain=k_sp, **FROZEN)
     ctl = L1Controller(params, T)

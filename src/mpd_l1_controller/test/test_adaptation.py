@@ -14,7 +14,7 @@ T = 0.05
 
 
 def _law(**gains):
-    law = GradientLaw(L1Params(**gains), T)
+    law = GradientLaw(L1Params.paper(**gains), T)
     law.reset(340.0, 0.36, 340.0)
     return law
 
@@ -60,7 +60,7 @@ def _spectral_radius(params, u, p):
 
 @pytest.mark.parametrize("scale", [0.5, 0.95, 1.05, 2.0])
 def test_loop_number_is_the_stability_boundary_of_the_sampled_law(scale):
-    base = L1Params(gamma_omega=300.0, gamma_theta=2e-3, gamma_sigma=200.0)
+    base = L1Params.paper(gamma_omega=300.0, gamma_theta=2e-3, gamma_sigma=200.0)
     number = gradient_loop_number(base, T)
     params = base.replace(gamma_omega=base.gamma_omega * scale / number,
                           gamma_theta=base.gamma_theta * scale / number,
@@ -78,7 +78,7 @@ def test_loop_number_is_the_stability_boundary_of_the_sampled_law(scale):
 def test_default_gains_share_the_adaptation_between_channels():
     # at the operating point (u = 0.36, p = 340 bar) each channel's Γ x² is the same order:
     # no channel is 10⁶ times slower than another, as a single Γ_c made it
-    p = L1Params()
+    p = L1Params.paper()
     shares = (p.gamma_omega * 0.36 ** 2, p.gamma_theta * 340.0 ** 2, p.gamma_sigma)
     assert max(shares) / min(shares) < 20.0
     assert gradient_loop_number(p, T) < 0.05  # far inside the sampled stability bound
@@ -91,13 +91,13 @@ def test_gamma_c_is_refused_with_the_names_of_the_new_gains():
     with pytest.raises(KeyError, match="gamma_omega, gamma_theta, gamma_sigma"):
         rt.set_parameter("gamma_c", 0.01)
     with pytest.raises(ValueError, match="gamma_sigma must be >= 0"):
-        L1Params(gamma_sigma=-1.0)
+        L1Params.paper(gamma_sigma=-1.0)
 
 
 @pytest.mark.parametrize("tau_0", [0.0, 0.9])
 def test_delay_predictor_answers_a_command_step_tau_0_later(tau_0):
     # adaptation frozen and the plant held: only the predictor's own input moves p̂
-    params = L1Params(tau_0=tau_0, gamma_omega=0.0, gamma_theta=0.0, gamma_sigma=0.0,
+    params = L1Params.paper(tau_0=tau_0, gamma_omega=0.0, gamma_theta=0.0, gamma_sigma=0.0,
                       rate_limit=100.0, a_r=0.0)
     ctl = L1Controller(params, T)
     ctl.reset(340.0, 0.36, 340.0)

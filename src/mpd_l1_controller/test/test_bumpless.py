@@ -11,7 +11,10 @@ DT = 0.01  # plant sample period (s)
 T_0 = 100.0  # the runtime's first sample (s): a controller taking over a running rig
 P_FB, R = 335.0, 340.0  # fed-back pressure below the set-point (bar): e = 5 bar
 U0 = 0.199  # opening at the switch
-BUMP = 0.01  # largest command change across a switch, well below |k_p e| = 0.23
+#: largest command change across a switch, well below |k_p e| = 0.23: one control step of the
+#: L1's own action at this error (−kT(η̂ − k_g r_ref) = 0.0075 through the lead's
+#: high-frequency gain 1/(ω_n lead_tau)² = 2.04: 0.015 measured)
+BUMP = 0.02
 
 
 def _feed(rt, k0, k1, p_fb=P_FB, z_c=U0):

@@ -31,7 +31,7 @@ def _inputs(n):
 @pytest.mark.parametrize("tau_0", [0.0, 0.15])
 @pytest.mark.parametrize("lead_tau", [0.0, 0.4])
 def test_frozen_adaptation_follows_the_exact_control_law_and_predictor(a_r, tau_0, lead_tau):
-    params = L1Params(a_r=a_r, tau_0=tau_0, lead_tau=lead_tau, rate_limit=0.1,
+    params = L1Params.paper(a_r=a_r, tau_0=tau_0, lead_tau=lead_tau, rate_limit=0.1,
                       design_actuator_wn=1.7, design_actuator_zeta=0.55, **FROZEN)
     ctl = L1Controller(params, T)
     p0, u0, r0 = 331.0, 0.08, 340.0
@@ -78,7 +78,7 @@ def test_frozen_adaptation_follows_the_exact_control_law_and_predictor(a_r, tau_
 
 
 def test_reset_clamps_the_opening_into_the_command_limits():
-    params = L1Params(u_min=0.1, u_max=0.8, **FROZEN)
+    params = L1Params.paper(u_min=0.1, u_max=0.8, **FROZEN)
     for u0, expected in ((1.3, 0.8), (-0.2, 0.1), (0.5, 0.5)):
         ctl = L1Controller(params, T)
         ctl.reset(340.0, u0, 340.0)
@@ -107,14 +107,14 @@ def test_stepping_before_reset_is_refused(controller, params):
 
 
 def test_a_controller_never_reset_holds_the_nominal_state_and_no_history():
-    params = L1Params(tau_0=0.2)
+    params = L1Params.paper(tau_0=0.2)
     ctl = L1Controller(params, T)
     assert ctl.state_vector() == [0.0, 0.0, 0.0, params.omega_0, 0.0, 0.0, 0.0, 0.0]
 
 
 @pytest.mark.parametrize("lead_tau", [0.0, 0.4])
 def test_state_vector_layout(lead_tau):
-    params = L1Params(tau_0=0.1, lead_tau=lead_tau, a_r=0.0)
+    params = L1Params.paper(tau_0=0.1, lead_tau=lead_tau, a_r=0.0)
     ctl = L1Controller(params, T)
     ctl.reset(335.0, 0.4, 341.0)
     assert ctl.state_vector()[1] == 341.0  # a_r = 0: the trajectory is the set-point itself
@@ -137,7 +137,7 @@ ACTUATOR_MODEL = {"predictor_input": "actuator_model", "predictor_gain": 0.1}
 @pytest.mark.parametrize("predictor", [{}, ACTUATOR_MODEL])
 @pytest.mark.parametrize("lead_tau", [0.0, 0.4])
 def test_loading_a_state_vector_continues_the_run_exactly(lead_tau, predictor):
-    params = L1Params(tau_0=0.3, lead_tau=lead_tau, a_r=-0.2, **predictor)
+    params = L1Params.paper(tau_0=0.3, lead_tau=lead_tau, a_r=-0.2, **predictor)
     p_fb, r = _inputs(90)
     a = L1Controller(params, T)
     a.reset(331.0, 0.42, 340.0)
@@ -155,7 +155,7 @@ def test_loading_a_state_vector_continues_the_run_exactly(lead_tau, predictor):
 @pytest.mark.parametrize("lead_tau", [0.0, 0.4])
 def test_a_batch_with_per_run_delays_equals_the_single_runs(lead_tau, predictor):
     taus = np.array([0.0, 0.1, 0.45, 0.2])
-    base = L1Params(lead_tau=lead_tau, **predictor)
+    base = L1Params.paper(lead_tau=lead_tau, **predictor)
     batch = L1Controller(base.replace(tau_0=taus), T)
     np.testing.assert_array_equal(batch.n_delay, [0, 2, 9, 4])
     p0 = np.array([331.0, 336.0, 329.0, 340.0])
@@ -177,7 +177,7 @@ def test_a_batch_with_per_run_delays_equals_the_single_runs(lead_tau, predictor)
 
 
 def test_a_batch_reset_at_one_opening_gives_every_run_its_own_command():
-    batch = L1Controller(L1Params(tau_0=np.array([0.0, 0.1])), T)
+    batch = L1Controller(L1Params.paper(tau_0=np.array([0.0, 0.1])), T)
     batch.reset(np.array([331.0, 345.0]), 0.4, 340.0)  # one opening for both runs
     assert batch.u_c.shape == (2,)
     out = batch.step(np.array([331.0, 345.0]), 340.0)

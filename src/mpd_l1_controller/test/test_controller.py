@@ -24,7 +24,7 @@ def test_l1_norm_of_known_transfer_functions():
 
 
 def test_condition_9_is_computed_and_reported():
-    p = L1Params()
+    p = L1Params.paper()
     points = condition_9(p, [p.omega_0], L=0.3)
     (pt,) = points
     assert pt.c_stable and pt.k_omega == pytest.approx(p.k * p.omega_0)
@@ -46,7 +46,7 @@ def test_condition_9_is_computed_and_reported():
 ])
 def test_invalid_designs_are_refused(change, message):
     with pytest.raises(ValueError, match=message):
-        L1Params().replace(**change)
+        L1Params.paper().replace(**change)
 
 
 def _ideal_loop(params, sigma_d, seconds=120.0, T=0.05, omega=-4.97, r=340.0, p0=320.0):
@@ -69,7 +69,7 @@ def _ideal_loop(params, sigma_d, seconds=120.0, T=0.05, omega=-4.97, r=340.0, p0
 def test_sigma_hat_converges_to_a_constant_disturbance(law):
     # ω known and θ frozen (tight bounds): σ̂ must learn the disturbance alone
     sigma_d = 52.0 + 3.0  # bar/s; the plant at u = 0.36 needs σ = -a_m p - ω u
-    params = L1Params(law=law, omega_min=-4.9701, omega_max=-4.9699, theta_min=-1e-9,
+    params = L1Params.paper(law=law, omega_min=-4.9701, omega_max=-4.9699, theta_min=-1e-9,
                       theta_max=1e-9, gamma_omega=0.004, gamma_theta=0.004,
                       gamma_sigma=0.004, a_r=0.0)
     out = _ideal_loop(params, sigma_d, seconds=600.0)
@@ -83,7 +83,7 @@ def test_sigma_hat_converges_to_a_constant_disturbance(law):
 
 
 def test_command_stays_in_travel_and_does_not_wind_up():
-    params = L1Params()
+    params = L1Params.paper()
     ctl = L1Controller(params, 0.05)
     ctl.reset(320.0, 0.36, 340.0)
     # an impossible set-point for 60 s: the command saturates at the closed end ...
@@ -99,7 +99,7 @@ def test_command_stays_in_travel_and_does_not_wind_up():
 
 
 def test_rate_limit_bounds_command_changes():
-    params = L1Params(rate_limit=0.2)
+    params = L1Params.paper(rate_limit=0.2)
     ctl = L1Controller(params, 0.05)
     ctl.reset(320.0, 0.36, 340.0)
     prev = 0.36
@@ -110,7 +110,7 @@ def test_rate_limit_bounds_command_changes():
 
 
 def test_delay_aware_predictor_uses_the_delayed_command():
-    params = L1Params(tau_0=0.9)
+    params = L1Params.paper(tau_0=0.9)
     ctl = L1Controller(params, 0.05)
     assert ctl.n_delay == 18
     ctl.reset(320.0, 0.36, 340.0)

@@ -72,7 +72,7 @@ def test_l1_norm_of_a_lightly_damped_pair_summed_block_by_block():
 def test_condition_9_at_the_stability_boundary_of_c_is_not_met():
     # D = 1/s and F with ζ = 0.7, wn = 1: C is stable for kω < 1.4; just inside, its norm is
     # unbounded for the grid, and the point is reported as not met (not a crash)
-    params = L1Params(k=-1.4 / 4.97 * (1 - 1e-9), design_actuator_wn=1.0,
+    params = L1Params.paper(k=-1.4 / 4.97 * (1 - 1e-9), design_actuator_wn=1.0,
                       design_actuator_zeta=0.7)
     (point,) = condition_9(params, [-4.97], 0.3)
     assert point.c_stable and math.isinf(point.g_norm) and not point.satisfied
@@ -81,7 +81,7 @@ def test_condition_9_at_the_stability_boundary_of_c_is_not_met():
 @pytest.mark.parametrize("lead_tau", [0.0, 0.6])
 def test_condition_9_evaluates_the_l1_norms_of_c_and_g(lead_tau):
     wn, zeta, k, a_m = 1.6, 0.45, -0.05, -0.3
-    params = L1Params(lead_tau=lead_tau, design_actuator_wn=wn, design_actuator_zeta=zeta,
+    params = L1Params.paper(lead_tau=lead_tau, design_actuator_wn=wn, design_actuator_zeta=zeta,
                       k=k, a_m=a_m, theta_min=-0.2, theta_max=0.35)
     omegas = [-2.5, -6.0]
     points = condition_9(params, omegas)
@@ -105,7 +105,7 @@ def test_condition_9_evaluates_the_l1_norms_of_c_and_g(lead_tau):
 
 def test_condition_9_without_input_gain_has_an_unstable_c():
     # ω = 0: kω = 0 leaves C(s) with its pole at s = 0, on the stability boundary
-    (point,) = condition_9(L1Params(), [0.0])
+    (point,) = condition_9(L1Params.paper(), [0.0])
     assert not point.c_stable and not point.satisfied
     assert math.isnan(point.c_norm) and math.isnan(point.g_norm)
 

@@ -18,7 +18,7 @@ T = 0.05
 
 
 def test_loop_number_weights_each_gain_by_its_regressor_squared():
-    p = L1Params(u_max=0.8, p_max=400.0, gamma_omega=3.0, gamma_theta=2e-5, gamma_sigma=0.7,
+    p = L1Params.paper(u_max=0.8, p_max=400.0, gamma_omega=3.0, gamma_theta=2e-5, gamma_sigma=0.7,
                  a_m=-0.3)
     e = math.exp(-0.3 * T)
     r_gamma = 3.0 * 0.8 ** 2 + 2e-5 * 400.0 ** 2 + 0.7
@@ -28,7 +28,7 @@ def test_loop_number_weights_each_gain_by_its_regressor_squared():
 
 def _exactly_on_the_bound():
     """Gains (Γ_σ only) that put the loop number at exactly 1.0 (to the last bit)."""
-    base = L1Params(a_m=-0.5, gamma_omega=0.0, gamma_theta=0.0, gamma_sigma=1.0)
+    base = L1Params.paper(a_m=-0.5, gamma_omega=0.0, gamma_theta=0.0, gamma_sigma=1.0)
     g = 1.0 / gradient_loop_number(base, T)
     for _ in range(50):
         params = base.replace(gamma_sigma=g)
@@ -56,7 +56,7 @@ def test_the_stability_bound_is_strict_and_the_refusal_gives_the_number():
 
 @pytest.mark.parametrize("law", ["gradient", "piecewise_constant"])
 def test_a_law_before_reset_holds_the_nominal_estimates_and_names_itself(law):
-    params = L1Params(law=law)
+    params = L1Params.paper(law=law)
     ctl_law = make_law(params, T)
     assert ctl_law.name == law
     assert type(ctl_law) is (GradientLaw if law == "gradient" else PiecewiseConstantLaw)
@@ -66,7 +66,7 @@ def test_a_law_before_reset_holds_the_nominal_estimates_and_names_itself(law):
 
 
 def test_gradient_reset_is_bumpless_and_clips_sigma():
-    p = L1Params(sigma_min=-60.0, sigma_max=60.0)
+    p = L1Params.paper(sigma_min=-60.0, sigma_max=60.0)
     law = GradientLaw(p, T)
     law.omega_hat, law.theta_hat = -3.0, 0.2
     law.reset(340.0, 0.36, 330.0)
@@ -80,7 +80,7 @@ def test_gradient_reset_is_bumpless_and_clips_sigma():
 
 
 def test_gradient_predictor_is_the_zoh_step_of_the_reference_model():
-    p = L1Params()
+    p = L1Params.paper()
     law = GradientLaw(p, T)
     law.reset(340.0, 0.36, 340.0)
     law.omega_hat, law.theta_hat, law.sigma_hat = -5.5, 0.01, 40.0
@@ -94,7 +94,7 @@ def test_gradient_predictor_is_the_zoh_step_of_the_reference_model():
 
 
 def test_piecewise_constant_law_update_predictor_and_control_terms():
-    p = L1Params(law="piecewise_constant", sigma_min=-80.0, sigma_max=80.0)
+    p = L1Params.paper(law="piecewise_constant", sigma_min=-80.0, sigma_max=80.0)
     law = PiecewiseConstantLaw(p, T)
     e, ph = math.exp(p.a_m * T), phi(p.a_m, T)
     law.reset(338.0, 0.4, 340.0)

@@ -5,17 +5,27 @@ import math
 
 import numpy as np
 import pytest
-from mpd_l1_controller.params import GAMMAS, LAWS, PREDICTOR_INPUTS, RENAMED, L1Params
+from mpd_l1_controller.params import (
+    GAMMAS,
+    LAWS,
+    PAPER_DESIGN,
+    PREDICTOR_INPUTS,
+    RENAMED,
+    L1Params,
+)
 from mpd_l1_controller.pi import PIParams
 
-SHIPPED_L1 = {  # docs/model.md, 'L1 controller' and 'Adaptation'
-    "a_m": -0.15, "k": -0.0775, "gamma_omega": 1.157, "gamma_theta": 1.3e-5,
+SHIPPED_L1 = {  # docs/model.md, 'The default design' and 'Adaptation'
+    "a_m": -0.15, "k": -0.1, "gamma_omega": 4.63, "gamma_theta": 1.3e-5,
     "gamma_sigma": 1.5, "omega_0": -4.97, "omega_min": -8.5, "omega_max": -2.4,
     "theta_min": -1.0, "theta_max": 1.0, "sigma_min": -500.0, "sigma_max": 500.0,
     "tau_0": 0.0, "law": "gradient", "u_min": 0.0, "u_max": 1.0, "rate_limit": 1.0,
-    "proj_eps": 0.1, "p_max": 500.0, "a_r": -0.2, "lead_tau": 0.0,
-    "design_actuator_wn": 1.0, "design_actuator_zeta": 0.7, "predictor_input": "command",
-    "predictor_gain": 0.0}
+    "proj_eps": 0.1, "p_max": 500.0, "a_r": -0.25, "lead_tau": 0.7,
+    "design_actuator_wn": 1.0, "design_actuator_zeta": 0.7, "predictor_input": "actuator_model",
+    "predictor_gain": 0.1}
+#: the paper's structure as printed, with the gains shipped before the default design
+PAPER = {"k": -0.0775, "gamma_omega": 1.157, "a_r": -0.2, "lead_tau": 0.0,
+         "predictor_input": "command", "predictor_gain": 0.0}
 SHIPPED_PI = {"kp": -0.0465, "ti": 17.7, "u_min": 0.0, "u_max": 1.0, "rate_limit": 1.0}
 
 
@@ -27,7 +37,9 @@ def test_the_defaults_are_the_shipped_design():
     assert LAWS == ("gradient", "piecewise_constant")
     assert GAMMAS == ("gamma_omega", "gamma_theta", "gamma_sigma")
     assert PREDICTOR_INPUTS == ("command", "actuator_model")
-    assert p.a_p == -0.15 and L1Params(predictor_gain=0.1).a_p == pytest.approx(-0.25)
+    assert p.a_p == pytest.approx(-0.25) and L1Params(predictor_gain=0.0).a_p == -0.15
+    assert PAPER_DESIGN == PAPER
+    assert dataclasses.asdict(L1Params.paper(k=-0.05)) == SHIPPED_L1 | PAPER | {"k": -0.05}
 
 
 def test_the_parameters_are_immutable():
@@ -43,7 +55,7 @@ def test_theta_bound_is_the_larger_magnitude_of_the_theta_bounds():
 
 
 def test_replace_validates_the_copy():
-    p = L1Params()
+    p = L1Params.paper()
     q = p.replace(k=-0.05, law="piecewise_constant")
     assert (q.k, q.law, p.k, p.law) == (-0.05, "piecewise_constant", -0.0775, "gradient")
     with pytest.raises(ValueError):
@@ -54,6 +66,10 @@ def test_the_renamed_single_gain_points_to_the_three_gains():
     assert RENAMED == {"gamma_c": "the single gain gamma_c was replaced by one gain per "
                                   "channel: gamma_omega, gamma_theta, gamma_sigma (see "
                                   "docs/model.md, 'Adaptation')"}
+
+PIECEWISE_NEEDS = ("law = piecewise_constant needs predictor_input = command and "
+                   "predictor_gain = 0 (they apply to law = gradient only); set them with "
+                   "it, or start from PAPER_DESIGN")
 
 
 @pytest.mark.parametrize("change", [
@@ -96,13 +112,9 @@ L1_REFUSALS = [
     ({"predictor_input": "opening"},
      "predictor_input must be one of ('command', 'actuator_model'), got 'opening'"),
     ({"predictor_gain": -0.1}, "predictor_gain must be >= 0, got -0.1"),
-    ({"law": "piecewise_constant", "predictor_input": "actuator_model"},
-     "predictor_input and predictor_gain apply to law = gradient only"),
-    ({"law": "piecewise_constant", "predictor_gain": 0.1},
-     "predictor_input and predictor_gain apply to law = gradient only"),
+    ({"law": "piecewise_constant", "predictor_gain": 0.0}, PIECEWISE_NEEDS),
+    ({"law": "piecewise_constant", "predictor_input": "command"}, PIECEWISE_NEEDS),
 ]
-
-
 
 
 PI_REFUSALS = [
