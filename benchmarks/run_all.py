@@ -55,6 +55,7 @@ BENCHMARKS = {
 #: run only when named in --only (long)
 OPTIONAL = {
     "soak": "bench_soak.py",
+    "designs": "bench_l1_designs.py",
 }
 #: the benchmarks that take --baseline
 AB = ("lockstep", "free_scale", "latency", "cpu")

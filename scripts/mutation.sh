@@ -11,7 +11,7 @@
 #            controller src/mpd_l1_controller/mpd_l1_controller/{controller,adaptive_laws,lead,
 #                       pi,limits,l1_norm,design_check,params,actuator_model}.py
 #            actuator   src/mpd_l1_controller/mpd_l1_controller/actuator_model.py alone (the
-#                       opt-in predictor input; a short run)
+#                       default design's predictor input; a short run)
 #            all        the four above, one after the other
 #     --incremental  keep mutmut's cache of the previous run of the group (mutants of unchanged
 #                    lines are not re-tested while the tests are unchanged); default: fresh run

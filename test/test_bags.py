@@ -13,6 +13,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from mpd_common.ros import topics
 from mpd_interfaces.msg import BottomholeEstimateFrame, BottomholeTruthFrame, TopsideFrame
+from mpd_l1_controller.params import PAPER_DESIGN
 from mpd_rig.bagio import read_run
 from mpd_rig.launcher import executable
 from mpd_rig.scenarios import get_scenario
@@ -197,7 +198,9 @@ PER_SAMPLE_BAG = Path(__file__).parent / "data" / "per_sample_bag"
 
 def test_a_per_sample_bag_reads_as_the_same_run(tmp_path):
     data, events = read_run(PER_SAMPLE_BAG)
-    offline = simulate(replace(get_scenario("telemetry_bias"), duration=12.0)).data
+    # recorded with the design that was then the default: the paper's structure
+    offline = simulate(replace(get_scenario("telemetry_bias"), duration=12.0),
+                       {"controller": PAPER_DESIGN}).data
     assert len(data["t"]) == len(offline["t"]) == 1201
     for column in ("p_bit", "p_bit_est", "u_c", "q_pump", "omega_hat"):
         assert np.max(np.abs(data[column] - offline[column])) < 1e-9, column

@@ -153,7 +153,7 @@ def test_the_chirp_identifies_the_same_margins():
 
 @pytest.mark.parametrize("controller", [PIParams(), L1Params()])
 def test_the_delay_margin_is_the_delay_at_which_the_linearised_loop_loses_stability(controller):
-    # the analytic delay margin (PI 3.72 s, L1 0.79 s: why the paper's 1 s delay destabilises
+    # the analytic delay margin (PI 3.72 s, L1 0.80 s: why the paper's 1 s delay destabilises
     # the unmodified L1 loop) brackets the whole-period delays where a pole leaves the circle
     f = np.geomspace(0.01, 1.0, 2000)
     dm = margins(LoopResponse(f, loop_transfer(controller, 0.0, f))).delay_margin

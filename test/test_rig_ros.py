@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from mpd_l1_controller.params import PAPER_DESIGN
 from mpd_rig.margins import identify_run, margins
 from mpd_rig.paper_claims import CHECKS, check
 from mpd_rig.scenarios import get_scenario
@@ -75,10 +76,10 @@ def test_telemetry_correction_removes_bias_end_to_end(rig):
     assert compare(corrected, offline) == 0.0
 
 
-def test_lockstep_with_the_actuator_model_in_the_predictor_matches_offline(rig):
-    # the opt-in design of docs/model.md (F̂ u_c in the predictor, k_sp, Γ_ω x4): its extra
-    # states go through the node as the default's do
-    design = {"predictor_input": "actuator_model", "predictor_gain": 0.1, "gamma_omega": 4.63}
+def test_lockstep_with_the_paper_structure_matches_offline(rig):
+    # the paper's structure (u_c in the predictor, D(s) = 1/s; docs/model.md, 'The default
+    # design') set through the node's parameters runs as offline, as the default design does
+    design = dict(PAPER_DESIGN)
     ros, _ = ros_run(rig, "paper_pump_drop", params={"controller": design})
     offline = simulate(get_scenario("paper_pump_drop"), {"controller": design}).data
     assert compare(ros, offline) == 0.0

@@ -1,0 +1,118 @@
+"""Figures: L1 designs side by side against issue 10's targets (quality, not speed).
+
+For each design (controller parameters over the shipped ones): the worst ||G||_L1·L of
+condition (9) over the plant envelope (``mpd-l1-check``'s; L = max |θ| there), the nominal
+``paper_integrated`` step (time of the last exit from ±1 bar of 340, overshoot), the dominant
+pole of the linearised sampled loop with no delay, with the 1 s delay and τ_0 = 0, and with
+τ_0 = 0.9 s, and the Monte Carlo pass rate and IAE win rate against the SIMC PI on
+``paper_integrated`` and ``paper_pump_drop`` (``mpd_rig.montecarlo``, seed 1, ``--runs``
+plants; the PI runs once per scenario). Targets (issue 10, item 2): (9) < 1, ±1 bar by 15 s,
+overshoot ≤ 0.5 bar, |z| > 1 with the unmodified delay only, pass ≥ 99 % / ≥ 95 %, win ≥ 50 %
+/ ≥ 90 %. ``--grid`` adds every combination of ``--lead`` and ``--k``.
+
+``bash scripts/bench.sh --only designs`` (about 10 s per design at 200 plants).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from benchlib import emit, figure, log, parser
+from mpd_l1_controller.params import PAPER_DESIGN
+
+#: named designs: the default, the paper's structure, and the closest ones that meet (9)
+DESIGNS: dict[str, dict[str, object]] = {
+    "default": {},
+    "paper": PAPER_DESIGN,
+    "no_lead": {"lead_tau": 0.0, "k": -0.0775, "a_r": -0.2},  # session 6's opt-in design
+    "paper_lead_9": PAPER_DESIGN | {"lead_tau": 0.3, "k": -0.163},
+    "lead_0.3_k_-0.18": {"lead_tau": 0.3, "k": -0.18},
+    "lead_0.4_k_-0.18": {"lead_tau": 0.4, "k": -0.18},
+    "lead_0.5_k_-0.2": {"lead_tau": 0.5, "k": -0.2},
+}
+SCENARIOS = ("paper_integrated", "paper_pump_drop")
+
+
+class Judge:
+    """Evaluates designs on one set of Monte Carlo plants (the PI's runs computed once)."""
+
+    def __init__(self, runs: int) -> None:
+        from mpd_rig.montecarlo import draw_plants
+
+        self.plants = draw_plants(runs, seed=1)
+        self._pi: dict[str, np.ndarray] = {}
+
+    def monte_carlo(self, name: str, design: dict) -> tuple[float, float]:
+        """(pass rate, L1 IAE win rate) of the design on scenario ``name``."""
+        from mpd_rig.montecarlo import bounds_for, metrics, run_batch
+        from mpd_rig.scenarios import get_scenario
+
+        scenario, bounds = get_scenario(name), bounds_for(name)
+        l1 = metrics(*run_batch(scenario, self.plants, "l1", {"controller": design}), bounds)
+        if name not in self._pi:
+            self._pi[name] = metrics(*run_batch(scenario, self.plants, "pi"), bounds)["iae"]
+        return float(np.mean(l1["ok"])), float(np.mean(l1["iae"] < self._pi[name]))
+
+    def evaluate(self, design: dict) -> dict[str, float]:
+        from mpd_l1_controller.design_check import condition_9
+        from mpd_l1_controller.runtime import ControllerRuntime
+        from mpd_rig.design import envelope
+        from mpd_rig.linear_loop import loop_poles
+        from mpd_rig.scenarios import get_scenario
+        from mpd_rig.simulation import simulate
+
+        runtime = ControllerRuntime(design)
+        p = runtime.controller.params
+        env = envelope(p.a_m)
+        points = condition_9(p, (env.omega_min, p.omega_0, env.omega_max), L=env.theta_bound)
+        res = simulate(get_scenario("paper_integrated"), {"controller": design})
+        t, e = res["t"], res["p_bit"] - res["r"]
+        outside = np.nonzero(np.abs(e) > 1.0)[0]
+        out = {"c9": max(pt.product for pt in points),
+               "settle": float(t[outside[-1]]) if len(outside) else 0.0,
+               "overshoot": float(max(e.max(), 0.0))}
+        for key, tau, tau_0 in (("z_no_delay", 0.0, 0.0), ("z_delay", 1.0, 0.0),
+                                ("z_delay_tau0", 1.0, 0.9)):
+            out[key] = float(loop_poles(p.replace(tau_0=tau_0), tau, T=runtime.T).radius)
+        for name in SCENARIOS:
+            out[f"pass_{name}"], out[f"win_{name}"] = self.monte_carlo(name, design)
+        return out
+
+
+UNITS = {"c9": ("", "worst ||G||_L1·L over the plant envelope (target < 1)"),
+         "settle": ("s", "paper_integrated: last exit from ±1 bar of 340 (target ≤ 15)"),
+         "overshoot": ("bar", "paper_integrated (target ≤ 0.5)"),
+         "z_no_delay": ("", "dominant |z|, no delay (< 1)"),
+         "z_delay": ("", "dominant |z|, 1 s delay, τ_0 = 0 (> 1: the paper's instability)"),
+         "z_delay_tau0": ("", "dominant |z|, 1 s delay, τ_0 = 0.9 s (< 1)"),
+         "pass_paper_integrated": ("", "Monte Carlo pass rate (target ≥ 0.99)"),
+         "win_paper_integrated": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.5)"),
+         "pass_paper_pump_drop": ("", "Monte Carlo pass rate (target ≥ 0.95)"),
+         "win_paper_pump_drop": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.9)")}
+
+
+def main() -> int:
+    p = parser(__doc__.splitlines()[0])
+    p.add_argument("--runs", type=int, default=200, help="Monte Carlo plants (200)")
+    p.add_argument("--grid", action="store_true", help="also every --lead x --k design")
+    p.add_argument("--lead", type=float, nargs="+", default=[0.3, 0.5, 0.7])
+    p.add_argument("--k", type=float, nargs="+", default=[-0.1, -0.15, -0.2])
+    args = p.parse_args()
+    designs = dict(DESIGNS)
+    if args.grid:
+        for lead, k in itertools.product(args.lead, args.k):
+            designs[f"lead_{lead:g}_k_{k:g}"] = {"lead_tau": lead, "k": k}
+    judge = Judge(args.runs)
+    figs: dict = {}
+    for name, design in designs.items():
+        log(f"designs: {name} {design}")
+        for key, value in judge.evaluate(design).items():
+            unit, note = UNITS[key]
+            figure(figs, f"designs.{name}.{key}", value, unit, note)
+    emit(figs, args.json)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
