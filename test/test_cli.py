@@ -101,3 +101,15 @@ def test_the_executables_are_in_lib_pkg_of_the_venv():
     prefix = Path(sys.executable).parent.parent
     assert executable("plant_node") == str(prefix / "lib" / "mpd_plant_sim" / "plant_node")
     assert executable("mpd-sim") == str(prefix / "lib" / "mpd_rig" / "mpd-sim")
+
+
+@pytest.mark.parametrize("argv", [["mpd-sim", "--list"], ["mpd-l1-check"]])
+def test_a_reader_that_goes_away_stops_the_tool_quietly(argv):
+    # `mpd-sim --list | head -1`: the reader has gone before the tool writes (here: the pipe
+    # is closed at once); the tool stops with status 1 and no traceback (it used to die with
+    # BrokenPipeError)
+    proc = subprocess.Popen([executable(argv[0]), *argv[1:]], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.close()
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1 and b"Traceback" not in err, err.decode()

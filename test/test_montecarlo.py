@@ -136,3 +136,15 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path):
     assert again.returncode == 2 and "scenario_sha256" in again.stderr, again.stderr
     bad = run(tmp_path / "c", "pump.q_pump=0.01")
     assert bad.returncode == 2 and "unknown node 'pump'" in bad.stderr
+
+
+@pytest.mark.parametrize(("name", "passing", "winning"), [("paper_integrated", 0.99, 0.5),
+                                                          ("paper_pump_drop", 0.95, 0.9)])
+def test_the_default_design_meets_the_monte_carlo_targets(name, passing, winning):
+    # issue 10, item 2, at README's N = 1000, seed 1 (measured: pass 100 % and 100 %, IAE win
+    # 54.1 % and 100 %; the paper's structure: 97.2 % / 93.0 %, 1.9 % / 98.6 %)
+    bounds = mc.bounds_for(name)
+    chunk = mc.run_chunk(get_scenario(name), bounds, mc.chunk_seeds(1, 1)[0], 1000)
+    result = mc.study_result(name, 1, bounds, [chunk])
+    assert result["summary"]["l1"]["pass_rate"] >= passing
+    assert result["l1_win_rate_iae"] >= winning

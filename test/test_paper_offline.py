@@ -47,8 +47,8 @@ def test_choke_saturates_and_settles_near_the_physical_limit(name):
     assert np.all((res["u_c"] >= 0.0) & (res["u_c"] <= 1.0))
     assert res["u_c"].min() == 0.0  # the choke really closes fully on the way up
     # the physics allow about 13 s for +20 bar at 600 l/min; the paper shows about 15 s
-    # measured 15.5 s (integrated), 15.7 s (decoupled): the 15 s target is missed (PI: 14.5 s)
-    assert 13.0 < settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.75
+    # measured 14.69 s (integrated), 14.87 s (decoupled): issue 10's 15 s (PI: 14.5 s)
+    assert 13.0 < settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.0
     assert res["p_bit"].max() - 340.0 <= 0.5
 
 

@@ -24,6 +24,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .cli.pipes import pipe_safe
+
 HEARTBEAT_PERIOD = 0.05  #: s, the reliable writers' heartbeat period (Fast DDS default: 3 s)
 
 
@@ -81,6 +83,7 @@ def _address(text: str) -> str:
             from None
 
 
+@pipe_safe
 def main(argv: list[str] | None = None) -> int:
     """``mpd-hosts-env``: write the Fast DDS profile and print the ``export`` lines of a rig
     process on this host (``eval "$(mpd-hosts-env --peer 10.0.0.2 --peer 10.0.0.3)"``)."""

@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .cli.pipes import pipe_safe
 from .readiness import NO_STATE_OPTION
 from .scenarios import config_dir
 
@@ -171,6 +172,7 @@ def launch_run(values: Mapping[str, str]) -> RigRun:
                   controller_command=shlex.split(values.get("controller", "")))
 
 
+@pipe_safe
 def main(argv: list[str] | None = None) -> int:
     """``mpd-rig-plan``: print the rig's processes, one per line: name, executable and
     arguments separated by tabs (what ``scripts/run_rig.sh`` starts)."""

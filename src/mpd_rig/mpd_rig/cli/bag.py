@@ -8,8 +8,10 @@ import sys
 import yaml
 
 from ..bagio import recover
+from .pipes import pipe_safe
 
 
+@pipe_safe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-bag", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)

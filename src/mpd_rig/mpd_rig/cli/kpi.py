@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from ..kpi import SKIP_GROUPS, RunKPI, SegmentKPI, compute_kpis
+from .pipes import pipe_safe
 from .runinput import RunInputError, add_event_arguments, event_times, load_run
 
 #: table columns: header, unit, SegmentKPI attribute, width, decimals (None: text)
@@ -60,6 +61,7 @@ def format_table(kpis: RunKPI) -> str:
     return "\n".join(lines)
 
 
+@pipe_safe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-kpi", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -12,8 +12,10 @@ from mpd_l1_controller.runtime import ControllerRuntime
 from ..design import envelope
 from ..linear_loop import loop_poles
 from ..scenarios import config_dir, node_parameters
+from .pipes import pipe_safe
 
 
+@pipe_safe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-l1-check", description=__doc__)
     parser.add_argument("--params", type=Path,

@@ -16,8 +16,10 @@ from ..scenarios import get_scenario
 from ..simulation import simulate
 from ..timeseries import read_csv
 from .overrides import HELP, collect, parse_override
+from .pipes import pipe_safe
 
 
+@pipe_safe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-margins", description=__doc__)
     parser.add_argument("scenario", help="scenario name or YAML file with an excitation")

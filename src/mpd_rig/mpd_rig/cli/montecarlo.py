@@ -26,6 +26,7 @@ from ..simulation import Rig
 from ..study_store import StoreError
 from ..study_workers import Study, WorkersError, open_workers
 from .overrides import HELP, collect, parse_override
+from .pipes import pipe_safe
 
 
 def _duration(seconds: float) -> str:
@@ -86,6 +87,7 @@ def with_settings(scenario: Scenario, overrides: Mapping[str, Mapping[str, objec
     return changed
 
 
+@pipe_safe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-montecarlo", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

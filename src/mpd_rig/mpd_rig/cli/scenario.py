@@ -11,6 +11,7 @@ from mpd_common.well import WellError, load_well, well_defaults
 
 from ..scenarios import NODE_SPECS, NODE_WELL, get_scenario, scenario_names, scenario_path
 from ..scenarios import well_file as config_well_file
+from .pipes import pipe_safe
 
 
 def show_well(path: str | None) -> int:
@@ -31,6 +32,7 @@ def show_well(path: str | None) -> int:
     return 0
 
 
+@pipe_safe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-scenario", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)

@@ -15,8 +15,10 @@ from ..scenarios import get_scenario, scenario_names
 from ..simulation import simulate
 from ..timeseries import write_csv
 from .overrides import HELP, collect, parse_override
+from .pipes import pipe_safe
 
 
+@pipe_safe
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-sim", description=__doc__)
     parser.add_argument("scenario", nargs="?", help="scenario name or YAML file")
