@@ -50,13 +50,10 @@ def l1_norm(num, den) -> float:
         rows[j] = rows[j - 1] @ ad
     jump = np.linalg.matrix_power(ad, block)
     x = b[:, 0].copy()
+    first = abs(float(rows[0] @ x))  # |g(0)|
     total = 0.0  # sum of |g| over the grid, block by block (memory stays one block)
-    first = last = 0.0
     for start in range(0, n, block):
         g = np.abs(rows[:min(block, n - start)] @ x)
-        if start == 0:
-            first = g[0]
         total += float(g.sum())
-        last = g[-1]
         x = jump @ x
-    return (total - 0.5 * (first + last)) * h  # the trapezoid rule
+    return (total - 0.5 * (first + float(g[-1]))) * h  # the trapezoid rule (n >= 2)

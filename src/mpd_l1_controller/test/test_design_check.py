@@ -57,9 +57,23 @@ def test_l1_norm_refuses_a_pole_on_the_imaginary_axis_and_a_proper_function():
 def test_l1_norm_refuses_a_pole_too_near_the_imaginary_axis_instead_of_exhausting_memory():
     # s² + 2·1e-7·s + 1: a lightly damped pair, 40/1e-7 s of horizon at 0.02 s steps (2e10
     # points, 160 GB as one array): refused at once with the figures
-    with pytest.raises(ValueError, match="too close to the stability boundary") as info:
+    with pytest.raises(ValueError) as info:
         l1_norm([1.0], [1.0, 2e-7, 1.0])
-    assert "1e-07 1/s" in str(info.value)
+    assert str(info.value) == ("transfer function too close to the stability boundary for its "
+                               "L1 norm: its slowest pole decays at 1e-07 1/s and its fastest is "
+                               "1 rad/s, 2e+10 samples needed (limit 2e+07)")
+
+
+def test_l1_norm_takes_a_grid_of_exactly_the_limit(monkeypatch):
+    # 1/(s + 2): 200 001 grid points; with that as the limit it is still computed, one less
+    # and it is refused
+    from mpd_l1_controller import l1_norm as module
+
+    monkeypatch.setattr(module, "MAX_SAMPLES", 200_001)
+    assert l1_norm([1.0], [1.0, 2.0]) == pytest.approx(0.5, rel=1e-8)
+    monkeypatch.setattr(module, "MAX_SAMPLES", 200_000)
+    with pytest.raises(ValueError, match=r"2e\+05 samples needed \(limit 2e\+05\)"):
+        l1_norm([1.0], [1.0, 2.0])
 
 
 def test_l1_norm_of_a_lightly_damped_pair_summed_block_by_block():

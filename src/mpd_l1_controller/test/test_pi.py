@@ -69,3 +69,18 @@ def test_runtime_selects_and_switches_bumplessly():
     assert cmd.mode == MODE_PI and cmd.u_c == pytest.approx(0.316, abs=1e-3)
     with pytest.raises(ValueError, match="above its maximum"):
         rt.set_parameter("pi_kp", 0.1)
+
+
+def test_loading_a_state_vector_continues_the_run_exactly():
+    # the linearised loop (mpd_rig.linear_loop) sets the PI's state this way
+    T = 0.05
+    a = PIController(PIParams(), T)
+    a.reset(331.0, 0.42, 340.0)
+    p_fb = 331.0 + 0.1 * np.arange(60)
+    for k in range(20):
+        a.step(p_fb[k], 340.0)
+    b = PIController(PIParams(), T)  # never reset: the state vector is the whole state
+    b.load_state_vector(np.array(a.state_vector()))
+    assert b.initialised is True and b.state_vector() == a.state_vector()
+    for k in range(20, 60):
+        assert b.step(p_fb[k], 340.0) == a.step(p_fb[k], 340.0), k
