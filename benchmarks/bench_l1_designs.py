@@ -2,7 +2,8 @@
 
 For each design (controller parameters over the shipped ones): the worst ||G||_L1·L of
 condition (9) over the plant envelope (``mpd-l1-check``'s; L = max |θ| there), the nominal
-``paper_integrated`` step (time of the last exit from ±1 bar of 340, overshoot), the dominant
+``paper_integrated`` step (settling time into ±1 bar of 340, as everywhere ``mpd_rig.kpi``'s;
+overshoot), the dominant
 pole of the linearised sampled loop with no delay, with the 1 s delay and τ_0 = 0, and with
 τ_0 = 0.9 s, and the Monte Carlo pass rate and IAE win rate against the SIMC PI on
 ``paper_integrated`` and ``paper_pump_drop`` (``mpd_rig.montecarlo``, seed 1, ``--runs``
@@ -44,33 +45,34 @@ class Judge:
         self._pi: dict[str, np.ndarray] = {}
 
     def monte_carlo(self, name: str, design: dict) -> tuple[float, float]:
-        """(pass rate, L1 IAE win rate) of the design on scenario ``name``."""
-        from mpd_rig.montecarlo import bounds_for, metrics, run_batch
+        """(pass rate, L1 IAE win rate) of the design on scenario ``name``, as
+        ``mpd-montecarlo`` computes them (:func:`mpd_rig.montecarlo.study_result`)."""
+        from mpd_rig.montecarlo import ChunkResult, bounds_for, metrics, run_batch, study_result
         from mpd_rig.scenarios import get_scenario
 
         scenario, bounds = get_scenario(name), bounds_for(name)
         l1 = metrics(*run_batch(scenario, self.plants, "l1", {"controller": design}), bounds)
         if name not in self._pi:
-            self._pi[name] = metrics(*run_batch(scenario, self.plants, "pi"), bounds)["iae"]
-        return float(np.mean(l1["ok"])), float(np.mean(l1["iae"] < self._pi[name]))
+            self._pi[name] = metrics(*run_batch(scenario, self.plants, "pi"), bounds)
+        result = study_result(name, 1, bounds,
+                              [ChunkResult(self.plants, {"l1": l1, "pi": self._pi[name]})])
+        return result["summary"]["l1"]["pass_rate"], result["l1_win_rate_iae"]
 
     def evaluate(self, design: dict) -> dict[str, float]:
-        from mpd_l1_controller.design_check import condition_9
         from mpd_l1_controller.runtime import ControllerRuntime
-        from mpd_rig.design import envelope
+        from mpd_rig.design import envelope_condition_9
         from mpd_rig.linear_loop import loop_poles
+        from mpd_rig.paper_claims import settle_time
         from mpd_rig.scenarios import get_scenario
         from mpd_rig.simulation import simulate
 
         runtime = ControllerRuntime(design)
         p = runtime.controller.params
-        env = envelope(p.a_m)
-        points = condition_9(p, (env.omega_min, p.omega_0, env.omega_max), L=env.theta_bound)
+        _, points = envelope_condition_9(p)
         res = simulate(get_scenario("paper_integrated"), {"controller": design})
         t, e = res["t"], res["p_bit"] - res["r"]
-        outside = np.nonzero(np.abs(e) > 1.0)[0]
         out = {"c9": max(pt.product for pt in points),
-               "settle": float(t[outside[-1]]) if len(outside) else 0.0,
+               "settle": float(settle_time(t, res["p_bit"], res["r"], 1.0)),
                "overshoot": float(max(e.max(), 0.0))}
         for key, tau, tau_0 in (("z_no_delay", 0.0, 0.0), ("z_delay", 1.0, 0.0),
                                 ("z_delay_tau0", 1.0, 0.9)):
@@ -81,7 +83,7 @@ class Judge:
 
 
 UNITS = {"c9": ("", "worst ||G||_L1·L over the plant envelope (target < 1)"),
-         "settle": ("s", "paper_integrated: last exit from ±1 bar of 340 (target ≤ 15)"),
+         "settle": ("s", "paper_integrated: settling into ±1 bar of 340 (target ≤ 15)"),
          "overshoot": ("bar", "paper_integrated (target ≤ 0.5)"),
          "z_no_delay": ("", "dominant |z|, no delay (< 1)"),
          "z_delay": ("", "dominant |z|, 1 s delay, τ_0 = 0 (> 1: the paper's instability)"),

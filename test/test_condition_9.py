@@ -4,7 +4,7 @@
 import numpy as np
 from mpd_l1_controller.design_check import condition_9
 from mpd_l1_controller.params import PAPER_DESIGN, L1Params
-from mpd_rig.design import envelope
+from mpd_rig.design import envelope_condition_9
 from mpd_rig.montecarlo import bounds_for, draw_plants, metrics, run_batch
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
@@ -16,9 +16,7 @@ DEFAULT_LEAD = {"lead_tau": 0.3, "k": -0.18}
 
 
 def _products(params):
-    env = envelope(params.a_m)
-    points = condition_9(params, (env.omega_min, params.omega_0, env.omega_max),
-                         L=env.theta_bound)
+    _, points = envelope_condition_9(params)
     return [p.product for p in points], all(p.satisfied for p in points)
 
 

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from mpd_common.units import lpm_to_m3s
+from mpd_l1_controller.design_check import DesignPoint, condition_9
+from mpd_l1_controller.params import L1Params
 from mpd_plant_sim.hydraulics import steady_state
 from mpd_plant_sim.params import Inputs, PlantParams
 from mpd_plant_sim.plant import Plant
@@ -68,6 +70,14 @@ def envelope(a_m: float, params: PlantParams | None = None,
         thetas.append(p_bit_coefficient(p, q) - a_m)
     return Envelope(min(omegas), max(omegas), min(thetas), max(thetas), len(omegas))
 
+
+
+def envelope_condition_9(params: L1Params) -> tuple[Envelope, list[DesignPoint]]:
+    """Condition (9) of an L1 design over the plant envelope (``mpd-l1-check``'s second
+    table): at the envelope's two extreme ω and at ω_0, with L = max |θ| of the envelope."""
+    env = envelope(params.a_m)
+    return env, condition_9(params, (env.omega_min, params.omega_0, env.omega_max),
+                            L=env.theta_bound)
 
 @dataclass(frozen=True)
 class StepResponse:

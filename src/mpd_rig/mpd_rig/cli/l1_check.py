@@ -6,10 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from mpd_l1_controller.design_check import condition_9, format_report
+from mpd_l1_controller.design_check import format_report
 from mpd_l1_controller.runtime import ControllerRuntime
 
-from ..design import envelope
+from ..design import envelope_condition_9
 from ..linear_loop import loop_poles
 from ..scenarios import config_dir, node_parameters
 from .pipes import pipe_safe
@@ -34,11 +34,10 @@ def main(argv: list[str] | None = None) -> int:
           f"law = {p.law}, T = {runtime.T} s  ({path if path.exists() else 'defaults'})")
     print("\nWith the design bounds (omega_hat projection bounds, L = Theta of theta_hat):")
     print(format_report(runtime.design_check()))
-    env = envelope(p.a_m)
+    env, points = envelope_condition_9(p)
     print(f"\nPlant envelope (250-1000 l/min, 300-400 bar, beta_a and F_a +/-30 %, "
           f"{env.points} points): omega in [{env.omega_min:.2f}, {env.omega_max:.2f}], "
           f"theta in [{env.theta_min:.3f}, {env.theta_max:.3f}]")
-    points = condition_9(p, (env.omega_min, p.omega_0, env.omega_max), L=env.theta_bound)
     print(format_report(points))
     print("\nLinearised sampled loop at 340 bar, 600 l/min (plant, estimator, controller, "
           "T = 50 ms), its dominant pole:")
