@@ -5,7 +5,7 @@ import functools
 
 import numpy as np
 import pytest
-from mpd_l1_controller.params import PAPER_DESIGN
+from mpd_l1_controller.params import PAPER_DESIGN, L1Params
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
 
@@ -93,7 +93,8 @@ def _lumped_ratio(name: str, controller: dict) -> float:
     res = simulate(scenario, {"controller": controller})
     t, plant = res["t"], nominal.plant_params()
     omega = np.array([input_gain(plant, pc) for pc in res["p_choke"]])
-    truth = 0.15 * res["p_bit"] - omega * res["z_c"]
+    a_m = controller.get("a_m", L1Params().a_m)
+    truth = -a_m * res["p_bit"] - omega * res["z_c"]
     est = res["theta_hat"] * res["p_bit_est"] + res["sigma_hat"]
 
     def change(x):
@@ -136,7 +137,6 @@ def test_the_default_design_keeps_the_step_and_the_delay_claims():
 
 
 def test_the_default_design_keeps_the_sampled_loop_poles():
-    from mpd_l1_controller.params import L1Params
     from mpd_rig.linear_loop import loop_poles
 
     design = L1Params()
