@@ -1,9 +1,12 @@
 """The L1-norm condition (9) of the controller design: ||G(s)||_L1 · L < 1.
 
-G(s) = (1 − C(s)) (s − a_m)⁻¹ and C(s) = kωF(s)D(s) / (1 + kωF(s)D(s)) with the actuator model
-F(s) = wn²/d_F(s), d_F(s) = s² + 2ζ wn s + wn². With D(s) = 1/s, 1/(F D) = P(s) = s d_F(s)/wn²;
-with the lead of :mod:`.lead` (lead_tau = τ > 0), P(s) = s (τs + 1)². Then C = kω/(P + kω) and
-1 − C(s) = P(s)/(P(s) + kω).
+G(s) = (1 − C(s)) (s − a_m)⁻¹ and C(s) = kωF(s)D(s) / (1 + kωF(s)D(s)), where F(s) =
+wn²/d_F(s), d_F(s) = s² + 2ζ wn s + wn², is the *plant's* actuator and D(s) the design's
+filter: D(s) = 1/s, or with the lead of :mod:`.lead` (lead_tau = τ > 0) D(s) =
+d̂_F(s)/(ŵn² s (τs + 1)²) built on the design's actuator model d̂_F. Writing F(s)D(s) =
+N(s)/P(s), C = kωN/(P + kωN) and 1 − C(s) = P(s)/(P(s) + kωN(s)). When the design model is
+the plant's actuator the lead cancels it and F D = 1/(s (τs + 1)²); when it is not, nothing
+cancels and the condition is evaluated on the loop the plant really has.
 ω is the plant's unknown input gain, so the condition is evaluated at every ω given (the
 bounds of ω̂ and the nominal value). L is the bound Θ on |θ|. The condition is sufficient,
 not necessary: a design that fails it is not necessarily unstable, and the report says so.
@@ -26,7 +29,7 @@ class DesignPoint:
 
     omega: float
     k_omega: float  #: loop gain kω of C(s) (1/s)
-    c_stable: bool  #: C(s) is stable (s d_F(s) + kω wn² Hurwitz)
+    c_stable: bool  #: C(s) is stable (P(s) + kω N(s) Hurwitz)
     c_norm: float  #: ||C||_L1 (NaN if unstable)
     g_norm: float  #: ||G||_L1 (s; NaN if unstable)
     L: float  #: bound L = Θ (1/s)
@@ -42,27 +45,39 @@ class DesignPoint:
         return self.c_stable and self.product < 1.0
 
 
-def condition_9(params: L1Params, omegas: Iterable[float], L: float | None = None
-                ) -> list[DesignPoint]:
-    """Evaluate (9) for each ω in ``omegas``; L defaults to Θ of the θ̂ projection bounds.
-
-    The actuator model is the design's (``design_actuator_wn``, ``design_actuator_zeta``).
-    """
-    L = params.theta_bound if L is None else L
-    wn, zeta = params.design_actuator_wn, params.design_actuator_zeta
+def loop_polynomials(params: L1Params, actuator: tuple[float, float] | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """F(s)D(s) = N(s)/P(s) for the plant actuator (wn, ζ) (default: the design's model)."""
+    wn_d, zeta_d = params.design_actuator_wn, params.design_actuator_zeta
+    wn, zeta = actuator if actuator is not None else (wn_d, zeta_d)
+    d_f = np.array([1.0, 2.0 * zeta * wn, wn ** 2])
     if params.lead_tau > 0.0:
         tau = params.lead_tau
-        loop = np.polymul([1.0, 0.0], np.polymul([tau, 1.0], [tau, 1.0]))
+        num = wn ** 2 * np.array([1.0, 2.0 * zeta_d * wn_d, wn_d ** 2])
+        den = wn_d ** 2 * np.polymul(np.polymul([1.0, 0.0], d_f),
+                                     np.polymul([tau, 1.0], [tau, 1.0]))
     else:
-        loop = np.polymul([1.0, 0.0], np.array([1.0, 2.0 * zeta * wn, wn ** 2]) / wn ** 2)
+        num, den = np.array([wn ** 2]), np.polymul([1.0, 0.0], d_f)
+    return num, den
+
+
+def condition_9(params: L1Params, omegas: Iterable[float], L: float | None = None,
+                actuator: tuple[float, float] | None = None) -> list[DesignPoint]:
+    """Evaluate (9) for each ω in ``omegas``; L defaults to Θ of the θ̂ projection bounds.
+
+    ``actuator`` is the plant's F(s) as (wn (rad/s), ζ); by default the design's model
+    (``design_actuator_wn``, ``design_actuator_zeta``), that is, a plant matching it.
+    """
+    L = params.theta_bound if L is None else L
+    num, loop = loop_polynomials(params, actuator)
     points = []
     for omega in omegas:
         k_omega = params.k * omega
-        c_den = np.polyadd(loop, [k_omega])
+        c_den = np.polyadd(loop, k_omega * num)
         stable = bool(np.all(np.roots(c_den).real < 0.0))
         if stable:
             try:
-                c_norm = l1_norm([k_omega], c_den)
+                c_norm = l1_norm(k_omega * num, c_den)
                 g_norm = l1_norm(loop, np.polymul(c_den, [1.0, -params.a_m]))
             except ValueError:  # C(s) at the stability boundary: its norms are unbounded
                 c_norm = g_norm = float("inf")

@@ -148,3 +148,39 @@ def test_a_design_point_is_an_immutable_record():
     with pytest.raises(dataclasses.FrozenInstanceError):
         point.L = 0.1  # a report row: a later change must not alter the verdict printed
     assert point.product == 0.95
+
+
+def _l1_by_impulse(num, den, horizon=400.0, h=1e-3):
+    """∫|g| of num/den from scipy's impulse response on a fine grid (an independent route)."""
+    from scipy import signal
+
+    t = np.arange(0.0, horizon, h)
+    _, g = signal.impulse(signal.lti(num, den), T=t)
+    return float(np.trapezoid(np.abs(g), dx=h))
+
+
+def test_condition_9_uses_the_plant_actuator_when_it_differs_from_the_design_model():
+    # the lead is built on the design's model (ζ 0.5) but the plant's actuator has ζ 0.9:
+    # nothing cancels; C(s) is built from the plant's F(s) and the design's D(s)
+    wn, k, a_m, tau, omega = 1.0, -0.2, -0.25, 0.3, -4.0
+    params = L1Params.paper(lead_tau=tau, design_actuator_wn=wn, design_actuator_zeta=0.5,
+                            k=k, a_m=a_m)
+    (mismatched,) = condition_9(params, [omega], L=0.3, actuator=(wn, 0.9))
+    (matched,) = condition_9(params, [omega], L=0.3)
+    f = [wn ** 2], [1.0, 2.0 * 0.9 * wn, wn ** 2]  # plant F(s)
+    d = ([1.0, 2.0 * 0.5 * wn, wn ** 2], np.polymul([wn ** 2, 0.0],
+                                                   np.polymul([tau, 1.0], [tau, 1.0])))
+    n_fd, d_fd = np.polymul(f[0], d[0]), np.polymul(f[1], d[1])  # F D = n/d
+    kw = k * omega
+    g_num = d_fd  # G = (1 − C)/(s − a_m) = d / ((d + kω n)(s − a_m))
+    g_den = np.polymul(np.polyadd(d_fd, kw * n_fd), [1.0, -a_m])
+    assert mismatched.g_norm == pytest.approx(_l1_by_impulse(g_num, g_den), rel=2e-3)
+    assert mismatched.c_norm == pytest.approx(
+        _l1_by_impulse(kw * n_fd, np.polyadd(d_fd, kw * n_fd)), rel=2e-3)
+    assert abs(mismatched.g_norm - matched.g_norm) > 0.01 * matched.g_norm
+    # and a plant matching the model gives the cancelled loop 1/(s (τs + 1)²)
+    (same,) = condition_9(params, [omega], L=0.3, actuator=(wn, 0.5))
+    assert same.g_norm == pytest.approx(matched.g_norm, rel=1e-9)
+    assert same.g_norm == pytest.approx(l1_norm(
+        [tau ** 2, 2 * tau, 1.0, 0.0],
+        np.polymul([tau ** 2, 2 * tau, 1.0, kw], [1.0, -a_m])), rel=1e-6)
