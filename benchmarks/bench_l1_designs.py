@@ -9,7 +9,9 @@ pole of the linearised sampled loop with no delay, with the 1 s delay and τ_0 =
 ``paper_integrated`` and ``paper_pump_drop`` (``mpd_rig.montecarlo``, seed 1, ``--runs``
 plants; the PI runs once per scenario). Targets (issue 10, item 2): (9) < 1, ±1 bar by 15 s,
 overshoot ≤ 0.5 bar, |z| > 1 with the unmodified delay only, pass ≥ 99 % / ≥ 95 %, win ≥ 50 %
-/ ≥ 90 %. ``--grid`` adds every combination of ``--lead`` and ``--k``.
+/ ≥ 90 %; and the adaptation's (item 1): the lumped estimate θ̂p̄ + σ̂ across a kick and a
+loss within 20 % of eq. (7), ω̂ 10 % of the way to a plugged choke's gain in 120 s.
+``--grid`` adds every combination of ``--lead`` and ``--k``.
 
 ``bash scripts/bench.sh --only designs`` (about 10 s per design at 200 plants).
 """
@@ -21,6 +23,7 @@ import itertools
 import numpy as np
 from benchlib import emit, figure, log, parser
 from mpd_l1_controller.params import PAPER_DESIGN
+from mpd_rig.design import SEARCH_9
 
 #: named designs: the default, the paper's structure, and the closest ones that meet (9)
 DESIGNS: dict[str, dict[str, object]] = {
@@ -31,6 +34,10 @@ DESIGNS: dict[str, dict[str, object]] = {
     "lead_0.3_k_-0.18": {"lead_tau": 0.3, "k": -0.18},
     "lead_0.4_k_-0.18": {"lead_tau": 0.4, "k": -0.18},
     "lead_0.5_k_-0.2": {"lead_tau": 0.5, "k": -0.2},
+    # the best of search_l1_designs.py (docs/model.md, 'Condition (9)'), without and with the
+    # hold of ω̂ after a limited command
+    "search_9": SEARCH_9,
+    "search_9_hold": SEARCH_9 | {"hold_omega_limited": True},
 }
 SCENARIOS = ("paper_integrated", "paper_pump_drop")
 
@@ -71,12 +78,17 @@ class Judge:
         _, points = envelope_condition_9(p)
         res = simulate(get_scenario("paper_integrated"), {"controller": design})
         t, e = res["t"], res["p_bit"] - res["r"]
+        from mpd_rig.adaptation import lumped_ratio, plugging_fraction
+
         out = {"c9": max(pt.product for pt in points),
                "settle": float(settle_time(t, res["p_bit"], res["r"], 1.0)),
                "overshoot": float(max(e.max(), 0.0))}
         for key, tau, tau_0 in (("z_no_delay", 0.0, 0.0), ("z_delay", 1.0, 0.0),
                                 ("z_delay_tau0", 1.0, 0.9)):
             out[key] = float(loop_poles(p.replace(tau_0=tau_0), tau, T=runtime.T).radius)
+        for name in ("kick", "loss"):
+            out[f"lumped_{name}"] = lumped_ratio(name, design)
+        out["plugging"] = plugging_fraction(design)
         for name in SCENARIOS:
             out[f"pass_{name}"], out[f"win_{name}"] = self.monte_carlo(name, design)
         return out
@@ -88,6 +100,9 @@ UNITS = {"c9": ("", "worst ||G||_L1·L over the plant envelope (target < 1)"),
          "z_no_delay": ("", "dominant |z|, no delay (< 1)"),
          "z_delay": ("", "dominant |z|, 1 s delay, τ_0 = 0 (> 1: the paper's instability)"),
          "z_delay_tau0": ("", "dominant |z|, 1 s delay, τ_0 = 0.9 s (< 1)"),
+         "lumped_kick": ("", "θ̂p̄ + σ̂ over eq. (7) across the kick (target 0.8-1.2)"),
+         "lumped_loss": ("", "θ̂p̄ + σ̂ over eq. (7) across the loss (target 0.8-1.2)"),
+         "plugging": ("", "ω̂'s way to a plugged choke's gain in 120 s (target ≥ 0.1)"),
          "pass_paper_integrated": ("", "Monte Carlo pass rate (target ≥ 0.99)"),
          "win_paper_integrated": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.5)"),
          "pass_paper_pump_drop": ("", "Monte Carlo pass rate (target ≥ 0.95)"),

@@ -56,6 +56,7 @@ BENCHMARKS = {
 OPTIONAL = {
     "soak": "bench_soak.py",
     "designs": "bench_l1_designs.py",
+    "search": "search_l1_designs.py",
 }
 #: the benchmarks that take --baseline
 AB = ("lockstep", "free_scale", "latency", "cpu")

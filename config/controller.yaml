@@ -59,6 +59,8 @@
     predictor_input: actuator_model
     # error feedback k_sp of the predictor (10), -k_sp (p_hat - p_bar_bit): the prediction error decays at a_m - k_sp, which damps the adaptation loop; 0: the paper's predictor [1/s]
     predictor_gain: 0.1
+    # hold omega_hat, (11a), at the sample after a command that was saturated or rate limited: while the loop is open at a limit the prediction error reflects the limit and the unmodelled actuator, not the input gain
+    hold_omega_limited: false
     # proportional gain of the PI baseline; negative since the input gain is (SIMC tuning, see pi.py) [opening/bar]
     pi_kp: -0.0465
     # integral time of the PI baseline [s]

@@ -6,6 +6,7 @@ import functools
 import numpy as np
 import pytest
 from mpd_l1_controller.params import PAPER_DESIGN, L1Params
+from mpd_rig.adaptation import lumped_ratio, plugging_fraction
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
 
@@ -56,68 +57,22 @@ def test_reference_trajectory_pole_trades_speed_for_overshoot_on_downward_steps(
 #: the paper's structure as printed (u_c in (10)-(12), D(s) = 1/s) with the gains shipped
 #: before the default design (docs/model.md, 'The default design')
 PAPER = PAPER_DESIGN
-T_PLUG, WINDOW = 100.0, 120.0
-
-
-def _plugging_fraction(controller: dict) -> float:
-    """How far ω̂ moves toward the plant's new input gain (eq. 8 at the operating point) in
-    120 s after a live choke plugging (K_c −30 %) at a steady 340 bar."""
-    from mpd_common.scenario import parse_scenario
-    from mpd_rig import nominal
-    from mpd_rig.design import input_gain
-
-    plugged = nominal.plant_params().replace(K_c=0.7 * nominal.plant_params().K_c)
-    scenario = parse_scenario(f"""
-name: plugging
-description: choke plugging at a steady 340 bar
-duration: {T_PLUG + WINDOW}
-initial: {{estimator: {{telemetry_correction: false}}, controller: {{r: 340.0}}}}
-events: [{{t: {T_PLUG}, node: plant, parameter: K_c, value: {plugged.K_c}}}]
-""")
-    res = simulate(scenario, {"controller": controller})
-    t = res["t"]
-    before = int(np.searchsorted(t, T_PLUG - 1e-9)) - 1  # the last sample before the plugging
-    target = input_gain(plugged, float(res["p_choke"][before]))
-    w0, w1 = res["omega_hat"][before], res["omega_hat"][-1]
-    return float((w1 - w0) / (target - w0))
-
-
-def _lumped_ratio(name: str, controller: dict) -> float:
-    """Change of θ̂ p̄_bit + σ̂ between the steady states before the reservoir-flow step and
-    before it ends, over the change eq. (7) gives: at a steady state θ p + σ = −a_m p − ω z_c
-    with ω = φ K_c sqrt(p_choke − p_0) (1 s means, ending one sample before each event)."""
-    from mpd_rig import nominal
-    from mpd_rig.design import input_gain
-
-    scenario = get_scenario(name)
-    res = simulate(scenario, {"controller": controller})
-    t, plant = res["t"], nominal.plant_params()
-    omega = np.array([input_gain(plant, pc) for pc in res["p_choke"]])
-    a_m = controller.get("a_m", L1Params().a_m)
-    truth = -a_m * res["p_bit"] - omega * res["z_c"]
-    est = res["theta_hat"] * res["p_bit_est"] + res["sigma_hat"]
-
-    def change(x):
-        t1, t2 = (e.t - 0.05 for e in scenario.events)
-        return (np.mean(x[(t > t2 - 1.0) & (t <= t2)]) - np.mean(x[(t > t1 - 1.0) & (t <= t1)]))
-
-    return float(change(est) / change(truth))
 
 
 def test_omega_learns_a_choke_plugging_only_with_the_actuator_model_in_the_predictor():
     # the default (F̂ u_c in the predictor, Γ_ω = 4.63): 16.1 % in 120 s (measured); the
     # paper's command-fed predictor learns the actuator lag instead: 3.1 %
-    assert _plugging_fraction({}) >= 0.1
-    assert _plugging_fraction(PAPER) < 0.05
+    assert plugging_fraction({}) >= 0.1
+    assert plugging_fraction(PAPER) < 0.05
 
 
 @pytest.mark.parametrize("name", ["kick", "loss"])
 def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name):
     # eq. (7) at the two steady states; the default: kick 1.07, loss 0.96 (measured); the
     # paper's command-fed predictor: kick 1.39, loss 1.02
-    assert abs(_lumped_ratio(name, {}) - 1.0) <= 0.2
+    assert abs(lumped_ratio(name, {}) - 1.0) <= 0.2
     if name == "kick":
-        assert _lumped_ratio(name, PAPER) > 1.3
+        assert lumped_ratio(name, PAPER) > 1.3
 
 
 def test_the_default_design_keeps_the_step_and_the_delay_claims():

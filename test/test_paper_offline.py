@@ -41,6 +41,20 @@ def test_unmodified_delay_check_fails_on_a_decaying_oscillation():
     assert all(c.holds for c in CHECKS["paper_delay_unmodified"][0]({"t": t, "p_bit": steady}))
 
 
+def test_unmodified_delay_check_takes_a_limit_cycle_at_the_opening_limits():
+    # the opening bangs between 0 and 1 in both windows: the amplitude drifts by 0.1 % with
+    # the sampling of the peaks, and the saturation, not a decay, sets it
+    t = np.arange(0.0, 800.0, 0.01)
+    p = 340.0 + 4.0 * (1.0 - 5e-6 * t) * np.sin(0.5 * t)
+    u = np.clip(0.5 + 2.0 * np.sin(0.5 * t - 1.0), 0.0, 1.0)
+    check_ = CHECKS["paper_delay_unmodified"][0]
+    assert not all(c.holds for c in check_({"t": t, "p_bit": p}))  # ratio 0.9977 alone
+    assert all(c.holds for c in check_({"t": t, "p_bit": p, "u_c": u}))
+    # an oscillation that leaves the limits late in the run is not a limit cycle
+    u_late = np.where(t > 600.0, np.clip(u, 0.1, 0.9), u)
+    assert not all(c.holds for c in check_({"t": t, "p_bit": p, "u_c": u_late}))
+
+
 @pytest.mark.parametrize("name", ["paper_integrated", "paper_decoupled"])
 def test_choke_saturates_and_settles_near_the_physical_limit(name):
     res = run(name)

@@ -26,6 +26,13 @@ def clip(x, lo, hi):
     return lo if x < lo else (hi if x > hi else x)
 
 
+def select(condition, x, y):
+    """x where condition holds, else y; elementwise for arrays (np.where)."""
+    if isinstance(condition, _ARRAY) or isinstance(x, _ARRAY) or isinstance(y, _ARRAY):
+        return np.where(condition, x, y)
+    return x if condition else y
+
+
 def exp(x):
     """e^x, elementwise for arrays with math.exp: numpy's vectorised exp may differ by an ulp,
     which a lightly damped loop amplifies, and a batch run must equal the single run."""

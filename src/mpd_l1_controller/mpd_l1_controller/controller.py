@@ -7,7 +7,7 @@ from collections import deque
 from typing import NamedTuple
 
 import numpy as np
-from mpd_common.batch import clip, exp, is_batch
+from mpd_common.batch import clip, exp, is_batch, select
 
 from .actuator_model import ActuatorModel
 from .adaptive_laws import make_law
@@ -75,6 +75,7 @@ class L1Controller:
         self._e_r = math.exp(params.a_r * T) if params.a_r < 0.0 else 0.0
         self.r_d = 0.0
         self.u_c = 0.0
+        self._limited = False  #: the last command was saturated or rate limited
         self._history: deque = deque(maxlen=n_max + 1)
         self.initialised = False
 
@@ -90,6 +91,7 @@ class L1Controller:
         for model in self._models():
             model.reset(self.u_c)
         self.r_d = p_fb if self.params.a_r < 0.0 else r
+        self._limited = False
         self.law.reset(p_fb, self.u_c, self.r_d)
         self.initialised = True
 
@@ -99,7 +101,8 @@ class L1Controller:
     def state_vector(self) -> list[float]:
         """The controller's whole state (one run): u_c, r_d, p̂, ω̂, θ̂, σ̂, the lead's two
         states (0 without a lead), the past commands of Remark 2, oldest first, and the
-        actuator models' (v, v̇) if the predictor uses them."""
+        actuator models' (v, v̇) if the predictor uses them. Not in it: whether the last
+        command was limited (hold_omega_limited), which is off at an equilibrium."""
         law = self.law
         lead = (self.lead.x0, self.lead.x1) if self.lead is not None else (0.0, 0.0)
         models = [x for m in self._models() for x in (m.v, m.v_dot)]
@@ -117,6 +120,7 @@ class L1Controller:
         self._history = deque(x[8:end], maxlen=self._n_max + 1)
         for i, model in enumerate(self._models()):
             model.v, model.v_dot = x[end + 2 * i:end + 2 * i + 2]
+        self._limited = False
         self.initialised = True
 
     def _delayed(self):
@@ -143,8 +147,12 @@ class L1Controller:
         p, T, law = self.params, self.T, self.law
         r = self._reference(r)
         model = self.actuator
-        # (11): adaptive laws from p̃ at this sample, regressor u_c(t − τ_0) or F̂ u_c(t − τ_0)
+        # (11): adaptive laws from p̃ at this sample, regressor u_c(t − τ_0) or F̂ u_c(t − τ_0);
+        # with hold_omega_limited, ω̂ keeps its value after a saturated or rate-limited command
+        omega_before = law.omega_hat
         law.update(p_fb, self._delayed() if model is None else model.v, r)
+        if p.hold_omega_limited:
+            law.omega_hat = select(self._limited, omega_before, law.omega_hat)
         # (12): u̇ = −k D-filtered (ω u + rest), then saturation and rate limit
         omega_u, rest = law.control_terms(p_fb, r)
         v_law = None
@@ -161,6 +169,7 @@ class L1Controller:
         u_new, saturated, rate_limited = limit_command(u_wanted, self.u_c, p.u_min, p.u_max,
                                                        p.rate_limit * T)
         self.u_c = u_new
+        self._limited = saturated | rate_limited
         self._history.append(u_new)
         # (10) / Remark 2: predictor over [t, t + T] with u_c(t − τ_0), or with the opening
         # F̂ u_c(t − τ_0) the actuator model predicts over the period

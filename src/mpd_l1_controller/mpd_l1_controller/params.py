@@ -59,6 +59,8 @@ class L1Params:
     design_actuator_zeta: float = 0.7  #: its damping
     predictor_input: str = "actuator_model"  #: F̂ u_c, or u_c, in (10), (11a), (12)
     predictor_gain: float = 0.1  #: k_sp ≥ 0 (1/s): error feedback −k_sp (p̂ − p̄_bit) in (10)
+    #: hold ω̂ (11a) at the sample after a command that was saturated or rate limited
+    hold_omega_limited: bool = False
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -65,6 +65,10 @@ CORE = (
               "omega_hat regressor (11a) and eta_hat of the control law (12): the command u_c, "
               "or the opening the design actuator model F(s) (design_actuator_wn, "
               "design_actuator_zeta) predicts from it", choices=PREDICTOR_INPUTS),
+    ParamSpec("hold_omega_limited", _D.hold_omega_limited, "hold omega_hat, (11a), at the "
+              "sample after a command that was saturated or rate limited: while the loop is "
+              "open at a limit the prediction error reflects the limit and the unmodelled "
+              "actuator, not the input gain"),
     ParamSpec("predictor_gain", _D.predictor_gain, "error feedback k_sp of the predictor (10), "
               "-k_sp (p_hat - p_bar_bit): the prediction error decays at a_m - k_sp, which damps "
               "the adaptation loop; 0: the paper's predictor", "1/s", 0.0, 100.0),

@@ -129,3 +129,36 @@ def test_runtime_holds_the_opening_without_usable_feedback():
     assert held.mode == MODE_HOLD and held.u_c == first.u_c and held.output is None
     again = rt.process(0.10, 320.0, None, 0.0).command
     assert again.mode == MODE_L1 and math.isfinite(again.u_c)
+
+
+def _run(params, pressures):
+    ctl = L1Controller(params, 0.05)
+    ctl.reset(340.0, 0.36, 340.0)
+    return [ctl.step(p, 340.0) for p in pressures]
+
+
+#: a 10 bar drop: the command falls into the rate limit at the fifth step (measured)
+DROP = [340.0] + [330.0] * 5
+
+
+@pytest.mark.parametrize("hold", [False, True])
+def test_hold_omega_limited_keeps_omega_hat_after_a_limited_command(hold):
+    out = _run(L1Params(hold_omega_limited=hold), DROP)
+    assert not any(o.rate_limited or o.saturated for o in out[:4]) and out[4].rate_limited
+    assert out[4].omega_hat != out[3].omega_hat  # the step before the limit adapts
+    assert out[5].sigma_hat != out[4].sigma_hat  # σ̂ (and θ̂) adapt on
+    assert bool(out[5].omega_hat == out[4].omega_hat) is hold
+
+
+def test_hold_omega_limited_acts_per_run_in_a_batch():
+    # two runs in one batch, only the second driven into the rate limit: only its ω̂ is held,
+    # and each run equals the same run alone
+    gentle = [340.0] + [345.0] * 5
+    params = L1Params(hold_omega_limited=True)
+    batch = _run(params.replace(tau_0=np.array([0.0, 0.0])),
+                 [np.array(pair) for pair in zip(gentle, DROP, strict=True)])
+    assert not batch[4].rate_limited[0] and batch[4].rate_limited[1]
+    assert batch[5].omega_hat[0] != batch[4].omega_hat[0]
+    assert batch[5].omega_hat[1] == batch[4].omega_hat[1]
+    for i, pressures in enumerate((gentle, DROP)):
+        assert _run(params, pressures)[5].omega_hat == batch[5].omega_hat[i]

@@ -23,6 +23,13 @@ from mpd_plant_sim.plant import Plant
 
 from . import nominal
 
+#: the best design of the search over lead_tau, k, a_m, a_r, predictor_gain,
+#: design_actuator_zeta, gamma_omega and gamma_sigma (benchmarks/search_l1_designs.py;
+#: docs/model.md, 'Condition (9)'): it meets (9) over the envelope, the step and the Monte
+#: Carlo targets, and misses the kick and loss targets of the adaptation (not the default)
+SEARCH_9 = {"a_m": -0.27, "k": -0.24, "gamma_omega": 9.4, "gamma_sigma": 2.5, "a_r": -0.32,
+            "lead_tau": 0.3, "predictor_gain": 0.37, "design_actuator_zeta": 0.53}
+
 
 @dataclass(frozen=True)
 class Envelope:

@@ -64,20 +64,31 @@ def set_point_340(d: Data) -> list[Claim]:
                   settle_time(t, p, 340.0, 1.0), 25.0, settle_time(t, p, 340.0, 1.0) <= 25.0)]
 
 
+def _bang_bang(u: np.ndarray) -> bool:
+    """The opening reaches both of its limits, 0 and 1, in this window."""
+    return len(u) > 0 and float(u.min()) <= 1e-9 and float(u.max()) >= 1.0 - 1e-9
+
+
 def delay_unmodified(d: Data) -> list[Claim]:
     """Unstable: an oscillation of more than 1 bar that does not decay. The peak-to-peak over
     the last 100 s is at least that over the 100 s before mid-run (0.1 % for the sampling of
-    the peaks), so the check means the same at any run length of 400 s or more."""
+    the peaks), or, when the run has the opening u_c, both windows are a limit cycle at the
+    opening limits (u_c reaches 0 and 1 in each: the saturation, not a decay, sets its
+    amplitude; issue 10). The check means the same at any run length of 400 s or more."""
     t, p = d["t"], d["p_bit"]
     end = float(t[-1])
     if end < 400.0:
         raise ValueError(f"delay_unmodified needs a run of at least 400 s, got {end:g} s")
-    late = float(np.ptp(p[t >= end - 100.0]))
-    mid = float(np.ptp(p[(t >= end / 2.0 - 100.0) & (t < end / 2.0)]))
+    in_late, in_mid = t >= end - 100.0, (t >= end / 2.0 - 100.0) & (t < end / 2.0)
+    late, mid = float(np.ptp(p[in_late])), float(np.ptp(p[in_mid]))
+    ratio = late / mid if mid > 0.0 else float("inf")
+    u = d.get("u_c")
+    limit_cycle = u is not None and _bang_bang(u[in_late]) and _bang_bang(u[in_mid])
     return [Claim("p_bit peak-to-peak over the last 100 s (bar), must exceed", late, 1.0,
                   late > 1.0),
-            Claim("last 100 s over the 100 s before mid-run, peak-to-peak ratio, at least",
-                  late / mid if mid > 0.0 else float("inf"), 0.999, late >= 0.999 * mid)]
+            Claim("last 100 s over the 100 s before mid-run, peak-to-peak ratio, at least "
+                  "(or a limit cycle at the opening limits in both)", ratio, 0.999,
+                  ratio >= 0.999 or limit_cycle)]
 
 
 def delay_compensated(d: Data) -> list[Claim]:

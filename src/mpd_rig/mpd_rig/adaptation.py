@@ -1,0 +1,60 @@
+"""What the L1's adaptation must show on the offline rig (issue 10, item 1): how far ω̂ moves
+toward a plugged choke's input gain, and how the lumped estimate θ̂ p̄_bit + σ̂ sizes a
+reservoir-flow step against eq. (7). Used by the tests, ``bench_l1_designs`` and
+``search_l1_designs``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from mpd_common.scenario import parse_scenario
+from mpd_l1_controller.runtime import ControllerRuntime
+
+from . import nominal
+from .design import input_gain
+from .scenarios import get_scenario
+from .simulation import simulate
+
+T_PLUG, WINDOW = 100.0, 120.0  #: plugging time and the window ω̂ is given (s)
+
+
+def plugging_fraction(controller: Mapping[str, object]) -> float:
+    """How far ω̂ moves toward the plant's new input gain (eq. 8 at the operating point) in
+    120 s after a live choke plugging (K_c −30 %) at a steady 340 bar: 0 not at all, 1 all
+    the way."""
+    plugged = nominal.plant_params().replace(K_c=0.7 * nominal.plant_params().K_c)
+    scenario = parse_scenario(f"""
+name: plugging
+description: choke plugging at a steady 340 bar
+duration: {T_PLUG + WINDOW}
+initial: {{estimator: {{telemetry_correction: false}}, controller: {{r: 340.0}}}}
+events: [{{t: {T_PLUG}, node: plant, parameter: K_c, value: {plugged.K_c}}}]
+""")
+    res = simulate(scenario, {"controller": dict(controller)})
+    t = res["t"]
+    before = int(np.searchsorted(t, T_PLUG - 1e-9)) - 1  # the last sample before the plugging
+    target = input_gain(plugged, float(res["p_choke"][before]))
+    w0, w1 = res["omega_hat"][before], res["omega_hat"][-1]
+    return float((w1 - w0) / (target - w0))
+
+
+def lumped_ratio(name: str, controller: Mapping[str, object]) -> float:
+    """Change of θ̂ p̄_bit + σ̂ between the steady states before the reservoir-flow step of
+    scenario ``name`` (``kick``, ``loss``) and before it ends, over the change eq. (7) gives:
+    at a steady state θ p + σ = −a_m p − ω z_c with ω = φ K_c sqrt(p_choke − p_0) (1 s means,
+    ending one sample before each event). 1 is a right-sized estimate."""
+    scenario = get_scenario(name)
+    res = simulate(scenario, {"controller": dict(controller)})
+    t, plant = res["t"], nominal.plant_params()
+    omega = np.array([input_gain(plant, pc) for pc in res["p_choke"]])
+    a_m = ControllerRuntime(dict(controller)).controller.params.a_m
+    truth = -a_m * res["p_bit"] - omega * res["z_c"]
+    est = res["theta_hat"] * res["p_bit_est"] + res["sigma_hat"]
+
+    def change(x):
+        t1, t2 = (e.t - 0.05 for e in scenario.events)
+        return (np.mean(x[(t > t2 - 1.0) & (t <= t2)]) - np.mean(x[(t > t1 - 1.0) & (t <= t1)]))
+
+    return float(change(est) / change(truth))
