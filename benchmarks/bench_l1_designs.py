@@ -78,7 +78,7 @@ class Judge:
         _, points = envelope_condition_9(p)
         res = simulate(get_scenario("paper_integrated"), {"controller": design})
         t, e = res["t"], res["p_bit"] - res["r"]
-        from mpd_rig.adaptation import lumped_ratio, plugging_fraction
+        from mpd_rig.adaptation import choke_travel, lumped_ratio, plugging_fraction
 
         out = {"c9": max(pt.product for pt in points),
                "settle": float(settle_time(t, res["p_bit"], res["r"], 1.0)),
@@ -89,6 +89,8 @@ class Judge:
         for name in ("kick", "loss"):
             out[f"lumped_{name}"] = lumped_ratio(name, design)
         out["plugging"] = plugging_fraction(design)
+        low, high = choke_travel("kick", design)
+        out["kick_travel"] = high - low
         for name in SCENARIOS:
             out[f"pass_{name}"], out[f"win_{name}"] = self.monte_carlo(name, design)
         return out
@@ -103,6 +105,7 @@ UNITS = {"c9": ("", "worst ||G||_L1·L over the plant envelope (target < 1)"),
          "lumped_kick": ("", "θ̂p̄ + σ̂ over eq. (7) across the kick (target 0.8-1.2)"),
          "lumped_loss": ("", "θ̂p̄ + σ̂ over eq. (7) across the loss (target 0.8-1.2)"),
          "plugging": ("", "ω̂'s way to a plugged choke's gain in 120 s (target ≥ 0.1)"),
+         "kick_travel": ("", "choke travel in the 15 s after the kick (1: closed to open)"),
          "pass_paper_integrated": ("", "Monte Carlo pass rate (target ≥ 0.99)"),
          "win_paper_integrated": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.5)"),
          "pass_paper_pump_drop": ("", "Monte Carlo pass rate (target ≥ 0.95)"),

@@ -13,8 +13,9 @@ before it nearly pass:
 4. Monte Carlo pass and IAE win on ``--runs`` plants (seed 1, ``bench_l1_designs.Judge``).
 
 The score is the sum of the weighted shortfalls (0: every target met with these margins).
-It prints how many designs reached each stage, the range of the kick and loss ratios among
-the designs that met stages 1 and 2, and the best design with its figures; ``--log`` keeps
+It prints how many designs reached each stage, the range of the kick and loss ratios and the
+choke's travel after the kick among the designs that met stages 1 and 2, and the best design
+with its figures; ``--log`` keeps
 every design as JSON lines. ``bash scripts/bench.sh --only search`` (about 40 minutes on one
 core at the defaults; ``--hold`` searches with ``hold_omega_limited``).
 """
@@ -48,7 +49,7 @@ class Search:
 
     def score(self, x) -> float:
         from mpd_l1_controller.runtime import ControllerRuntime
-        from mpd_rig.adaptation import lumped_ratio, plugging_fraction
+        from mpd_rig.adaptation import choke_travel, lumped_ratio, plugging_fraction
         from mpd_rig.design import envelope_condition_9
         from mpd_rig.linear_loop import loop_poles
         from mpd_rig.paper_claims import settle_time
@@ -79,7 +80,8 @@ class Search:
             return self._done(rec, val + 5.0)
         rec["stage"] = 2
         kick, loss, plug = lumped_ratio("kick", d), lumped_ratio("loss", d), plugging_fraction(d)
-        rec.update(lumped_kick=kick, lumped_loss=loss, plugging=plug)
+        rec.update(lumped_kick=kick, lumped_loss=loss, plugging=plug,
+                   kick_travel=choke_travel("kick", d))
         val += (3.0 * max(0.0, abs(kick - 1.0) - 0.12) + 3.0 * max(0.0, abs(loss - 1.0) - 0.12)
                 + 10.0 * max(0.0, 0.12 - plug))
         if val >= 3.0:
@@ -120,8 +122,9 @@ def main() -> int:
     recs = search.records
     figs: dict = {}
     figure(figs, "search.designs", len(recs), "", "designs scored")
-    for stage, what in ((1, "met (9)"), (2, "also the loop poles and the step"),
-                        (3, "also the kick, loss and plugging targets")):
+    for stage, what in ((1, "met (9)"), (2, "also met the loop poles and the step"),
+                        (3, "also came near the adaptation targets (score < 3) and went on "
+                            "to the Monte Carlo")):
         figure(figs, f"search.stage_{stage}", sum(r["stage"] >= stage for r in recs), "",
                f"designs that {what}")
     adapted = [r for r in recs if r["stage"] >= 2]
@@ -130,6 +133,12 @@ def main() -> int:
         if values:
             figure(figs, f"search.{key}_range", f"{min(values):.3f} .. {max(values):.3f}", "",
                    "over the designs that met (9), the poles and the step")
+    if adapted:
+        travel = [r["kick_travel"] for r in adapted]
+        figure(figs, "search.kick_highest_opening_min", min(t[1] for t in travel), "",
+               "lowest over those designs of the highest opening after the kick (1: open)")
+        figure(figs, "search.kick_both_limits", sum(t == (0.0, 1.0) for t in travel), "",
+               f"of {len(adapted)}: the choke closed and fully open after the kick")
     best = min(recs, key=lambda r: r["score"])
     figure(figs, "search.best_score", result.fun, "", "0: every target met with the margins")
     figure(figs, "search.best", json.dumps({k: round(v, 4) if isinstance(v, float) else v

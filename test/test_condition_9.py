@@ -4,7 +4,7 @@
 import numpy as np
 from mpd_l1_controller.design_check import condition_9
 from mpd_l1_controller.params import PAPER_DESIGN, L1Params
-from mpd_rig.adaptation import lumped_ratio
+from mpd_rig.adaptation import choke_travel, lumped_ratio
 from mpd_rig.design import SEARCH_9, envelope_condition_9
 from mpd_rig.montecarlo import bounds_for, draw_plants, metrics, run_batch
 from mpd_rig.paper_claims import settle_time
@@ -57,7 +57,8 @@ def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the
     # 14.6 s, Monte Carlo pass 99.5 % / 99.5 % and IAE win 69 % / 100 % (N = 1000, seed 1).
     # The loop gain (9) asks for (kω 0.59 1/s at the softest plant, 1.19 at ω_0) answers a
     # kick's 1.5 bar step with the opening stroked between 0 and 1, and ω̂ drifts in the
-    # ringing: θ̂ p̄ + σ̂ sizes the kick 1.79 times (target within 20 %; the default: 1.07)
+    # ringing: θ̂ p̄ + σ̂ sizes the kick 1.79 times (target within 20 %; the default: 1.07).
+    # In the search every design that met (9), the poles and the step opened the choke fully
     products, holds = _products(L1Params(**SEARCH_9))
     assert holds and max(products) < 0.97
     res = simulate(get_scenario("paper_integrated"), {"controller": SEARCH_9})
@@ -66,10 +67,8 @@ def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the
     ok = metrics(*run_batch(scenario, draw_plants(200, seed=1), "l1", {
         "controller": SEARCH_9}), bounds)["ok"]
     assert np.mean(ok) >= 0.99
-    kick = simulate(get_scenario("kick"), {"controller": SEARCH_9})
-    after = (kick["t"] >= 100.0) & (kick["t"] < 110.0)
-    assert kick["u_c"][after].min() == 0.0 and kick["u_c"][after].max() == 1.0
+    assert choke_travel("kick", SEARCH_9) == (0.0, 1.0)  # closed and fully open
     assert lumped_ratio("kick", SEARCH_9) > 1.3
-    default = simulate(get_scenario("kick"))["u_c"][after]
-    assert default.min() > 0.0 and default.max() < 0.75
+    low, high = choke_travel("kick", {})  # the default: 0.36-0.70
+    assert low > 0.3 and high < 0.75
     assert abs(lumped_ratio("kick", {}) - 1.0) <= 0.2

@@ -1,7 +1,7 @@
 """What the L1's adaptation must show on the offline rig (issue 10, item 1): how far ω̂ moves
 toward a plugged choke's input gain, and how the lumped estimate θ̂ p̄_bit + σ̂ sizes a
-reservoir-flow step against eq. (7). Used by the tests, ``bench_l1_designs`` and
-``search_l1_designs``.
+reservoir-flow step against eq. (7); and how far the choke travels in answer to that step.
+Used by the tests, ``bench_l1_designs`` and ``search_l1_designs``.
 """
 
 from __future__ import annotations
@@ -58,3 +58,14 @@ def lumped_ratio(name: str, controller: Mapping[str, object]) -> float:
         return (np.mean(x[(t > t2 - 1.0) & (t <= t2)]) - np.mean(x[(t > t1 - 1.0) & (t <= t1)]))
 
     return float(change(est) / change(truth))
+
+
+def choke_travel(name: str, controller: Mapping[str, object], window: float = 15.0
+                 ) -> tuple[float, float]:
+    """(lowest, highest) commanded opening u_c in the ``window`` s after the first event of
+    scenario ``name`` (a kick: how hard the controller answers it)."""
+    scenario = get_scenario(name)
+    res = simulate(scenario, {"controller": dict(controller)})
+    t0 = scenario.events[0].t
+    after = (res["t"] >= t0) & (res["t"] < t0 + window)
+    return float(res["u_c"][after].min()), float(res["u_c"][after].max())
