@@ -67,14 +67,6 @@ class FramePublisher:
         start = self._truth[0][1] if self._truth else t
         return t + TIME_EPS >= self.next_control > start - self.dt + TIME_EPS
 
-    def samples_to_end(self, t: float) -> int:
-        """How many samples, the next one at ``t`` (s) included, until a frame ends (≥ 1)."""
-        n = self.max_samples - self.pending
-        start = self._truth[0][1] if self._truth else t
-        if self.next_control > start - self.dt + TIME_EPS:  # a control instant in this frame
-            n = min(n, max(0, math.ceil((self.next_control - t - TIME_EPS) / self.dt)) + 1)
-        return max(1, n)
-
     def add(self, s: PlantSample, u_c_held: float, topside_lost: bool) -> FrameEnd:
         """Take sample ``s`` (its top side withheld if ``topside_lost``); publish its telemetry
         words at once, and the frame if ``s`` ends one."""

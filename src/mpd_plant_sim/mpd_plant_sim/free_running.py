@@ -1,13 +1,11 @@
 """Free-running time: the plant runs ``time_scale`` times faster than the wall clock.
 
-The plant wakes once per frame: it sleeps until the sample that ends the frame is due and
-then integrates the samples due. A command that arrives meanwhile first brings the plant up
-to the samples due at its arrival (with the command before it), then applies from the next
-sample on, as if the plant had stepped every sample on time. Without a valid command for
-``command_timeout`` s of wall time (a cut link, a dead controller) the plant keeps the last
-one, as a PLC's watchdog would, and raises ``command_stale`` until commands come back. When
-the plant falls far behind (more than 200 samples) it re-anchors its clock instead of
-bursting forever; the rig status reports the real-time factor achieved.
+Commands are applied when they arrive (between frames, when the plant lets its executor
+run). Without a valid command for ``command_timeout`` s of wall time (a cut link, a dead
+controller) the plant keeps the last one, as a PLC's watchdog would, and raises
+``command_stale`` until commands come back. When the plant falls far behind (more than 200
+samples) it re-anchors its clock instead of bursting forever; the rig status reports the
+real-time factor achieved.
 """
 
 from __future__ import annotations
@@ -56,25 +54,8 @@ class FreeRunningDriver:
         self._wall0, self._sim0 = time.monotonic(), self.node.runtime.t
         self._last_command_wall = self._wall0
 
-    def _target(self) -> float:
-        """The sim time the scaled wall clock says the plant should be at (s)."""
-        scale = float(self.node.cfg["time_scale"])
-        return self._sim0 + scale * (time.monotonic() - self._wall0)
-
-    def catch_up(self) -> None:
-        """Integrate the samples due by now with the command in force (a command is about to
-        replace it); the end of the run and a pause are left to :meth:`run`."""
-        node, rt = self.node, self.node.runtime
-        dt, target = rt.plant.dt, self._target()
-        duration = float(node.cfg["duration"])
-        while (rt.t + dt <= target + TIME_EPS and not node.pause_due()
-               and not (duration > 0.0 and rt.t > duration + TIME_EPS)):
-            node.take_sample()
-            rt.end_step()
-
     def run(self, executor) -> None:
-        """Integrate the samples that are due, then sleep until the sample that ends the
-        frame is due (at most 50 ms) or a command comes."""
+        """Integrate the samples that are due, then wait (at most 50 ms) for the next one."""
         node, rt = self.node, self.node.runtime
         dt = rt.plant.dt
         scale = float(node.cfg["time_scale"])
@@ -93,7 +74,6 @@ class FreeRunningDriver:
                 executor.spin_once(timeout_sec=0.0)
         if burst >= _MAX_BURST:  # far behind: re-anchor instead of bursting forever
             self._wall0, self._sim0 = now, rt.t
-        due = rt.t + node.frames.samples_to_end(rt.t) * dt
-        wait = (due - self._target()) / scale
+        wait = (rt.t + dt - target) / scale
         executor.spin_once(timeout_sec=max(0.0, min(wait, 0.05)))
         self._watchdog()

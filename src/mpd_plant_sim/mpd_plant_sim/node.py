@@ -131,8 +131,6 @@ class PlantNode(Node):
         if self.lockstep or self.runtime.step_index == 0:  # the lock-step driver takes it
             self._command = msg
         else:
-            if self.running and not self.cfg["paused"]:
-                self.free_driver.catch_up()  # the samples due so far keep the old command
             self.apply_command(msg)
             self.free_driver.commanded(self.runtime.t)
 
