@@ -16,7 +16,7 @@ The score is the sum of the weighted shortfalls (0: every target met with these 
 It prints how many designs reached each stage, the range of the kick and loss ratios and the
 choke's travel after the kick among the designs that met stages 1 and 2, and the best design
 with its figures; ``--log`` keeps
-every design as JSON lines. ``bash scripts/bench.sh --only search`` (about 40 minutes on one
+every design as JSON lines. ``bash scripts/bench.sh --only search`` (about 15 minutes on one
 core at the defaults; ``--hold`` searches with ``hold_omega_limited``).
 """
 
@@ -109,7 +109,7 @@ def main() -> int:
 
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=100, help="Monte Carlo plants (100)")
-    p.add_argument("--generations", type=int, default=10, help="DE generations (10)")
+    p.add_argument("--generations", type=int, default=8, help="DE generations (8)")
     p.add_argument("--seed", type=int, default=4, help="DE seed (4)")
     p.add_argument("--hold", action="store_true", help="search with hold_omega_limited")
     p.add_argument("--log", help="append every design scored to this JSON-lines file")
