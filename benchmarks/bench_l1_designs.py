@@ -42,6 +42,18 @@ DESIGNS: dict[str, dict[str, object]] = {
 SCENARIOS = ("paper_integrated", "paper_pump_drop")
 
 
+def adaptation_figures(design: dict) -> dict[str, float]:
+    """The adaptation targets of issue 10, item 1 (:mod:`mpd_rig.adaptation`): the lumped
+    estimate's ratio to eq. (7) across a kick and a loss, ω̂'s way to a plugged choke's gain,
+    and the lowest and highest opening in the 15 s after the kick."""
+    from mpd_rig.adaptation import plugging_fraction, reservoir_step
+
+    kick, loss = reservoir_step("kick", design), reservoir_step("loss", design)
+    return {"lumped_kick": kick.lumped_ratio, "lumped_loss": loss.lumped_ratio,
+            "plugging": plugging_fraction(design), "kick_lowest": kick.lowest,
+            "kick_highest": kick.highest}
+
+
 class Judge:
     """Evaluates designs on one set of Monte Carlo plants (the PI's runs computed once)."""
 
@@ -78,19 +90,14 @@ class Judge:
         _, points = envelope_condition_9(p)
         res = simulate(get_scenario("paper_integrated"), {"controller": design})
         t, e = res["t"], res["p_bit"] - res["r"]
-        from mpd_rig.adaptation import choke_travel, lumped_ratio, plugging_fraction
-
         out = {"c9": max(pt.product for pt in points),
                "settle": float(settle_time(t, res["p_bit"], res["r"], 1.0)),
                "overshoot": float(max(e.max(), 0.0))}
         for key, tau, tau_0 in (("z_no_delay", 0.0, 0.0), ("z_delay", 1.0, 0.0),
                                 ("z_delay_tau0", 1.0, 0.9)):
             out[key] = float(loop_poles(p.replace(tau_0=tau_0), tau, T=runtime.T).radius)
-        for name in ("kick", "loss"):
-            out[f"lumped_{name}"] = lumped_ratio(name, design)
-        out["plugging"] = plugging_fraction(design)
-        low, high = choke_travel("kick", design)
-        out["kick_travel"] = high - low
+        out |= adaptation_figures(design)
+        out["kick_travel"] = out["kick_highest"] - out["kick_lowest"]
         for name in SCENARIOS:
             out[f"pass_{name}"], out[f"win_{name}"] = self.monte_carlo(name, design)
         return out
@@ -105,6 +112,8 @@ UNITS = {"c9": ("", "worst ||G||_L1·L over the plant envelope (target < 1)"),
          "lumped_kick": ("", "θ̂p̄ + σ̂ over eq. (7) across the kick (target 0.8-1.2)"),
          "lumped_loss": ("", "θ̂p̄ + σ̂ over eq. (7) across the loss (target 0.8-1.2)"),
          "plugging": ("", "ω̂'s way to a plugged choke's gain in 120 s (target ≥ 0.1)"),
+         "kick_lowest": ("", "lowest opening in the 15 s after the kick"),
+         "kick_highest": ("", "highest opening in the 15 s after the kick"),
          "kick_travel": ("", "choke travel in the 15 s after the kick (1: closed to open)"),
          "pass_paper_integrated": ("", "Monte Carlo pass rate (target ≥ 0.99)"),
          "win_paper_integrated": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.5)"),

@@ -25,7 +25,7 @@ from __future__ import annotations
 import json
 import math
 
-from bench_l1_designs import Judge
+from bench_l1_designs import Judge, adaptation_figures
 from benchlib import emit, figure, log, parser
 
 #: searched parameters and their ranges
@@ -49,7 +49,6 @@ class Search:
 
     def score(self, x) -> float:
         from mpd_l1_controller.runtime import ControllerRuntime
-        from mpd_rig.adaptation import choke_travel, lumped_ratio, plugging_fraction
         from mpd_rig.design import envelope_condition_9
         from mpd_rig.linear_loop import loop_poles
         from mpd_rig.paper_claims import settle_time
@@ -59,17 +58,18 @@ class Search:
         d = self.design(x)
         rec: dict = {"design": d, "stage": 0}
         try:
-            p = ControllerRuntime(d).controller.params
+            runtime = ControllerRuntime(d)
         except ValueError as e:  # refused at parameter set (e.g. the sampled-law bound)
             rec["refused"] = str(e)
             return self._done(rec, 50.0)
+        p, T = runtime.controller.params, runtime.T
         c9 = max(pt.product for pt in envelope_condition_9(p)[1])
         rec["c9"] = c9 = c9 if math.isfinite(c9) else 10.0
         if c9 >= 1.0:
             return self._done(rec, 10.0 + 5.0 * min(c9 - 1.0, 10.0))
         rec["stage"] = 1
-        z0 = loop_poles(p.replace(tau_0=0.0), 0.0, T=0.05).radius
-        z9 = loop_poles(p.replace(tau_0=0.9), 1.0, T=0.05).radius
+        z0 = loop_poles(p.replace(tau_0=0.0), 0.0, T=T).radius
+        z9 = loop_poles(p.replace(tau_0=0.9), 1.0, T=T).radius
         res = simulate(get_scenario("paper_integrated"), {"controller": d})
         settle = float(settle_time(res["t"], res["p_bit"], res["r"], 1.0))
         over = float(max((res["p_bit"] - res["r"]).max(), 0.0))
@@ -79,9 +79,8 @@ class Search:
         if val >= 3.0:
             return self._done(rec, val + 5.0)
         rec["stage"] = 2
-        kick, loss, plug = lumped_ratio("kick", d), lumped_ratio("loss", d), plugging_fraction(d)
-        rec.update(lumped_kick=kick, lumped_loss=loss, plugging=plug,
-                   kick_travel=choke_travel("kick", d))
+        rec.update(adaptation_figures(d))
+        kick, loss, plug = rec["lumped_kick"], rec["lumped_loss"], rec["plugging"]
         val += (3.0 * max(0.0, abs(kick - 1.0) - 0.12) + 3.0 * max(0.0, abs(loss - 1.0) - 0.12)
                 + 10.0 * max(0.0, 0.12 - plug))
         if val >= 3.0:
@@ -134,10 +133,11 @@ def main() -> int:
             figure(figs, f"search.{key}_range", f"{min(values):.3f} .. {max(values):.3f}", "",
                    "over the designs that met (9), the poles and the step")
     if adapted:
-        travel = [r["kick_travel"] for r in adapted]
-        figure(figs, "search.kick_highest_opening_min", min(t[1] for t in travel), "",
+        figure(figs, "search.kick_highest_opening_min",
+               min(r["kick_highest"] for r in adapted), "",
                "lowest over those designs of the highest opening after the kick (1: open)")
-        figure(figs, "search.kick_both_limits", sum(t == (0.0, 1.0) for t in travel), "",
+        figure(figs, "search.kick_both_limits",
+               sum(r["kick_lowest"] == 0.0 and r["kick_highest"] == 1.0 for r in adapted), "",
                f"of {len(adapted)}: the choke closed and fully open after the kick")
     best = min(recs, key=lambda r: r["score"])
     figure(figs, "search.best_score", result.fun, "", "0: every target met with the margins")

@@ -4,7 +4,7 @@
 import numpy as np
 from mpd_l1_controller.design_check import condition_9
 from mpd_l1_controller.params import PAPER_DESIGN, L1Params
-from mpd_rig.adaptation import choke_travel, lumped_ratio
+from mpd_rig.adaptation import reservoir_step
 from mpd_rig.design import SEARCH_9, envelope_condition_9
 from mpd_rig.montecarlo import bounds_for, draw_plants, metrics, run_batch
 from mpd_rig.paper_claims import settle_time
@@ -67,8 +67,9 @@ def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the
     ok = metrics(*run_batch(scenario, draw_plants(200, seed=1), "l1", {
         "controller": SEARCH_9}), bounds)["ok"]
     assert np.mean(ok) >= 0.99
-    assert choke_travel("kick", SEARCH_9) == (0.0, 1.0)  # closed and fully open
-    assert lumped_ratio("kick", SEARCH_9) > 1.3
-    low, high = choke_travel("kick", {})  # the default: 0.36-0.70
-    assert low > 0.3 and high < 0.75
-    assert abs(lumped_ratio("kick", {}) - 1.0) <= 0.2
+    search = reservoir_step("kick", SEARCH_9)
+    assert (search.lowest, search.highest) == (0.0, 1.0)  # closed and fully open
+    assert search.lumped_ratio > 1.3
+    default = reservoir_step("kick", {})  # the default: 0.36-0.70
+    assert default.lowest > 0.3 and default.highest < 0.75
+    assert abs(default.lumped_ratio - 1.0) <= 0.2

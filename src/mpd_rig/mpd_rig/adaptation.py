@@ -7,6 +7,7 @@ Used by the tests, ``bench_l1_designs`` and ``search_l1_designs``.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import NamedTuple
 
 import numpy as np
 from mpd_common.scenario import parse_scenario
@@ -40,11 +41,22 @@ events: [{{t: {T_PLUG}, node: plant, parameter: K_c, value: {plugged.K_c}}}]
     return float((w1 - w0) / (target - w0))
 
 
-def lumped_ratio(name: str, controller: Mapping[str, object]) -> float:
-    """Change of θ̂ p̄_bit + σ̂ between the steady states before the reservoir-flow step of
-    scenario ``name`` (``kick``, ``loss``) and before it ends, over the change eq. (7) gives:
-    at a steady state θ p + σ = −a_m p − ω z_c with ω = φ K_c sqrt(p_choke − p_0) (1 s means,
-    ending one sample before each event). 1 is a right-sized estimate."""
+class ReservoirStep(NamedTuple):
+    """What one run of a reservoir-flow scenario (``kick``, ``loss``) shows."""
+
+    lumped_ratio: float  #: change of θ̂ p̄_bit + σ̂ over the change eq. (7) gives (1: right)
+    lowest: float  #: lowest commanded opening in the window after the step
+    highest: float  #: highest commanded opening there
+
+
+def reservoir_step(name: str, controller: Mapping[str, object], window: float = 15.0
+                   ) -> ReservoirStep:
+    """One run of scenario ``name`` (``kick``, ``loss``): the lumped ratio, and how far the
+    choke travels in the ``window`` s after the step (how hard the controller answers it).
+
+    The ratio is the change of θ̂ p̄_bit + σ̂ between the steady states before the step and
+    before it ends, over the change eq. (7) gives: at a steady state θ p + σ = −a_m p − ω z_c
+    with ω = φ K_c sqrt(p_choke − p_0) (1 s means, ending one sample before each event)."""
     scenario = get_scenario(name)
     res = simulate(scenario, {"controller": dict(controller)})
     t, plant = res["t"], nominal.plant_params()
@@ -52,20 +64,17 @@ def lumped_ratio(name: str, controller: Mapping[str, object]) -> float:
     a_m = ControllerRuntime(dict(controller)).controller.params.a_m
     truth = -a_m * res["p_bit"] - omega * res["z_c"]
     est = res["theta_hat"] * res["p_bit_est"] + res["sigma_hat"]
+    t1, t2 = (e.t - 0.05 for e in scenario.events)
 
     def change(x):
-        t1, t2 = (e.t - 0.05 for e in scenario.events)
         return (np.mean(x[(t > t2 - 1.0) & (t <= t2)]) - np.mean(x[(t > t1 - 1.0) & (t <= t1)]))
 
-    return float(change(est) / change(truth))
-
-
-def choke_travel(name: str, controller: Mapping[str, object], window: float = 15.0
-                 ) -> tuple[float, float]:
-    """(lowest, highest) commanded opening u_c in the ``window`` s after the first event of
-    scenario ``name`` (a kick: how hard the controller answers it)."""
-    scenario = get_scenario(name)
-    res = simulate(scenario, {"controller": dict(controller)})
     t0 = scenario.events[0].t
-    after = (res["t"] >= t0) & (res["t"] < t0 + window)
-    return float(res["u_c"][after].min()), float(res["u_c"][after].max())
+    after = (t >= t0) & (t < t0 + window)
+    return ReservoirStep(float(change(est) / change(truth)), float(res["u_c"][after].min()),
+                         float(res["u_c"][after].max()))
+
+
+def lumped_ratio(name: str, controller: Mapping[str, object]) -> float:
+    """:attr:`ReservoirStep.lumped_ratio` of scenario ``name``."""
+    return reservoir_step(name, controller).lumped_ratio

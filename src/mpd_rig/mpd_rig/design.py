@@ -78,7 +78,6 @@ def envelope(a_m: float, params: PlantParams | None = None,
     return Envelope(min(omegas), max(omegas), min(thetas), max(thetas), len(omegas))
 
 
-
 def envelope_condition_9(params: L1Params) -> tuple[Envelope, list[DesignPoint]]:
     """Condition (9) of an L1 design over the plant envelope (``mpd-l1-check``'s second
     table): at the envelope's two extreme ω and at ω_0, with L = max |θ| of the envelope and
@@ -88,6 +87,7 @@ def envelope_condition_9(params: L1Params) -> tuple[Envelope, list[DesignPoint]]
     return env, condition_9(params, (env.omega_min, params.omega_0, env.omega_max),
                             L=env.theta_bound,
                             actuator=(plant.actuator_wn, plant.actuator_zeta))
+
 
 @dataclass(frozen=True)
 class StepResponse:
