@@ -10,6 +10,7 @@ import yaml
 from mpd_common.ros import topics
 from mpd_common.ros.time import to_time_msg
 from mpd_interfaces.msg import AppliedChange, RigStatus, ScenarioEvent, TopsideFrame
+from mpd_rig.cli.ros_client import ask
 from mpd_rig.launcher import executable
 from mpd_rig.scenarios import get_scenario, scenario_path
 from mpd_rig.simulation import simulate
@@ -65,16 +66,14 @@ class RigProbe:
     def set(self, node, **values):
         client = AsyncParameterClient(self.node, node)
         assert client.wait_for_services(timeout_sec=TIMEOUT)
-        future = client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
-        self.executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
-        return future.result().results
+        change = [Parameter(k, value=v) for k, v in values.items()]
+        return ask(self.executor, lambda: client.set_parameters(change), TIMEOUT, node).results
 
     def get(self, node, name):
         client = AsyncParameterClient(self.node, node)
         assert client.wait_for_services(timeout_sec=TIMEOUT)
-        future = client.get_parameters([name])
-        self.executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
-        (value,) = future.result().values
+        (value,) = ask(self.executor, lambda: client.get_parameters([name]), TIMEOUT,
+                       node).values
         return value
 
     def publish(self, node, parameter, value, at=0.0, ramp=0.0, source="test"):

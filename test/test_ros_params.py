@@ -1,11 +1,14 @@
 """Node parameters through the standard parameter services, as `ros2 param` uses them."""
 
+import functools
+import subprocess
 import time
 
 import pytest
 from mpd_estimator.specs import SPECS as ESTIMATOR_SPECS
 from mpd_l1_controller.specs import SPECS as CONTROLLER_SPECS
 from mpd_plant_sim.specs import SPECS as PLANT_SPECS
+from mpd_rig.cli.ros_client import ask
 from mpd_rig.launcher import executable
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
@@ -14,10 +17,9 @@ from rclpy.parameter_client import AsyncParameterClient
 TIMEOUT = 30.0
 
 
-def call(executor, future):
-    executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
-    assert future.done(), "parameter service did not answer"
-    return future.result()
+def call(executor, send):
+    """The answer to ``send()``, a parameter service request (sent again if lost)."""
+    return ask(executor, send, TIMEOUT, "parameter service")
 
 
 @pytest.fixture
@@ -45,17 +47,17 @@ def test_parameters_are_declared_with_descriptors(ros, idle_rig):
     cs = clients(ros, ("plant", "estimator", "controller"))
     for name, specs in (("plant", PLANT_SPECS), ("estimator", ESTIMATOR_SPECS),
                         ("controller", CONTROLLER_SPECS)):
-        listed = set(call(executor, cs[name].list_parameters()).result.names)
+        listed = set(call(executor, cs[name].list_parameters).result.names)
         assert set(specs) | {"use_sim_time"} <= listed, name
-    (d,) = call(executor, cs["plant"].describe_parameters(["q_pump"])).descriptors
+    (d,) = call(executor, lambda: cs["plant"].describe_parameters(["q_pump"])).descriptors
     assert d.type == ParameterType.PARAMETER_DOUBLE and "[m^3/s]" in d.description
     assert (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value) == (0.0,
                                                                                         0.1)
-    (d,) = call(executor, cs["plant"].describe_parameters(["dt"])).descriptors
+    (d,) = call(executor, lambda: cs["plant"].describe_parameters(["dt"])).descriptors
     assert d.read_only
-    (d,) = call(executor, cs["controller"].describe_parameters(["law"])).descriptors
+    (d,) = call(executor, lambda: cs["controller"].describe_parameters(["law"])).descriptors
     assert "piecewise_constant" in d.description
-    (v,) = call(executor, cs["plant"].get_parameters(["use_sim_time"])).values
+    (v,) = call(executor, lambda: cs["plant"].get_parameters(["use_sim_time"])).values
     assert v.bool_value is True
 
 
@@ -64,7 +66,8 @@ def test_sets_are_validated_with_reasons(ros, idle_rig):
     cs = clients(ros, ("plant", "estimator", "controller"))
 
     def set_one(name, param, value):
-        (res,) = call(executor, cs[name].set_parameters([Parameter(param, value=value)])).results
+        change = [Parameter(param, value=value)]
+        (res,) = call(executor, lambda: cs[name].set_parameters(change)).results
         return res
 
     res = set_one("plant", "q_pump", 0.5)
@@ -80,7 +83,7 @@ def test_sets_are_validated_with_reasons(ros, idle_rig):
     for name, param, value in (("plant", "q_pump", 0.004), ("controller", "r", 350.0),
                                ("estimator", "telemetry_correction", False)):
         assert set_one(name, param, value).successful
-        (v,) = call(executor, cs[name].get_parameters([param])).values
+        (v,) = call(executor, functools.partial(cs[name].get_parameters, [param])).values
         got = {ParameterType.PARAMETER_DOUBLE: v.double_value,
                ParameterType.PARAMETER_BOOL: v.bool_value}[v.type]
         assert got == value
@@ -89,10 +92,6 @@ def test_sets_are_validated_with_reasons(ros, idle_rig):
 
 
 def test_mpd_param_and_mpd_event_command_line(idle_rig):
-    import subprocess
-
-    from mpd_rig.launcher import executable
-
     def cli(*args):
         return subprocess.run([executable(args[0]), *args[1:]], capture_output=True, text=True,
                               env=idle_rig.env, timeout=120)
@@ -131,7 +130,7 @@ def test_a_node_started_without_use_sim_time_sets_it(idle_rig, ros):
                                   "__node:=estimator2", "-p", "use_sim_time:=false"])
     client = AsyncParameterClient(node, "estimator2")
     assert client.wait_for_services(timeout_sec=TIMEOUT)
-    (value,) = call(executor, client.get_parameters(["use_sim_time"])).values
+    (value,) = call(executor, lambda: client.get_parameters(["use_sim_time"])).values
     assert value.bool_value is True
     assert "use_sim_time was false: set to true" in idle_rig.log("estimator2")
 

@@ -7,6 +7,7 @@ import pytest
 import yaml
 from mpd_common.well import ENTRIES, WellError, load_well
 from mpd_rig import design, nominal
+from mpd_rig.cli.ros_client import ask
 from mpd_rig.montecarlo import draw_plants
 from mpd_rig.scenarios import config_dir, config_parameters
 from rclpy.parameter_client import AsyncParameterClient
@@ -112,9 +113,9 @@ def test_a_node_reads_the_well_file_and_logs_an_override(tmp_path, rig, ros):
     for name in ("estimator", "plant"):
         client = AsyncParameterClient(node, name)
         assert client.wait_for_services(timeout_sec=TIMEOUT), name
-        future = client.get_parameters(["beta_d", "V_d"])
-        executor.spin_until_future_complete(future, timeout_sec=TIMEOUT)
-        values[name] = [v.double_value for v in future.result().values]
+        answer = ask(executor, lambda c=client: c.get_parameters(["beta_d", "V_d"]), TIMEOUT,
+                     name)
+        values[name] = [v.double_value for v in answer.values]
     assert values["estimator"] == [12000.0, 30.0]
     assert values["plant"] == [14000.0, 30.0]
     log = r.log("estimator")

@@ -17,7 +17,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 
-from .ros_client import client_node, wait
+from .ros_client import ask, client_node
 
 _TYPE_NAMES = {ParameterType.PARAMETER_BOOL: "boolean", ParameterType.PARAMETER_INTEGER: "integer",
                ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_STRING: "string",
@@ -61,11 +61,11 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"mpd-param: node /{node_name} not found", file=sys.stderr)
                 return 2
             if args.command == "list":
-                result = wait(executor, client.list_parameters(), args.timeout, node_name)
+                result = ask(executor, client.list_parameters, args.timeout, node_name)
                 print("\n".join(f"  {n}" for n in sorted(result.result.names)))
                 return 0
-            described = wait(executor, client.describe_parameters([args.name]), args.timeout,
-                             node_name).descriptors
+            described = ask(executor, lambda: client.describe_parameters([args.name]),
+                            args.timeout, node_name).descriptors
             if not described or described[0].type == ParameterType.PARAMETER_NOT_SET:
                 print(f"mpd-param: /{node_name} has no parameter {args.name!r}", file=sys.stderr)
                 return 1
@@ -74,8 +74,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(_describe(d))
                 return 0
             if args.command == "get":
-                (value,) = wait(executor, client.get_parameters([args.name]), args.timeout,
-                                node_name).values
+                (value,) = ask(executor, lambda: client.get_parameters([args.name]),
+                               args.timeout, node_name).values
                 print(f"{_TYPE_NAMES.get(value.type, '?').capitalize()} value is: "
                       f"{parameter_value_to_python(value)}")
                 return 0
@@ -83,8 +83,9 @@ def main(argv: list[str] | None = None) -> int:
             if d.type == ParameterType.PARAMETER_DOUBLE and isinstance(value, int) \
                     and not isinstance(value, bool):
                 value = float(value)
-            (result,) = wait(executor, client.set_parameters([Parameter(args.name, value=value)]),
-                             args.timeout, node_name).results
+            change = [Parameter(args.name, value=value)]
+            (result,) = ask(executor, lambda: client.set_parameters(change), args.timeout,
+                            node_name).results
             if result.successful:
                 print("Set parameter successful")
                 return 0

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import contextlib
 import os
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 
 import rclpy
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.task import Future
 
 
 @contextlib.contextmanager
@@ -27,9 +29,28 @@ def client_node(name: str) -> Iterator[tuple[Node, EventsExecutor]]:
         rclpy.try_shutdown(context=context)
 
 
-def wait(executor: EventsExecutor, future, timeout: float, what: str):
-    """Spin until the future is done; raise TimeoutError naming what did not answer."""
-    executor.spin_until_future_complete(future, timeout_sec=timeout)
-    if not future.done():
-        raise TimeoutError(f"no answer from {what} within {timeout} s")
-    return future.result()
+def ask(executor: EventsExecutor, send: Callable[[], Future], timeout: float, what: str,
+        resend: float = 2.0):
+    """The answer to an idempotent service request, sent again while none has come.
+
+    A service is "available" once its request reader has matched the client, but Fast DDS
+    drops the response when the client's response reader has not matched within 100 ms
+    (ros2/rmw_fastrtps#390, #467), which a loaded machine exceeds: the request is then lost
+    for good. So ``send()`` is called again every ``resend`` seconds (doubling) until one of
+    the requests is answered or ``timeout`` seconds have passed; raises TimeoutError then.
+    """
+    now = time.monotonic()
+    deadline, next_send, interval = now + timeout, now + resend, resend
+    futures = [send()]
+    while True:
+        for future in futures:
+            if future.done():
+                return future.result()
+        now = time.monotonic()
+        if now >= deadline:
+            raise TimeoutError(f"no answer from {what} within {timeout} s")
+        if now >= next_send:
+            futures.append(send())
+            interval *= 2.0
+            next_send = now + interval
+        executor.spin_once(timeout_sec=min(0.05, deadline - now))
