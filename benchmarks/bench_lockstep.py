@@ -6,9 +6,10 @@ each its own process, the plant waiting for all of them (``RigProcesses.start_ri
 Throughput is measured from the plant's own log timestamps, from "all nodes matched: starting
 time" to "duration 400 s reached", so process start-up and discovery are not counted (nor the
 observers' drain after the plant's end, reported in the note). Second figure: the same loop
-without the observers. utime+stime of each process is polled from /proc every 0.2 s (CPU
-share over the running window). Each of ``--repeats`` repeats runs with, then without the
-observers; medians are reported.
+without the observers; third: with the recorder as a second node of the monitor's process
+(``--observers-together``, this checkout only). utime+stime of each process is polled from
+/proc every 0.2 s (CPU share over the running window). Each of ``--repeats`` repeats runs
+with, together, then without the observers; medians are reported.
 
 Time held for observers: the plant holds time while the monitor or the recorder lags more than
 ``observer_max_lag`` steps (set explicitly to 2000, the plant's default). The figure is the
@@ -82,13 +83,15 @@ DRAIN_TIMEOUT = 60.0  # s wall for the monitor to finish after the plant
 PROFILE_TXT = RESULTS / "lockstep_profile.txt"
 
 
-def start(rig, observers: bool, executor: str, profile: Path | None) -> None:
-    """Start the rig's processes, the plant last: as ``RigProcesses.start_rig`` does, or with
-    the three nodes under st_node.py (``executor='single'``, no observers), or with every
-    process under cProfile (``profile``: the folder of the profiles)."""
+def start(rig, observers: bool, executor: str, profile: Path | None,
+          together: bool = False) -> None:
+    """Start the rig's processes, the plant last: as ``RigProcesses.start_rig`` does (with
+    the recorder in the monitor's process if ``together``), or with the three nodes under
+    st_node.py (``executor='single'``, no observers), or with every process under cProfile
+    (``profile``: the folder of the profiles)."""
     if executor == "events" and profile is None:
-        if observers:
-            rig.start_rig(bag="bag")  # estimator, controller, monitor --csv, recorder, plant
+        if observers:  # estimator, controller, monitor --csv, recorder, plant
+            rig.start_rig(bag="bag", observers_together=together)
         else:
             for node in NODES:
                 rig.start_node(node)
@@ -111,9 +114,10 @@ def start(rig, observers: bool, executor: str, profile: Path | None) -> None:
 
 
 def one_run(tag: str, observers: bool, executor: str = "events", duration: float = DURATION,
-            profile: bool = False, probe: bool = False) -> dict:
+            profile: bool = False, probe: bool = False, together: bool = False) -> dict:
     """One lock-step run: steps/s, RTF, CPU shares, holds for observers (also seen by
-    hold_probe.py if ``probe``), log issues."""
+    hold_probe.py if ``probe``), log issues; ``together``: the recorder in the monitor's
+    process (``mpd-monitor --bag``, its CPU counted as the monitor's)."""
     from mpd_rig.launcher import RigProcesses
 
     waits = ("estimator", "controller", *(OBSERVERS if observers else ()))
@@ -121,7 +125,8 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
                        params={"plant": {"time_mode": "lockstep", "duration": duration,
                                          "observer_max_lag": MAX_LAG}})
     probe = probe and observers
-    names = (*NODES, *(OBSERVERS if observers else ()), *(("hold_probe",) if probe else ()))
+    watched = ("monitor",) if together else OBSERVERS
+    names = (*NODES, *(watched if observers else ()), *(("hold_probe",) if probe else ()))
     drain = None
     with rig:
         if probe:  # first, so that it has matched the plant's /clock when time starts
@@ -129,7 +134,7 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
                                      str(rig.workdir / "hold_probe.json")])
         if profile:
             (rig.workdir / "profile").mkdir()
-        start(rig, observers, executor, rig.workdir / "profile" if profile else None)
+        start(rig, observers, executor, rig.workdir / "profile" if profile else None, together)
         poller = CpuPoller(rig, names)
         check_exit(rig, "plant", poller.wait("plant", RUN_TIMEOUT))
         plant_end = time.monotonic()
@@ -141,7 +146,8 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
                                    f"plant's end; log tail:\n{rig.log('monitor')[-2000:]}")
             check_exit(rig, "monitor", code)
             drain = time.monotonic() - plant_end
-            check_exit(rig, "recorder", rig.stop("recorder", signal.SIGTERM))
+            if not together:
+                check_exit(rig, "recorder", rig.stop("recorder", signal.SIGTERM))
         if probe:
             check_exit(rig, "hold_probe", rig.stop("hold_probe", signal.SIGTERM))
         rig.stop_all()
@@ -254,7 +260,8 @@ def held(obs: list[dict]) -> tuple[float | None, str]:
             + (f"; PROBE MISSED THE START (first /clock at {late} s)" if late else ""))
 
 
-def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str) -> Figures:
+def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str,
+            together: list[dict] = ()) -> Figures:
     """The figures of one side's runs (names suffixed ``sfx``)."""
     figs: Figures = {}
     steps = median([r["steps_per_s"] for r in obs])
@@ -285,6 +292,18 @@ def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str) -> 
     figure(figs, f"cpu.lockstep.total{sfx}", total, "% core",
            "sum of the five processes above (of 200 % on this 2-core machine)")
 
+    if together:
+        t_rtf = median([r["rtf"] for r in together])
+        lost = [r["monitor_samples"] for r in together if r["monitor_samples"] != r["steps"]]
+        figure(figs, f"lockstep.observers_together.rtf{sfx}", t_rtf, "x",
+               f"as lockstep.rtf, the recorder a second node of the monitor's process "
+               f"(run_rig.sh --observers-together); median of {len(together)}: "
+               + ", ".join(f"x{r['rtf']:.1f}" for r in together)
+               + f" against x{rtf:.1f} in two processes in the same runs; CPU of the median "
+               f"run {cpu_text(middle(together))}; target >= {TARGET_RTF:g}x: "
+               + ("met" if t_rtf >= TARGET_RTF else "TARGET MISSED")
+               + (f"; MONITOR WROTE {lost} SAMPLES, not {together[0]['steps']}" if lost else "")
+               + issues_note([i for r in together for i in r["issues"]]))
     b_steps = median([r["steps_per_s"] for r in bare])
     figure(figs, f"lockstep.no_observers.steps_per_s{sfx}", b_steps, "steps/s",
            f"the same loop without monitor and recorder; median of {len(bare)}: "
@@ -304,15 +323,19 @@ def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str) -> 
 
 def measure(repeats: int = 3, compare: bool = False, baseline: Path | None = None,
             profile: bool = True, probe: bool = False) -> Figures:
-    runs = {s: {"obs": [], "bare": [], "single": []} for s in sides(baseline)}
-    variants = [("obs", True, "events"), ("bare", False, "events")]
+    runs = {s: {"obs": [], "bare": [], "single": [], "together": []} for s in sides(baseline)}
+    variants = [("obs", True, "events"), ("together", True, "events"),
+                ("bare", False, "events")]
     if compare:
         variants.append(("single", False, "single"))
     for i in range(repeats):
         for kind, observers, executor in variants:
             for side in runs:
+                if kind == "together" and side.root is not None:
+                    continue  # an option of this checkout (a baseline may not have it)
+                extra = {"together": True} if kind == "together" else {}
                 r = run_on(side, one_run, tag=f"lockstep_{kind}_{i + 1}{side.suffix}",
-                           observers=observers, executor=executor, probe=probe)
+                           observers=observers, executor=executor, probe=probe, **extra)
                 held = (f"; held {r['held_logged']:.2f} s (plant's log)"
                         if r["held_logged"] is not None else "")
                 if r["holds"]:
@@ -324,7 +347,8 @@ def measure(repeats: int = 3, compare: bool = False, baseline: Path | None = Non
                 runs[side][kind].append(r)
     figs: Figures = {}
     for side, by_kind in runs.items():
-        figs.update(figures(by_kind["obs"], by_kind["bare"], by_kind["single"], side.suffix))
+        figs.update(figures(by_kind["obs"], by_kind["bare"], by_kind["single"], side.suffix,
+                            by_kind["together"]))
     if profile:
         log(f"lock-step: profiled run ({PROFILE_DURATION:g} s sim) ...")
         path, first = profile_run()

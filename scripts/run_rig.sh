@@ -20,6 +20,9 @@
 #   --no-record            do not record the run (default: a bag in the run folder)
 #   --max-bag-duration S   split the bag into files of S sim seconds (default: one file)
 #   --max-bag-size BYTES   split the bag into files of about BYTES (default: one file)
+#   --observers-together   record in the monitor's process (one process for both observers:
+#                          lock-step about a fifth faster; README "Speed"); its log is the
+#                          monitor's
 #   --quiet                no progress lines
 # Ctrl-C stops every process cleanly. Exit status: 0 when the run completed, 1 when a node
 # died (the message names it; its log is in the run folder), 2 on bad arguments.
@@ -36,6 +39,7 @@ NAMESPACE=""
 QUIET=""
 RECORD=1
 SPLIT=()
+TOGETHER=()
 WELL="$ROOT/config/well.yaml"
 CONTROLLER=""
 CONTROLLER_PARAMS=""
@@ -61,6 +65,7 @@ while [[ $# -gt 0 ]]; do
         --quiet) QUIET=--quiet; shift ;;
         --no-record) RECORD=0; shift ;;
         --max-bag-duration|--max-bag-size) SPLIT+=("$1" "${2:?}"); shift 2 ;;
+        --observers-together) TOGETHER=(--observers-together); shift ;;
         -h|--help) usage; exit 0 ;;
         *) usage >&2; die "unknown option $1" ;;
     esac
@@ -128,7 +133,7 @@ fi
 PLAN=(--scenario-file "$SCENARIO_FILE" --mode "$MODE" --scale "$SCALE" --duration "$DURATION"
       --namespace "$NAMESPACE" --csv "$OUT/timeseries.csv" "${SPLIT[@]}")
 [[ -n "$QUIET" ]] || PLAN+=(--progress)
-[[ $RECORD -eq 0 ]] || PLAN+=(--bag "$OUT/bag")
+[[ $RECORD -eq 0 ]] || PLAN+=(--bag "$OUT/bag" "${TOGETHER[@]}")
 for node in plant estimator controller; do
     [[ -n "$CONTROLLER" && $node == controller && -z "$CONTROLLER_PARAMS" ]] && continue
     PLAN+=(--params-file "$node" "${PARAMS[$node]}")

@@ -5,6 +5,8 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
+from mpd_rig.design import SEARCH_9
 from mpd_rig.launcher import executable
 from mpd_rig.simulation import COLUMNS
 from mpd_rig.timeseries import read_csv
@@ -94,6 +96,22 @@ def test_mpd_l1_check_reports_condition_9_and_the_loop_poles():
     assert "L1-norm condition (9)" in out.stdout and "Plant envelope" in out.stdout
     assert "input delay 1.0 s, tau_0 = 0.0 s: |z| = 1.0011" in out.stdout
     assert "unstable" in out.stdout.split("tau_0 = 0.0 s: |z| = 1.0011")[1].splitlines()[0]
+
+
+def test_mpd_l1_check_judges_condition_9_also_at_the_monte_carlo_actuator_damping(tmp_path):
+    # SEARCH_9 meets (9) with the well's actuator (ζ 0.7; 0.96 at the softest plant) and
+    # with ζ 0.5 (0.89), not with ζ 1.0 (1.10): the verdict names the damping it fails at
+    params = tmp_path / "controller.yaml"
+    params.write_text(yaml.safe_dump({"controller": {"ros__parameters": SEARCH_9}}))
+    out = cli("mpd-l1-check", "--params", str(params))
+    assert out.returncode == 0, out.stderr
+    tables = out.stdout.split("damped at zeta = ")
+    assert len(tables) == 3 and tables[1].startswith("0.5") and tables[2].startswith("1.0")
+    envelope = tables[0].split("Plant envelope")[1]
+    assert "holds" in envelope and "not met" not in envelope
+    assert "not met" not in tables[1].split("\n\n")[0]
+    assert "not met" in tables[2].split("\n\n")[0]
+    assert "stability rests on the simulated envelope" in out.stdout
 
 
 def test_the_executables_are_in_lib_pkg_of_the_venv():

@@ -85,8 +85,14 @@ def finish(r):
 
 def assert_bag_complete(r, frames, data):
     """Nothing lost from the bag on the plant's host: every plant sample once, in order, and
-    the recorded run is the monitor's."""
-    steps = [s for f in frames for s in f.step]
+    the recorded run is the monitor's. A frame may repeat only as the plant's re-send while
+    it waits for the first command (lock-step start, also free-running; it logs each)."""
+    kept = [f for i, f in enumerate(frames) if i == 0 or f != frames[i - 1]]
+    resent = [f.step[-1] for i, f in enumerate(frames) if i and f == frames[i - 1]]
+    log = r.log("plant")
+    for step in resent:
+        assert f"re-sending the frame of sample {step} " in log, f"frame {step} repeated"
+    steps = [s for f in kept for s in f.step]
     assert steps == list(range(len(data["t"]))), "top-side samples lost or repeated in the bag"
     columns, _ = read_run(r.workdir / "bag")
     assert np.array_equal(columns["p_bit"], data["p_bit"])

@@ -30,6 +30,24 @@ def test_the_plant_starts_last_and_waits_for_every_other_process():
     assert "wait_for:=estimator,controller" in dict(without)[NODES[-1]]
 
 
+def test_observers_together_record_in_the_monitors_process_and_the_plant_waits_for_both():
+    run = RigRun("s.yaml", bag="b", bag_split=("--max-bag-size", "100"), namespace="rig2",
+                 observers_together=True)
+    plan = dict((n.name, args) for n, args in run.plan())
+    assert list(plan) == ["estimator", "controller", "monitor", "plant"]
+    monitor = plan["monitor"]
+    assert monitor[monitor.index("--bag"):monitor.index("--ros-args")] == [
+        "--bag", "b", "--max-bag-size", "100"]
+    assert "__ns:=/rig2" in monitor  # both nodes of the process move with it
+    assert "wait_for:=estimator,controller,monitor,recorder" in plan["plant"]
+    # without a bag or without a monitor there is nothing to put together
+    assert [n.name for n, _ in RigRun(observers_together=True).plan()] == [
+        "estimator", "controller", "monitor", "plant"]
+    alone = RigRun(csv=None, bag="b", observers_together=True)
+    assert [n.name for n in alone.started()] == ["estimator", "controller", "recorder", "plant"]
+    assert alone.awaited() == ["estimator", "controller", "recorder"]
+
+
 def test_a_namespace_moves_every_process_and_its_clock():
     for node, args in RigRun(namespace="rig2", bag="b").plan():
         assert args[args.index("-r") + 1] == "__ns:=/rig2", node.name

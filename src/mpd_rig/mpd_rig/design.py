@@ -25,8 +25,9 @@ from . import nominal
 
 #: the best design of the search over lead_tau, k, a_m, a_r, predictor_gain,
 #: design_actuator_zeta, gamma_omega and gamma_sigma (benchmarks/search_l1_designs.py;
-#: docs/model.md, 'Condition (9)'): it meets (9) over the envelope, the step and the Monte
-#: Carlo targets, and misses the kick and loss targets of the adaptation (not the default)
+#: docs/model.md, 'Condition (9)'): it meets (9) over the envelope with the well's actuator
+#: (not with the plant's ζ above about 0.84), the step and the Monte Carlo targets, and misses
+#: the kick and loss targets of the adaptation (not the default)
 SEARCH_9 = {"a_m": -0.27, "k": -0.24, "gamma_omega": 9.4, "gamma_sigma": 2.5, "a_r": -0.32,
             "lead_tau": 0.3, "predictor_gain": 0.37, "design_actuator_zeta": 0.53}
 
@@ -78,15 +79,17 @@ def envelope(a_m: float, params: PlantParams | None = None,
     return Envelope(min(omegas), max(omegas), min(thetas), max(thetas), len(omegas))
 
 
-def envelope_condition_9(params: L1Params) -> tuple[Envelope, list[DesignPoint]]:
+def envelope_condition_9(params: L1Params, actuator_zeta: float | None = None
+                         ) -> tuple[Envelope, list[DesignPoint]]:
     """Condition (9) of an L1 design over the plant envelope (``mpd-l1-check``'s second
     table): at the envelope's two extreme ω and at ω_0, with L = max |θ| of the envelope and
-    C(s) built on the nominal plant's actuator F(s), not on the design's model of it."""
+    C(s) built on the plant's actuator F(s) (the nominal one, or with damping
+    ``actuator_zeta``), not on the design's model of it."""
     env = envelope(params.a_m)
     plant = nominal.plant_params()
+    zeta = plant.actuator_zeta if actuator_zeta is None else actuator_zeta
     return env, condition_9(params, (env.omega_min, params.omega_0, env.omega_max),
-                            L=env.theta_bound,
-                            actuator=(plant.actuator_wn, plant.actuator_zeta))
+                            L=env.theta_bound, actuator=(plant.actuator_wn, zeta))
 
 
 @dataclass(frozen=True)

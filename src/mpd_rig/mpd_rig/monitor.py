@@ -172,10 +172,13 @@ class Monitor(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``mpd-monitor [--csv FILE] [--quiet]``: follow a rig until its run ends."""
+    """``mpd-monitor [--csv FILE] [--quiet] [--bag DIR [split options]]``: follow a rig until
+    its run ends; with ``--bag``, the recorder runs as a second node of this process."""
     import argparse
 
     from mpd_common.ros.main import run
+
+    from .recorder import Recorder, add_split_arguments
 
     parser = argparse.ArgumentParser(prog="mpd-monitor", description=__doc__)
     parser.add_argument("--csv", type=Path, help="write the time series here (as the run goes)")
@@ -183,6 +186,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--name", default="monitor", help="node name")
     parser.add_argument(NO_STATE_OPTION, action="store_true", help="the controller publishes "
                         "no ControllerState (one of your own): do not wait for it")
+    parser.add_argument("--bag", type=Path, help="also record every rig topic to this bag "
+                        "folder, as `mpd-record BAG` would, with a node named recorder in this "
+                        "process (one process for both observers: the rig's publishers deliver "
+                        "to one process less); the bag is closed when the monitor ends")
+    add_split_arguments(parser)
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
-    return run(lambda: Monitor(args.name, args.quiet, args.csv, not args.no_controller_state),
-               [sys.argv[0], *ros_args])
+    state = not args.no_controller_state
+
+    def nodes() -> list[Node]:
+        made = [Monitor(args.name, args.quiet, args.csv, state)]
+        if args.bag is not None:
+            made.append(Recorder(args.bag, max_duration=args.max_bag_duration,
+                                 max_size=args.max_bag_size, controller_state=state))
+        return made
+
+    return run(nodes, [sys.argv[0], *ros_args])

@@ -109,31 +109,38 @@ class Recorder(Node):
               f"{self.writer.path}", flush=True)
 
 
+def _non_negative(kind: type, unit: str):
+    """An argparse type: a finite number >= 0 of ``kind``."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number of {unit}") from None
+        if not 0 <= value < float("inf"):
+            raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number of {unit} "
+                                             f">= 0 (0: no split)")
+        return value
+    return parse
+
+
+def add_split_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--max-bag-duration`` and ``--max-bag-size``, as ``ros2 bag record`` has them."""
+    parser.add_argument("--max-bag-duration", type=_non_negative(float, "seconds"), default=0.0,
+                        metavar="SECONDS", help="start a new file when the current one spans "
+                        "more than this (sim time, s); 0 (default): no split")
+    parser.add_argument("--max-bag-size", type=_non_negative(int, "bytes"), default=0,
+                        metavar="BYTES", help="start a new file when the current one reaches "
+                        "this size (bytes); 0 (default): no split")
+
+
 def main(argv: list[str] | None = None) -> int:
     """``mpd-record BAG [--topics T ...] [--max-bag-duration S] [--max-bag-size B]``: record
     until SIGINT/SIGTERM, splitting the bag into several files like ``ros2 bag record``."""
-    def non_negative(kind: type, unit: str):  # an argparse type: a finite number >= 0
-        def parse(text: str):
-            try:
-                value = kind(text)
-            except ValueError:
-                raise argparse.ArgumentTypeError(f"{text!r} is not a number of {unit}") from None
-            if not 0 <= value < float("inf"):
-                raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number of {unit} "
-                                                 f">= 0 (0: no split)")
-            return value
-        return parse
-
     parser = argparse.ArgumentParser(prog="mpd-record", description=__doc__)
     parser.add_argument("bag", type=Path, help="bag folder to create (must not exist)")
     parser.add_argument("--topics", nargs="+", help="only these topics")
     parser.add_argument("--name", default="recorder", help="node name")
-    parser.add_argument("--max-bag-duration", type=non_negative(float, "seconds"), default=0.0,
-                        metavar="SECONDS", help="start a new file when the current one spans "
-                        "more than this (sim time, s); 0 (default): no split")
-    parser.add_argument("--max-bag-size", type=non_negative(int, "bytes"), default=0,
-                        metavar="BYTES", help="start a new file when the current one reaches "
-                        "this size (bytes); 0 (default): no split")
+    add_split_arguments(parser)
     parser.add_argument(NO_STATE_OPTION, action="store_true", help="the controller publishes "
                         "no ControllerState (one of your own): do not wait for it")
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])

@@ -79,6 +79,9 @@ class RigRun:
     #: the command line of a controller of your own, started in place of ours (README, "Bring
     #: your own controller"); () = ours
     controller_command: Sequence[str] = ()
+    #: with a monitor and a recorder: run the recorder as a second node of the monitor's
+    #: process (``mpd-monitor --bag``), one process for both observers (faster lock-step)
+    observers_together: bool = False
 
     def __post_init__(self) -> None:
         if self.mode is not None and self.mode not in MODES:
@@ -96,7 +99,7 @@ class RigRun:
         """The processes of this run, in start order (an external controller as the
         controller, its command's first word as the executable)."""
         skip = {"monitor"} if self.csv is None else set()
-        if self.bag is None:
+        if self.bag is None or self._recorder_in_monitor():
             skip.add("recorder")
         nodes = [n for n in NODES if n.name not in skip]
         if self.controller_command:
@@ -111,6 +114,8 @@ class RigRun:
         no_state = [NO_STATE_OPTION] if self.controller_command else []
         if node.name == "monitor":
             args = ["--csv", str(self.csv)] + (["--quiet"] if self.quiet else []) + no_state
+            if self._recorder_in_monitor():
+                args += ["--bag", str(self.bag), *self.bag_split]
             return args + (["--ros-args", *ros] if ros else [])
         if node.name == "recorder":
             args = [str(self.bag), *self.bag_split, *no_state]
@@ -144,7 +149,12 @@ class RigRun:
         """The nodes the plant waits for before it starts time."""
         if self.wait_for is not None:
             return list(self.wait_for)
-        return [n.name for n in self.started() if n.name != "plant"]
+        names = [n.name for n in self.started() if n.name != "plant"]
+        return names + ["recorder"] if self._recorder_in_monitor() else names
+
+    def _recorder_in_monitor(self) -> bool:
+        """Whether the recorder runs in the monitor's process."""
+        return self.observers_together and self.csv is not None and self.bag is not None
 
     def plan(self) -> list[tuple[RigNode, list[str]]]:
         """Every process of the run with its arguments, in start order."""
@@ -187,6 +197,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--bag", help="the recorder's bag folder (default: no recorder)")
     p.add_argument("--max-bag-duration", help="passed to mpd-record")
     p.add_argument("--max-bag-size", help="passed to mpd-record")
+    p.add_argument("--observers-together", action="store_true", help="the recorder as a "
+                   "second node of the monitor's process (mpd-monitor --bag)")
     p.add_argument("--params-file", nargs=2, action="append", default=[],
                    metavar=("NODE", "FILE"))
     p.add_argument("--well-file", help="the well description (default: config's well.yaml)")
@@ -205,7 +217,8 @@ def main(argv: list[str] | None = None) -> int:
                       for x in (f"--{opt.replace('_', '-')}", getattr(args, opt))],
                      {node: str(Path(f).resolve()) for node, f in args.params_file},
                      well_file=str(Path(args.well_file).resolve()) if args.well_file else None,
-                     controller_command=shlex.split(args.controller))
+                     controller_command=shlex.split(args.controller),
+                     observers_together=args.observers_together)
     except ValueError as exc:
         print(f"mpd-rig-plan: error: {exc}", file=sys.stderr)
         return 2

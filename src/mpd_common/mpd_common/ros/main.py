@@ -15,7 +15,7 @@ from __future__ import annotations
 import signal
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.duration import Duration
@@ -64,29 +64,32 @@ def flush(node: Node, timeout: float = 5.0) -> None:
                                   f"{timeout} s on {', '.join(late)}")
 
 
-def run(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Create the node and spin it until shutdown; return the process exit code.
+def run(make_node: Callable[[], Node | Sequence[Node]], args: list[str] | None = None) -> int:
+    """Create the node (or several, one process hosting them all, as a component container
+    does) and spin them until shutdown; return the process exit code.
 
-    A node may define ``spin_once(executor)`` (its own loop body, e.g. the plant's steps);
-    otherwise the executor is spun with a 0.1 s timeout. On the way out ``drain(executor)`` (if
-    defined) may still take what is queued, then ``close()`` runs while the node can still
-    publish.
+    The first node may define ``spin_once(executor)`` (its own loop body, e.g. the plant's
+    steps, spinning every node of the process); otherwise the executor is spun with a 0.1 s
+    timeout. On the way out each node's ``drain(executor)`` (if defined) may still take what
+    is queued, then each ``close()`` runs while the nodes can still publish.
     """
     rclpy.init(args=args if args is not None else sys.argv,
                signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, _on_signal)
     signal.signal(signal.SIGTERM, _on_signal)
     executor = EventsExecutor()
-    node = None
+    nodes: list[Node] = []
     code = 0
     try:
         try:
-            node = make_node()
+            made = make_node()
+            nodes = [made] if isinstance(made, Node) else list(made)
         except (ValueError, KeyError, OSError, ParameterException) as exc:
             print(f"error: cannot start node: {exc}", file=sys.stderr)
             return 2
-        executor.add_node(node)
-        step = getattr(node, "spin_once", None)
+        for node in nodes:
+            executor.add_node(node)
+        step = getattr(nodes[0], "spin_once", None)
         while rclpy.ok() and not _signals:
             if step is not None:
                 step(executor)
@@ -97,22 +100,23 @@ def run(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     except NodeExit as exc:
         code = exc.code
         if code:
-            node.get_logger().error(str(exc))
+            nodes[0].get_logger().error(str(exc))
         else:
-            node.get_logger().info(str(exc))
+            nodes[0].get_logger().info(str(exc))
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        if node is not None:
+        for node in nodes:
             drain = getattr(node, "drain", None)
             if drain is not None:
                 drain(executor)
+        for node in nodes:
             close = getattr(node, "close", None)
             if close is not None:
                 close()
             flush(node)
         executor.shutdown()
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return code

@@ -11,6 +11,7 @@ from mpd_l1_controller.runtime import ControllerRuntime
 
 from ..design import envelope_condition_9
 from ..linear_loop import loop_poles
+from ..montecarlo import RANGES
 from ..scenarios import config_dir, node_parameters
 from .pipes import pipe_safe
 
@@ -39,6 +40,12 @@ def main(argv: list[str] | None = None) -> int:
           f"{env.points} points): omega in [{env.omega_min:.2f}, {env.omega_max:.2f}], "
           f"theta in [{env.theta_min:.3f}, {env.theta_max:.3f}]")
     print(format_report(points))
+    for zeta in RANGES["actuator_zeta"][:2]:
+        _, at_zeta = envelope_condition_9(p, actuator_zeta=zeta)
+        print(f"\nThe same envelope with the plant's actuator damped at zeta = {zeta} (the "
+              f"Monte Carlo's range), C(s) built on that F(s):")
+        print(format_report(at_zeta))
+        points = points + at_zeta
     print("\nLinearised sampled loop at 340 bar, 600 l/min (plant, estimator, controller, "
           "T = 50 ms), its dominant pole:")
     for tau, tau_0 in ((0.0, 0.0), (1.0, 0.0), (1.0, 0.9)):
