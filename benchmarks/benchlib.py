@@ -388,7 +388,7 @@ def node_argv(rig, node: str, executor: str = "events", profile: Path | None = N
     ``profile`` (a path prefix) runs it under cProfile (profile_node.py)."""
     from mpd_rig.launcher import executable
 
-    args = rig._node_args(node)  # the launcher's own parameter assembly
+    args = rig._node_argv(node)[1:]  # the launcher's own arguments, without its executable
     if profile is not None:
         return [sys.executable, str(BENCH / "profile_node.py"), str(profile), node, *args]
     if executor == "events":
