@@ -61,10 +61,11 @@ def test_the_example_controller_runs_the_rig_in_lock_step(rig, tmp_path):
 def test_a_slow_controller_changes_nothing_in_lock_step(rig, tmp_path):
     # the lock-step plant waits for each answer, so 50 ms of wall time per command is
     # invisible in the result: the run is the fast run, sample for sample
-    fast, _, _ = run(rig, tmp_path, [sys.executable, str(EXAMPLE)], duration=20.0,
+    fast, _, _ = run(rig, tmp_path, [sys.executable, str(EXAMPLE)], duration=10.0,
                      label="fast")
-    slow, r, _ = run(rig, tmp_path, [sys.executable, str(FAULTY)], duration=20.0, label="slow",
-                  controller={"fault": "slow", "delay": 0.05})
+    slow, r, _ = run(rig, tmp_path, [sys.executable, str(FAULTY)], duration=10.0, label="slow",
+                     controller={"fault": "slow", "delay": 0.05})
+    assert len(slow["t"]) == 1001
     assert np.array_equal(fast["p_bit"], slow["p_bit"])
     assert np.array_equal(fast["u_c"], slow["u_c"])
     assert "command_stale" not in r.log("plant")

@@ -19,9 +19,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 
-#: topics whose publishers must exist and be matched before the gate opens.
-REQUIRED = ("/mpd/truth", "/mpd/estimate", "/mpd/choke_command", "/mpd/controller_state",
-            "/mpd/rig_status", "/clock")
+#: topics whose publishers must exist and be matched before the gate opens (names as the
+#: nodes create them: a namespace and remappings apply, see :class:`TopsideGate`)
+REQUIRED = tuple(t.name for t in (topics.TRUTH, topics.ESTIMATE, topics.COMMAND,
+                                  topics.CONTROLLER_STATE, topics.RIG_STATUS, topics.CLOCK))
 #: the observers' option for a controller that publishes no ControllerState (one of your own)
 NO_STATE_OPTION = "--no-controller-state"
 
@@ -30,7 +31,7 @@ def required(controller_state: bool = True) -> tuple[str, ...]:
     """The topics the gate waits for; without the controller state if the controller
     publishes none."""
     return REQUIRED if controller_state else tuple(
-        t for t in REQUIRED if t != "/mpd/controller_state")
+        t for t in REQUIRED if t != topics.CONTROLLER_STATE.name)
 
 
 #: wall time the match must hold before the gate opens: this node's readers see a writer
@@ -39,13 +40,17 @@ _SETTLE = 0.5
 
 
 class TopsideGate:
-    """Calls ``open_gate()`` once ``subscriptions`` are matched (or after ``timeout`` s)."""
+    """Calls ``open_gate()`` once those of ``subscriptions`` (by resolved topic name) that are
+    ``awaited`` are matched, or after ``timeout`` s. ``awaited`` names are resolved by the
+    node, so a rig under a namespace (``__ns``, ``/clock`` remapped) waits for its own
+    topics."""
 
     def __init__(self, node: Node, subscriptions: Mapping[str, Subscription],
                  open_gate: Callable[[], None], timeout: float = 30.0,
                  awaited: Sequence[str] = REQUIRED) -> None:
         self.node = node
-        self.subs = {n: s for n, s in subscriptions.items() if n in awaited}
+        wanted = {node.resolve_topic_name(n) for n in awaited}
+        self.subs = {n: s for n, s in subscriptions.items() if n in wanted}
         self.open_gate = open_gate
         self.deadline = time.monotonic() + timeout
         self._matched_at: float | None = None
