@@ -45,9 +45,10 @@ def test_lockstep_run_reproduces_paper_and_matches_offline(rig, name):
     assert all(c.holds for c in claims), "\n".join(map(str, claims))
 
 
-def test_free_running_at_5x_tracks_offline(rig):
-    # x5 leaves room on a loaded 2-core machine; the highest scale is a benchmark figure
-    ros, r = ros_run(rig, "paper_integrated", mode="free", scale=5.0)
+def test_free_running_at_10x_tracks_offline(rig):
+    # x10 (one frame per control period) leaves room on a loaded 2-core machine; the highest
+    # passing scale is a benchmark figure (bench_free_scale.py)
+    ros, r = ros_run(rig, "paper_integrated", mode="free", scale=10.0)
     offline = simulate(get_scenario("paper_integrated")).data
     assert compare(ros, offline) < 0.5
     assert "cannot keep time_scale" not in r.log("plant")
