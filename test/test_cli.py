@@ -107,10 +107,11 @@ def test_mpd_l1_check_judges_condition_9_also_at_the_monte_carlo_actuator_dampin
     assert out.returncode == 0, out.stderr
     tables = out.stdout.split("damped at zeta = ")
     assert len(tables) == 3 and tables[1].startswith("0.5") and tables[2].startswith("1.0")
-    envelope = tables[0].split("Plant envelope")[1]
-    assert "holds" in envelope and "not met" not in envelope
-    assert "not met" not in tables[1].split("\n\n")[0]
-    assert "not met" in tables[2].split("\n\n")[0]
+    verdicts = [[line.split()[-1] for line in block.split("\n\n")[0].splitlines()
+                 if line.split() and line.split()[0].startswith("-")]
+                for block in (tables[0].split("Plant envelope")[1].split("\n", 1)[1],
+                              tables[1], tables[2])]
+    assert verdicts == [["holds"] * 3, ["holds"] * 3, ["holds", "holds", "met"]], verdicts
     assert "stability rests on the simulated envelope" in out.stdout
 
 

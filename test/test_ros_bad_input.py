@@ -6,7 +6,7 @@ import time
 from mpd_common.ros import topics
 from mpd_common.ros.frames import make_frame
 from mpd_interfaces.msg import ChokeCommand, ControllerState, RigStatus, TopsideFrame
-from mpd_rig.cli.ros_client import ask
+from mpd_rig.cli.ros_client import set_parameters
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
@@ -50,8 +50,7 @@ def test_nan_command_and_nan_measurement_are_rejected(rig, ros, spin_until):
     assert states[-1].law == "hold" and math.isnan(states[-1].p_bit_fb)
     client = AsyncParameterClient(node, "plant")
     assert client.wait_for_services(timeout_sec=TIMEOUT)
-    ask(executor, lambda: client.set_parameters([Parameter("paused", value=False)]), TIMEOUT,
-        "plant")
+    set_parameters(executor, client, [Parameter("paused", value=False)], TIMEOUT, "plant")
     spin_until(lambda: not r.alive("plant"), "the end of the run")
     assert r.wait("plant", 1.0) == 0, r.log("plant")[-2000:]
     assert r.alive("estimator") and r.alive("controller")

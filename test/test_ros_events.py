@@ -10,7 +10,7 @@ import yaml
 from mpd_common.ros import topics
 from mpd_common.ros.time import to_time_msg
 from mpd_interfaces.msg import AppliedChange, RigStatus, ScenarioEvent, TopsideFrame
-from mpd_rig.cli.ros_client import ask
+from mpd_rig.cli.ros_client import ask, set_parameters
 from mpd_rig.launcher import executable
 from mpd_rig.scenarios import get_scenario, scenario_path
 from mpd_rig.simulation import simulate
@@ -67,7 +67,7 @@ class RigProbe:
         client = AsyncParameterClient(self.node, node)
         assert client.wait_for_services(timeout_sec=TIMEOUT)
         change = [Parameter(k, value=v) for k, v in values.items()]
-        return ask(self.executor, lambda: client.set_parameters(change), TIMEOUT, node).results
+        return set_parameters(self.executor, client, change, TIMEOUT, node)
 
     def get(self, node, name):
         client = AsyncParameterClient(self.node, node)

@@ -25,7 +25,7 @@ from mpd_interfaces.msg import (
     RigStatus,
     TopsideFrame,
 )
-from mpd_rig.cli.ros_client import ask
+from mpd_rig.cli.ros_client import set_parameters
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
@@ -153,8 +153,7 @@ def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros, sp
                              topics.COMMAND.qos)
     client = AsyncParameterClient(node, "plant")
     assert client.wait_for_services(timeout_sec=TIMEOUT)
-    ask(executor, lambda: client.set_parameters([Parameter("paused", value=False)]), TIMEOUT,
-        "plant")
+    set_parameters(executor, client, [Parameter("paused", value=False)], TIMEOUT, "plant")
     spin_until(lambda: not r.alive("plant"), "the end of the run")
     assert r.wait("plant", 1.0) == 0, r.log("plant")[-2000:]
     assert r.alive("estimator") and r.alive("controller")

@@ -8,7 +8,7 @@ import pytest
 from mpd_estimator.specs import SPECS as ESTIMATOR_SPECS
 from mpd_l1_controller.specs import SPECS as CONTROLLER_SPECS
 from mpd_plant_sim.specs import SPECS as PLANT_SPECS
-from mpd_rig.cli.ros_client import ask
+from mpd_rig.cli.ros_client import ask, set_parameters
 from mpd_rig.launcher import executable
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
@@ -66,8 +66,8 @@ def test_sets_are_validated_with_reasons(ros, idle_rig):
     cs = clients(ros, ("plant", "estimator", "controller"))
 
     def set_one(name, param, value):
-        change = [Parameter(param, value=value)]
-        (res,) = call(executor, lambda: cs[name].set_parameters(change)).results
+        (res,) = set_parameters(executor, cs[name], [Parameter(param, value=value)], TIMEOUT,
+                                name)
         return res
 
     res = set_one("plant", "q_pump", 0.5)

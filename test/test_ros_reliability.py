@@ -19,7 +19,7 @@ from mpd_interfaces.msg import (
     TopsideFrame,
 )
 from mpd_rig.bagio import read_messages, read_run
-from mpd_rig.cli.ros_client import ask
+from mpd_rig.cli.ros_client import set_parameters
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import read_csv
@@ -64,8 +64,8 @@ class Watch:
         client = AsyncParameterClient(self.node, "plant")
         assert client.wait_for_services(timeout_sec=60.0)
         change = [Parameter(k, value=v) for k, v in values.items()]
-        answer = ask(self.executor, lambda: client.set_parameters(change), 60.0, "plant")
-        assert all(r.successful for r in answer.results)
+        assert all(r.successful for r in set_parameters(self.executor, client, change, 60.0,
+                                                         "plant"))
 
     def raised(self, node, code):
         return [from_time_msg(a.header.stamp) for a in self.alarms

@@ -192,13 +192,21 @@ def main(argv: list[str] | None = None) -> int:
                         "to one process less); the bag is closed when the monitor ends")
     add_split_arguments(parser)
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
+    if args.bag is None and (args.max_bag_duration or args.max_bag_size):
+        parser.error("--max-bag-duration and --max-bag-size need --bag")
     state = not args.no_controller_state
 
     def nodes() -> list[Node]:
-        made = [Monitor(args.name, args.quiet, args.csv, state)]
-        if args.bag is not None:
-            made.append(Recorder(args.bag, max_duration=args.max_bag_duration,
-                                 max_size=args.max_bag_size, controller_state=state))
-        return made
+        if args.bag is None:
+            return [Monitor(args.name, args.quiet, args.csv, state)]
+        # the recorder first: a bag folder it refuses leaves the CSV untouched
+        recorder = Recorder(args.bag, max_duration=args.max_bag_duration,
+                            max_size=args.max_bag_size, controller_state=state)
+        try:
+            return [Monitor(args.name, args.quiet, args.csv, state), recorder]
+        except (ValueError, KeyError, OSError):
+            recorder.close()
+            recorder.destroy_node()
+            raise
 
     return run(nodes, [sys.argv[0], *ros_args])

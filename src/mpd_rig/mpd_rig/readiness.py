@@ -51,6 +51,9 @@ class TopsideGate:
         self.node = node
         wanted = {node.resolve_topic_name(n) for n in awaited}
         self.subs = {n: s for n, s in subscriptions.items() if n in wanted}
+        if not self.subs:
+            node.get_logger().warning(f"none of the awaited topics {sorted(wanted)} is among "
+                                      f"this node's subscriptions: the gate waits for nothing")
         self.open_gate = open_gate
         self.deadline = time.monotonic() + timeout
         self._matched_at: float | None = None

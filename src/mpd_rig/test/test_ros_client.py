@@ -3,7 +3,7 @@
 import time
 
 import pytest
-from mpd_rig.cli.ros_client import ask
+from mpd_rig.cli.ros_client import ask, set_parameters
 from rclpy.task import Future
 
 
@@ -61,3 +61,50 @@ def test_no_answer_is_a_timeout_naming_the_node():
         ask(Idle(), send, timeout=0.5, what="plant", resend=0.1)
     assert 0.5 <= time.monotonic() - start < 1.5
     assert 2 <= len(sent) <= 4  # resent at 0.1, 0.3 (doubling), not in a busy loop
+
+
+class SlowService:
+    """A parameter client whose set is answered ``delay`` s after it was sent."""
+
+    def __init__(self, delay: float) -> None:
+        self.delay = delay
+        self.sets: list[tuple[float, Future]] = []
+
+    def get_parameters(self, names) -> Future:
+        future = Future()
+        future.set_result("values")
+        return future
+
+    def set_parameters(self, parameters) -> Future:
+        self.sets.append((time.monotonic(), Future()))
+        return self.sets[-1][1]
+
+
+class Answering(Idle):
+    def __init__(self, service: SlowService) -> None:
+        self.service = service
+
+    def spin_once(self, timeout_sec: float) -> None:
+        super().spin_once(min(timeout_sec, 0.01))
+        for sent, future in self.service.sets:
+            if not future.done() and time.monotonic() - sent >= self.service.delay:
+                future.set_result(type("Result", (), {"results": ["done"]})())
+
+    def spin_until_future_complete(self, future: Future, timeout_sec: float) -> None:
+        end = time.monotonic() + timeout_sec
+        while not future.done() and time.monotonic() < end:
+            self.spin_once(0.01)
+
+
+def test_a_set_is_sent_once_even_when_its_answer_is_slow():
+    # a set is not idempotent (the estimator's reset, a one-shot pause_at): never resent
+    service = SlowService(delay=2.5)
+    assert set_parameters(Answering(service), service, [], 10.0, "plant") == ["done"]
+    assert len(service.sets) == 1
+
+
+def test_an_unanswered_set_is_a_timeout():
+    service = SlowService(delay=60.0)
+    with pytest.raises(TimeoutError, match="no answer from plant within 0.5 s"):
+        set_parameters(Answering(service), service, [], 0.5, "plant")
+    assert len(service.sets) == 1

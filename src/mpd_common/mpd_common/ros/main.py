@@ -87,6 +87,8 @@ def run(make_node: Callable[[], Node | Sequence[Node]], args: list[str] | None =
         except (ValueError, KeyError, OSError, ParameterException) as exc:
             print(f"error: cannot start node: {exc}", file=sys.stderr)
             return 2
+        if not nodes:
+            raise ValueError("make_node made no node")
         for node in nodes:
             executor.add_node(node)
         step = getattr(nodes[0], "spin_once", None)
@@ -106,17 +108,32 @@ def run(make_node: Callable[[], Node | Sequence[Node]], args: list[str] | None =
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        for node in nodes:
-            drain = getattr(node, "drain", None)
-            if drain is not None:
-                drain(executor)
-        for node in nodes:
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            flush(node)
-        executor.shutdown()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            _for_each(nodes, lambda node: getattr(node, "drain", lambda _: None)(executor))
+            # the last made first, as destructors run: each closes even if another fails
+            _for_each(nodes[::-1], _close)
+        finally:
+            executor.shutdown()
+            for node in nodes:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return code
+
+
+def _close(node: Node) -> None:
+    close = getattr(node, "close", None)
+    if close is not None:
+        close()
+    flush(node)
+
+
+def _for_each(nodes: Sequence[Node], action: Callable[[Node], None]) -> None:
+    """``action`` on every node; the first exception is raised once all have had their turn."""
+    failure: BaseException | None = None
+    for node in nodes:
+        try:
+            action(node)
+        except Exception as exc:  # noqa: BLE001 (re-raised below)
+            failure = failure or exc
+    if failure is not None:
+        raise failure

@@ -17,7 +17,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.parameter_client import AsyncParameterClient
 
-from .ros_client import ask, client_node
+from .ros_client import ask, client_node, set_parameters
 
 _TYPE_NAMES = {ParameterType.PARAMETER_BOOL: "boolean", ParameterType.PARAMETER_INTEGER: "integer",
                ParameterType.PARAMETER_DOUBLE: "double", ParameterType.PARAMETER_STRING: "string",
@@ -83,9 +83,8 @@ def main(argv: list[str] | None = None) -> int:
             if d.type == ParameterType.PARAMETER_DOUBLE and isinstance(value, int) \
                     and not isinstance(value, bool):
                 value = float(value)
-            change = [Parameter(args.name, value=value)]
-            (result,) = ask(executor, lambda: client.set_parameters(change), args.timeout,
-                            node_name).results
+            (result,) = set_parameters(executor, client, [Parameter(args.name, value=value)],
+                                       args.timeout, node_name)
             if result.successful:
                 print("Set parameter successful")
                 return 0
