@@ -204,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
                             max_size=args.max_bag_size, controller_state=state)
         try:
             return [Monitor(args.name, args.quiet, args.csv, state), recorder]
-        except (ValueError, KeyError, OSError):
+        except BaseException:  # whatever stops the monitor: the bag is closed, then re-raised
             recorder.close()
             recorder.destroy_node()
             raise
