@@ -11,7 +11,8 @@ plants; the PI runs once per scenario). Targets (issue 10, item 2): (9) < 1, ±1
 overshoot ≤ 0.5 bar, |z| > 1 with the unmodified delay only, pass ≥ 99 % / ≥ 95 %, win ≥ 50 %
 / ≥ 90 %; and the adaptation's (item 1): the lumped estimate θ̂p̄ + σ̂ across a kick and a
 loss within 20 % of eq. (7), ω̂ 10 % of the way to a plugged choke's gain in 120 s.
-``--grid`` adds every combination of ``--lead`` and ``--k``.
+``--grid`` adds every combination of ``--lead`` and ``--k`` (``--scaled``: with
+``input_scaling: sqrt_dp``).
 
 ``bash scripts/bench.sh --only designs`` (about 10 s per design at 200 plants).
 """
@@ -38,6 +39,13 @@ DESIGNS: dict[str, dict[str, object]] = {
     # hold of ω̂ after a limited command
     "search_9": SEARCH_9,
     "search_9_hold": SEARCH_9 | {"hold_omega_limited": True},
+    # the scaled input v = z_c sqrt(dp/dp_ref) (docs/model.md, 'The scaled input'): with the
+    # default gains, with the gain (9) asks for, and that with the hold and a faster σ̂
+    "sqrt_dp": {"input_scaling": "sqrt_dp"},
+    "sqrt_dp_lead_0.4_k_-0.15": {"input_scaling": "sqrt_dp", "lead_tau": 0.4, "k": -0.15},
+    "sqrt_dp_lead_0.4_k_-0.15_hold": {"input_scaling": "sqrt_dp", "lead_tau": 0.4, "k": -0.15,
+                                      "gamma_omega": 2.0, "gamma_sigma": 3.0,
+                                      "hold_omega_limited": True},
 }
 SCENARIOS = ("paper_integrated", "paper_pump_drop")
 
@@ -90,7 +98,10 @@ class Judge:
         _, points = envelope_condition_9(p)
         res = simulate(get_scenario("paper_integrated"), {"controller": design})
         t, e = res["t"], res["p_bit"] - res["r"]
+        damped = [pt.product for zeta in (0.5, 1.0)
+                  for pt in envelope_condition_9(p, actuator_zeta=zeta)[1]]
         out = {"c9": max(pt.product for pt in points),
+               "c9_damping": max([pt.product for pt in points] + damped),
                "settle": float(settle_time(t, res["p_bit"], res["r"], 1.0)),
                "overshoot": float(max(e.max(), 0.0))}
         for key, tau, tau_0 in (("z_no_delay", 0.0, 0.0), ("z_delay", 1.0, 0.0),
@@ -104,6 +115,8 @@ class Judge:
 
 
 UNITS = {"c9": ("", "worst ||G||_L1·L over the plant envelope (target < 1)"),
+         "c9_damping": ("", "the same, worst also with the plant's actuator at ζ 0.5 and 1.0 "
+                        "(the Monte Carlo's range)"),
          "settle": ("s", "paper_integrated: settling into ±1 bar of 340 (target ≤ 15)"),
          "overshoot": ("bar", "paper_integrated (target ≤ 0.5)"),
          "z_no_delay": ("", "dominant |z|, no delay (< 1)"),
@@ -127,11 +140,15 @@ def main() -> int:
     p.add_argument("--grid", action="store_true", help="also every --lead x --k design")
     p.add_argument("--lead", type=float, nargs="+", default=[0.3, 0.5, 0.7])
     p.add_argument("--k", type=float, nargs="+", default=[-0.1, -0.15, -0.2])
+    p.add_argument("--scaled", action="store_true",
+                   help="the --grid designs with input_scaling: sqrt_dp")
     args = p.parse_args()
     designs = dict(DESIGNS)
     if args.grid:
         for lead, k in itertools.product(args.lead, args.k):
-            designs[f"lead_{lead:g}_k_{k:g}"] = {"lead_tau": lead, "k": k}
+            scaled = {"input_scaling": "sqrt_dp"} if args.scaled else {}
+            designs[f"{'sqrt_dp_' if args.scaled else ''}lead_{lead:g}_k_{k:g}"] = {
+                "lead_tau": lead, "k": k, **scaled}
     judge = Judge(args.runs)
     figs: dict = {}
     for name, design in designs.items():

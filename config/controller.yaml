@@ -61,6 +61,12 @@
     predictor_gain: 0.1
     # hold omega_hat, (11a), at the sample after a command that was saturated or rate limited: while the loop is open at a limit the prediction error reflects the limit and the unmodelled actuator, not the input gain
     hold_omega_limited: false
+    # input of (10)-(12): the opening z_c, or v = z_c sqrt((p_choke - p_0)/choke_dp_ref) (sqrt_dp), whose gain does not move with the operating point; omega_hat and its bounds are per unit of that input (one of: opening, sqrt_dp)
+    input_scaling: opening
+    # reference choke drop p_choke - p_0 at which v equals the opening (sqrt_dp) [bar]
+    choke_dp_ref: 91.483
+    # smallest choke drop the scale of sqrt_dp uses, so that z_c = v/s stays finite with no flow [bar]
+    choke_dp_min: 1.0
     # proportional gain of the PI baseline; negative since the input gain is (SIMC tuning, see pi.py) [opening/bar]
     pi_kp: -0.0465
     # integral time of the PI baseline [s]

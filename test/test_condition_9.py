@@ -2,10 +2,11 @@
 (docs/model.md, 'Condition (9)')."""
 
 import numpy as np
+import pytest
 from mpd_l1_controller.design_check import condition_9
 from mpd_l1_controller.params import PAPER_DESIGN, L1Params
 from mpd_rig.adaptation import reservoir_step
-from mpd_rig.design import SEARCH_9, envelope_condition_9
+from mpd_rig.design import SEARCH_9, envelope, envelope_condition_9
 from mpd_rig.montecarlo import bounds_for, draw_plants, metrics, run_batch
 from mpd_rig.paper_claims import settle_time
 from mpd_rig.scenarios import get_scenario
@@ -15,6 +16,8 @@ from mpd_rig.simulation import simulate
 PAPER_LEAD = PAPER_DESIGN | {"lead_tau": 0.3, "k": -0.163}
 #: the default design with a smaller lead and more gain: meets (9) over the plant envelope
 DEFAULT_LEAD = {"lead_tau": 0.3, "k": -0.18}
+#: the scaled input (input_scaling: sqrt_dp) with a smaller lead and more gain
+SCALED = {"input_scaling": "sqrt_dp", "lead_tau": 0.4, "k": -0.15}
 
 
 def _products(params):
@@ -73,3 +76,26 @@ def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the
     default = reservoir_step("kick", {})  # the default: 0.36-0.70
     assert default.lowest > 0.3 and default.highest < 0.75
     assert abs(default.lumped_ratio - 1.0) <= 0.2
+
+
+def test_the_scaled_input_narrows_the_gain_spread_and_meets_condition_9_but_not_the_kick_target():
+    # the opening's gain moves 3.4x over the envelope (with p_choke); v = z_c sqrt(dp/dp_ref)
+    # moves only with β_a (±30 %), so one loop gain kω fits every plant
+    scaled, _ = envelope_condition_9(L1Params(input_scaling="sqrt_dp"))
+    assert scaled.omega_max / scaled.omega_min == pytest.approx(0.7 / 1.3, rel=1e-9)
+    raw = envelope(-0.15)
+    assert raw.omega_min / raw.omega_max > 3.3
+    # (9) with L = max |θ| of the plant, at the plant's actuator ζ 0.5, 0.7, 1.0: measured
+    # 0.81 / 0.87 / 0.96 scaled; the same gains on the opening 0.96 / 1.04 / 1.14
+    for zeta, limit in ((0.5, 0.82), (None, 0.88), (1.0, 0.97)):
+        points = envelope_condition_9(L1Params(**SCALED), actuator_zeta=zeta)[1]
+        assert all(p.satisfied for p in points) and max(p.product for p in points) < limit
+        same = envelope_condition_9(L1Params(**(SCALED | {"input_scaling": "opening"})),
+                                    actuator_zeta=zeta)[1]
+        assert max(p.product for p in same) > limit + 0.1
+    # what it misses (docs/model.md, 'The scaled input'): the step settles in 17.9 s (target
+    # 15) and a kick's 1.5 bar step still strokes the choke, ω̂ drifting in the ringing
+    res = simulate(get_scenario("paper_integrated"), {"controller": SCALED})
+    assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) > 17.0
+    kick = reservoir_step("kick", SCALED)
+    assert (kick.lowest, kick.highest) == (0.0, 1.0) and kick.lumped_ratio > 1.5

@@ -10,10 +10,10 @@ from mpd_rig.simulation import simulate
 from mpd_rig.study_workers import InProcess, Study
 
 
-def single_run(scenario, plants, i, controller_type):
+def single_run(scenario, plants, i, controller_type, controller=()):
     plant = {name: float(values[i]) for name, values in plants.items()}
     controller = {"controller_type": controller_type,
-                  "tau_0": float(mc.controller_batch(plants)["tau_0"][i])}
+                  "tau_0": float(mc.controller_batch(plants)["tau_0"][i]), **dict(controller)}
     return simulate(scenario, {"plant": plant, "controller": controller})
 
 
@@ -31,6 +31,18 @@ def test_batch_runs_equal_single_runs(name, controller_type):
         single = single_run(scenario, plants, i, controller_type)
         np.testing.assert_allclose(t, single["t"], rtol=0, atol=1e-12)
         np.testing.assert_allclose(r, single["r"], rtol=0, atol=1e-12)
+        assert np.max(np.abs(p[:, i] - single["p_bit"])) < 1e-9
+
+
+def test_batch_runs_with_the_scaled_input_equal_single_runs():
+    # input_scaling: sqrt_dp scales each run's input by its own p_choke (an array per sample)
+    scenario, design = get_scenario("paper_pump_drop"), {"input_scaling": "sqrt_dp"}
+    plants = mc.draw_plants(3, seed=7)
+    _, _, p = mc.run_batch(scenario, plants, "l1", {"controller": design})
+    _, _, unscaled = mc.run_batch(scenario, plants, "l1")
+    assert np.max(np.abs(p - unscaled)) > 0.05
+    for i in range(3):
+        single = single_run(scenario, plants, i, "l1", design)
         assert np.max(np.abs(p[:, i] - single["p_bit"])) < 1e-9
 
 

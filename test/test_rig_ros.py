@@ -88,6 +88,16 @@ def test_lockstep_with_the_paper_structure_matches_offline(rig):
     assert compare(ros, default) > 0.01  # the design does change the run
 
 
+def test_lockstep_with_the_scaled_input_matches_offline(rig):
+    # input_scaling: sqrt_dp: the node keeps its top-side subscription and scales the L1's
+    # input by each control instant's measured p_choke, which the pump drop moves (94 -> 69 bar)
+    design = {"input_scaling": "sqrt_dp"}
+    ros, _ = ros_run(rig, "paper_pump_drop", params={"controller": design})
+    offline = simulate(get_scenario("paper_pump_drop"), {"controller": design}).data
+    assert compare(ros, offline) == 0.0
+    assert compare(ros, simulate(get_scenario("paper_pump_drop")).data) > 0.1
+
+
 def test_lockstep_pi_baseline_matches_offline(rig):
     ros, _ = ros_run(rig, "pi_integrated")
     offline = simulate(get_scenario("pi_integrated")).data

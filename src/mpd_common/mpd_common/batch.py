@@ -41,6 +41,13 @@ def exp(x):
     return math.exp(x)
 
 
+def sqrt(x):
+    """√x, elementwise for arrays (both correctly rounded, so a batch equals the single run)."""
+    if isinstance(x, _ARRAY):
+        return np.sqrt(x)
+    return math.sqrt(x)
+
+
 def all_finite(x) -> bool:
     """True if x (or every element of it) is finite."""
     if isinstance(x, np.ndarray):

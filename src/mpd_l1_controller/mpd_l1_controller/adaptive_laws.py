@@ -26,15 +26,17 @@ from .params import L1Params
 
 
 def gradient_loop_number(params: L1Params, T: float) -> float:
-    """Φ(a_p, T) T R_Γ / (2 (1 + e^{a_p T})) at u = u_max, p = p_max: < 1 is stable at T (s).
+    """Φ(a_p, T) T R_Γ / (2 (1 + e^{a_p T})) at the largest input and p = p_max: < 1 is
+    stable at T (s).
 
     a_p = a_m − k_sp is the predictor's pole (a_m without the error feedback k_sp).
 
-    R_Γ = Γ_ω u_max² + Γ_θ p_max² + Γ_σ. Each channel's share of the number is its term of
-    R_Γ; the adaptation frequency of the loop is about sqrt(R_Γ) (rad/s).
+    R_Γ = Γ_ω u_max² + Γ_θ p_max² + Γ_σ (u_max scaled at p_choke = p_max with
+    input_scaling: sqrt_dp, :attr:`L1Params.input_max`). Each channel's share of the number is
+    its term of R_Γ; the adaptation frequency of the loop is about sqrt(R_Γ) (rad/s).
     """
     e = math.exp(params.a_p * T)
-    r_gamma = (params.gamma_omega * params.u_max ** 2 + params.gamma_theta * params.p_max ** 2
+    r_gamma = (params.gamma_omega * params.input_max ** 2 + params.gamma_theta * params.p_max ** 2
                + params.gamma_sigma)
     return phi(params.a_p, T) * T * r_gamma / (2.0 * (1.0 + e))
 

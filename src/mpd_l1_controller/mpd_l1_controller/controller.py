@@ -48,6 +48,9 @@ class L1Controller:
     the design actuator model predicts, F̂(s) u_c(t − τ_0), instead of u_c(t − τ_0), and η̂
     uses ω̂ F̂(s) u_c(t): η̂ is then no longer affine in u_c, and the integrator advances by
     −k T (η̂ − k_g r) (D = 1/s) or −k T L[η̂ − k_g r] (lead).
+    With ``input_scaling: sqrt_dp`` all of this is written in v = s z_c instead of the
+    opening (input_scaling.py): the history, the actuator models, the predictor, (11a) and
+    the integrator; the command is v/s, saturated and rate limited as an opening.
     Fed arrays (a batch of runs), it steps every run at once; τ_0 may then be an array too.
     """
 
@@ -79,21 +82,36 @@ class L1Controller:
         self._history: deque = deque(maxlen=n_max + 1)
         self.initialised = False
 
-    def reset(self, p_fb: float, u_c: float, r: float) -> None:
-        """Bumpless (re)start at the fed-back pressure p_fb (bar) and current opening u_c."""
+    def reset(self, p_fb: float, u_c: float, r: float, p_choke=None) -> None:
+        """Bumpless (re)start at the fed-back pressure p_fb (bar) and current opening u_c
+        (with input_scaling: sqrt_dp, at the measured choke pressure p_choke, bar)."""
         p = self.params
         self.u_c = clip(u_c, p.u_min, p.u_max)
         if self._lag is not None:
             self.u_c = np.broadcast_to(self.u_c, self._lag[1].shape).astype(float)
-        self._history = deque([self.u_c] * (self._n_max + 1), maxlen=self._n_max + 1)
+        v = self._input(self.u_c, p_choke)
+        self._history = deque([v] * (self._n_max + 1), maxlen=self._n_max + 1)
         if self.lead is not None:
             self.lead.reset(np.shape(self.u_c))
         for model in self._models():
-            model.reset(self.u_c)
+            model.reset(v)
         self.r_d = p_fb if self.params.a_r < 0.0 else r
         self._limited = False
-        self.law.reset(p_fb, self.u_c, self.r_d)
+        self.law.reset(p_fb, v, self.r_d)
         self.initialised = True
+
+    def _scale(self, p_choke):
+        """v/z_c at this sample (input_scaling.py); None for the opening itself."""
+        if not self.params.scaled:
+            return None
+        if p_choke is None:
+            raise ValueError("input_scaling = sqrt_dp needs the measured p_choke")
+        return self.params.input_scale(p_choke)
+
+    def _input(self, z_c, p_choke):
+        """The design's input v for the opening z_c: z_c itself, or s z_c with sqrt_dp."""
+        s = self._scale(p_choke)
+        return z_c if s is None else z_c * s
 
     def _models(self) -> list[ActuatorModel]:
         return [m for m in (self.actuator, self.actuator_law) if m is not None]
@@ -140,11 +158,18 @@ class L1Controller:
         self.r_d = r_next
         return r_next + slope / self.params.k_g
 
-    def step(self, p_fb: float, r: float) -> ControlOutput:
-        """One control step from the fed-back bottomhole pressure p_fb and set-point r (bar)."""
+    def step(self, p_fb: float, r: float, p_choke=None) -> ControlOutput:
+        """One control step from the fed-back bottomhole pressure p_fb and set-point r (bar),
+        and with input_scaling: sqrt_dp the measured choke pressure p_choke (bar).
+
+        The law works on the design's input v (the opening, or s z_c); the held opening is
+        re-expressed as v at this sample's scale s, and the command is limited as an opening.
+        """
         if not self.initialised:
             raise RuntimeError("L1Controller.step called before reset()")
         p, T, law = self.params, self.T, self.law
+        s = self._scale(p_choke)
+        v_c = self.u_c if s is None else self.u_c * s  # the held opening as v
         r = self._reference(r)
         model = self.actuator
         # (11): adaptive laws from p̃ at this sample, regressor u_c(t − τ_0) or F̂ u_c(t − τ_0);
@@ -159,18 +184,19 @@ class L1Controller:
         if self.actuator_law is not None:  # η̂ = ω̂ F̂ u_c + ...: not affine in u_c
             v_law = self.actuator_law.v
             eta_r = omega_u * v_law + rest
-            u_wanted = self.u_c - p.k * T * (eta_r if self.lead is None
-                                             else self.lead.step(eta_r))
+            v_wanted = v_c - p.k * T * (eta_r if self.lead is None else self.lead.step(eta_r))
         elif self.lead is None:  # D = 1/s: exact over T
             u_inf = -rest / omega_u
-            u_wanted = u_inf + (self.u_c - u_inf) * exp(-p.k * omega_u * T)
+            v_wanted = u_inf + (v_c - u_inf) * exp(-p.k * omega_u * T)
         else:
-            u_wanted = self.u_c - p.k * T * self.lead.step(omega_u * self.u_c + rest)
-        u_new, saturated, rate_limited = limit_command(u_wanted, self.u_c, p.u_min, p.u_max,
-                                                       p.rate_limit * T)
+            v_wanted = v_c - p.k * T * self.lead.step(omega_u * v_c + rest)
+        u_new, saturated, rate_limited = limit_command(
+            v_wanted if s is None else v_wanted / s, self.u_c, p.u_min, p.u_max,
+            p.rate_limit * T)
         self.u_c = u_new
+        v_new = u_new if s is None else u_new * s
         self._limited = saturated | rate_limited
-        self._history.append(u_new)
+        self._history.append(v_new)
         # (10) / Remark 2: predictor over [t, t + T] with u_c(t − τ_0), or with the opening
         # F̂ u_c(t − τ_0) the actuator model predicts over the period
         u_delayed = self._delayed()
@@ -180,7 +206,7 @@ class L1Controller:
             law.predict(p_fb, u_delayed, r, model.integral(u_delayed))
             model.step(u_delayed)
         if self.actuator_law is not None:
-            self.actuator_law.step(u_new)
+            self.actuator_law.step(v_new)
         return ControlOutput(u_new, saturated, rate_limited, law.p_hat, law.omega_hat,
                              law.theta_hat, law.sigma_hat,
-                             law.eta(u_new if v_law is None else v_law, p_fb))
+                             law.eta(v_new if v_law is None else v_law, p_fb))

@@ -9,8 +9,9 @@ estimate frames it receives, sample by sample in order. Sample k is processed on
 needs has arrived: the estimate of sample k, the true p_bit of sample k when ``feedback`` is
 ``truth`` (decoupled mode), and, before the first command, the top-side sample k (the choke
 set-point the plant holds, ``u_c_held``, starts the controller bumplessly, also after a
-restart mid-run). At control instants (normally the newest sample of a frame) it publishes
-the choke command and its state.
+restart mid-run), and every top-side sample k while an L1 with ``input_scaling: sqrt_dp``
+runs (it scales its input by the measured p_choke). At control instants (normally the newest
+sample of a frame) it publishes the choke command and its state.
 
 Safety: estimates are checked on arrival (step against stamp, order, no stamp from the
 future, p̄_bit inside the envelope); an unusable one in sequence is answered with a hold.
@@ -72,8 +73,9 @@ class ControllerNode(Node):
                                                topics.CONTROLLER_STATE.qos)
         self.create_subscription(BottomholeEstimateFrame, topics.ESTIMATE.name,
                                  self._on_estimate, topics.ESTIMATE.qos)
-        # the measured opening is needed only to start bumplessly, the true p_bit only in
-        # decoupled mode: those subscriptions exist only while needed (they cost callbacks)
+        # the measured opening is needed only to start bumplessly (and p_choke only by an L1
+        # with sqrt_dp), the true p_bit only in decoupled mode: those subscriptions exist
+        # only while needed (they cost callbacks)
         self._sub_topside = self.create_subscription(
             TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
         self._sub_truth = None
@@ -87,6 +89,10 @@ class ControllerNode(Node):
         self._estimates: dict[int, tuple[float, float]] = {}  # step -> (t, p̄_bit or NaN)
         self._truth: dict[int, float] = {}
         self._openings: dict[int, float] = {}
+        self._chokes: dict[int, float] = {}  # step -> measured p_choke (NaN if unusable)
+        # input_scaling is read-only: with sqrt_dp every sample waits for its p_choke, also
+        # under the PI, so that a live switch to the L1 finds it
+        self._scaled = self.runtime.params["input_scaling"] == "sqrt_dp"
         self._update_subscriptions()
         report = format_report(self.runtime.design_check())
         self.get_logger().info(
@@ -108,26 +114,36 @@ class ControllerNode(Node):
             self.destroy_subscription(self._sub_truth)
             self._sub_truth = None
             self._truth.clear()
-        if self.runtime.u_c is not None and self._sub_topside is not None:
+        topside = self.runtime.u_c is None or self._scaled
+        if topside and self._sub_topside is None:
+            self._sub_topside = self.create_subscription(
+                TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
+        elif not topside and self._sub_topside is not None:
             self.destroy_subscription(self._sub_topside)
             self._sub_topside = None
             self._openings.clear()
+            self._chokes.clear()
 
     def _on_topside(self, msg: TopsideFrame) -> None:
-        if self.runtime.u_c is not None:
+        if self.runtime.u_c is not None and not self._scaled:
             return
-        problem = frame_problem(msg, ("u_c_held",))
+        problem = frame_problem(msg, ("u_c_held", "p_choke"))
         if problem:
             self.health.reject(topics.TOPSIDE.name, "top-side frame", problem)
             return
-        for step, u in zip(msg.step, msg.u_c_held, strict=True):
+        for step, u, p_choke in zip(msg.step, msg.u_c_held, msg.p_choke, strict=True):
+            problem = self.runtime.choke_problem(p_choke)
+            if problem:  # kept as NaN: that sample is answered with a hold
+                self.health.reject(topics.TOPSIDE.name, f"p_choke of step {step}", problem)
+            self._chokes[step] = math.nan if problem else p_choke
             if not (math.isfinite(u) and 0.0 <= u <= 1.0):
                 self.health.reject(topics.TOPSIDE.name, f"top-side sample {step}",
                                    f"u_c_held = {u!r} is not an opening in [0, 1]")
                 continue
             self._openings[step] = u
-        while len(self._openings) > _KEEP:
-            del self._openings[min(self._openings)]
+        for kept in (self._openings, self._chokes):
+            while len(kept) > _KEEP:
+                del kept[min(kept)]
         self._drain()
 
     def _on_truth(self, msg: BottomholeTruthFrame) -> None:
@@ -177,19 +193,26 @@ class ControllerNode(Node):
                 p_true = self._truth.pop(step)
                 for old in [k for k in self._truth if k < step]:
                     del self._truth[old]
+            p_choke = None
+            if self._scaled:
+                if step not in self._chokes:
+                    return
+                p_choke = self._chokes.pop(step)
+                for old in [k for k in self._chokes if k < step]:
+                    del self._chokes[old]
             z_c = 0.0
             if self.runtime.u_c is None:
                 z_c = self._opening(step)
                 if z_c is None:
                     return
             t, p_est = self._estimates.pop(step)
-            self._process(step, t, p_est, p_true, z_c)
+            self._process(step, t, p_est, p_true, z_c, p_choke)
             self._update_subscriptions()
 
     def _process(self, step: int, t: float, p_est: float, p_true: float | None,
-                 z_c: float) -> None:
+                 z_c: float, p_choke: float | None) -> None:
         was_stale = self.runtime.feedback_stale(t)
-        result = self.runtime.process(t, p_est, p_true, z_c)
+        result = self.runtime.process(t, p_est, p_true, z_c, p_choke)
         self.bridge.record(result.applied)
         self.bridge.flush()
         cmd = result.command

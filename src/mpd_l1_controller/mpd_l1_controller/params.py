@@ -6,6 +6,8 @@ from dataclasses import dataclass, fields, replace
 
 from mpd_common.batch import all_finite, smallest
 
+from .input_scaling import SCALINGS, input_scale
+
 LAWS = ("gradient", "piecewise_constant")
 #: what the predictor (10), the regressor of ω̂ (11a) and η̂ of the control law (12) see of
 #: the opening: the command u_c, or the opening the design actuator model predicts, F̂(s) u_c
@@ -61,6 +63,12 @@ class L1Params:
     predictor_gain: float = 0.1  #: k_sp ≥ 0 (1/s): error feedback −k_sp (p̂ − p̄_bit) in (10)
     #: hold ω̂ (11a) at the sample after a command that was saturated or rate limited
     hold_omega_limited: bool = False
+    #: the input of (10)-(12): the opening, or v = z_c sqrt((p_choke − p_0)/dp_ref)
+    #: (input_scaling.py); ω̂, its bounds and omega_0 are then per unit of v
+    input_scaling: str = "opening"
+    choke_p_0: float = 1.0  #: pressure downstream of the choke (bar), for sqrt_dp
+    choke_dp_ref: float = 91.483  #: reference drop (bar): p_choke − p_0 at 340 bar, 600 l/min
+    choke_dp_min: float = 1.0  #: smallest drop used in the scale (bar)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -106,6 +114,11 @@ class L1Params:
             raise ValueError("law = piecewise_constant needs predictor_input = command and "
                              "predictor_gain = 0 (they apply to law = gradient only); set them "
                              "with it, or start from PAPER_DESIGN")
+        if self.input_scaling not in SCALINGS:
+            raise ValueError(f"input_scaling must be one of {SCALINGS}, "
+                             f"got {self.input_scaling!r}")
+        if self.choke_dp_ref <= 0.0 or self.choke_dp_min <= 0.0:
+            raise ValueError("choke_dp_ref and choke_dp_min must be positive (bar)")
         if not 0.0 < self.proj_eps < 1.0:
             raise ValueError(f"proj_eps must be in (0, 1), got {self.proj_eps}")
 
@@ -118,6 +131,20 @@ class L1Params:
     def a_p(self) -> float:
         """The predictor's pole a_m − k_sp (1/s): the prediction error decays at it."""
         return self.a_m - self.predictor_gain
+
+    @property
+    def scaled(self) -> bool:
+        """The design works on the scaled input v (input_scaling: sqrt_dp)."""
+        return self.input_scaling == "sqrt_dp"
+
+    def input_scale(self, p_choke):
+        """v/z_c at the measured choke pressure p_choke (bar): 1 for the opening."""
+        return input_scale(p_choke, self.choke_p_0, self.choke_dp_ref, self.choke_dp_min)
+
+    @property
+    def input_max(self) -> float:
+        """Largest input the design can see: u_max, scaled at p_choke = p_max if sqrt_dp."""
+        return self.u_max * (self.input_scale(self.p_max) if self.scaled else 1.0)
 
     @property
     def theta_bound(self) -> float:

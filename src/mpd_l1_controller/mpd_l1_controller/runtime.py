@@ -71,6 +71,7 @@ class ControllerRuntime(RuntimeBase):
         self._t_feedback: float | None = None  # sim time of the last usable feedback
         self.u_c: float | None = None
         self.p_fb = float("nan")
+        self.p_choke: float | None = None  #: the measured p_choke of the last sample (bar)
         self._t_0: float | None = None  # sim time of the first control instant: the grid's origin
         self._next: float | None = None  # the grid point the next command answers (s)
 
@@ -119,7 +120,7 @@ class ControllerRuntime(RuntimeBase):
             trial[name] = new
             controller = self._make_controller(trial)
             if self.controller.initialised and self.u_c is not None:
-                controller.reset(self.p_fb, self.u_c, self.r_eff)
+                self._reset(controller, self.p_fb, self.u_c, self.r_eff)
             self.controller = controller
         elif name in ("p_pore", "p_frac", "window_margin"):
             self.window = self._window({**self.params.values, name: new})
@@ -129,6 +130,13 @@ class ControllerRuntime(RuntimeBase):
             self.controller.initialised = False
         self.params.values[name] = new
         return AppliedChange(self.t, self.node, name, old, new, 0.0, source)
+
+    def _reset(self, controller: L1Controller | PIController, p_fb, u_c, r) -> None:
+        """Bumpless start of either controller; the L1 also takes the last p_choke."""
+        if isinstance(controller, L1Controller):
+            controller.reset(p_fb, u_c, r, self.p_choke)
+        else:
+            controller.reset(p_fb, u_c, r)
 
     def _grid_point(self, t: float) -> float:
         """The latest grid point t_0 + n·T at or before t (s), to TIME_EPS."""
@@ -148,11 +156,29 @@ class ControllerRuntime(RuntimeBase):
 
     def feedback_problem(self, p_fb: float) -> str:
         """Why a fed-back pressure (bar) must be refused ("" if it can be used)."""
-        limits = {"p_bit": input_limits(self.params.values)[0]}
-        if is_batch(p_fb):  # a batch of runs: every run's value must be usable
-            return (field_problem({"p_bit": smallest(p_fb)}, limits)
-                    or field_problem({"p_bit": largest(p_fb)}, limits))
-        return field_problem({"p_bit": p_fb}, limits)
+        return self._pressure_problem("p_bit", p_fb)
+
+    def choke_problem(self, p_choke: float | None) -> str:
+        """Why a measured choke pressure (bar) cannot be used by an L1 with input_scaling:
+        sqrt_dp ("" if it can, or if the controller does not use it)."""
+        if not self.needs_choke:
+            return ""
+        if p_choke is None:
+            return "input_scaling = sqrt_dp needs the measured p_choke"
+        return self._pressure_problem("p_choke", p_choke)
+
+    @property
+    def needs_choke(self) -> bool:
+        """The selected controller uses the measured p_choke (an L1 with sqrt_dp)."""
+        return (self.params["controller_type"] == "l1"
+                and self.params["input_scaling"] == "sqrt_dp")
+
+    def _pressure_problem(self, name: str, value) -> str:
+        limits = {name: input_limits(self.params.values)[0]}
+        if is_batch(value):  # a batch of runs: every run's value must be usable
+            return (field_problem({name: smallest(value)}, limits)
+                    or field_problem({name: largest(value)}, limits))
+        return field_problem({name: value}, limits)
 
     def feedback_stale(self, now: float) -> bool:
         """True when usable feedback has been missing for longer than feedback_timeout (s)."""
@@ -165,14 +191,16 @@ class ControllerRuntime(RuntimeBase):
                        math.nan, None)
 
     def process(self, t: float, p_est: float, p_true: float | None,
-                z_c: float) -> ControllerStep:
+                z_c: float, p_choke: float | None = None) -> ControllerStep:
         """One sample at t (s): due changes, then maybe a command.
 
         p_est is the estimator's p̄_bit, p_true the plant's p_bit (needed only with
-        feedback = truth), z_c the measured opening (used to start bumplessly). Without usable
-        feedback (NaN: an invalid estimate) the command holds the last opening.
+        feedback = truth), z_c the measured opening (used to start bumplessly), p_choke the
+        measured choke pressure (bar; needed only by an L1 with input_scaling: sqrt_dp).
+        Without usable feedback (NaN: an invalid estimate) the command holds the last opening.
         """
         self._t = t
+        self.p_choke = p_choke
         applied = tuple(self.apply_due(t))
         if self._next is not None:
             self._next = self._due(t)  # re-anchored on the grid after a gap
@@ -184,7 +212,8 @@ class ControllerRuntime(RuntimeBase):
             p_fb = p_true
         else:
             p_fb = p_est
-        if not all_finite(p_fb) or self.feedback_problem(p_fb):
+        if (not all_finite(p_fb) or self.feedback_problem(p_fb)
+                or self.choke_problem(p_choke)):
             return ControllerStep(applied, self._hold(t, z_c))
         if self.feedback_stale(t):  # back after a gap: restart the adaptation bumplessly
             self.controller.initialised = False
@@ -223,13 +252,16 @@ class ControllerRuntime(RuntimeBase):
             # rest (e = 0), so the set-point in force steps its proportional term as any later
             # set-point change does (the L1 starts as in the paper either way)
             r_0 = p_fb if at_rest and p["controller_type"] == "pi" else self.r_eff
-            self.controller.reset(p_fb, self.u_c, r_0)
+            self._reset(self.controller, p_fb, self.u_c, r_0)
         if not p["enabled"]:
             manual = float(p["manual_opening"])
             mode = MODE_MANUAL if manual >= 0.0 else MODE_HOLD
             if manual >= 0.0:
                 self.u_c = manual
             return Command(t, self.u_c, mode, self.r_eff, p_fb, None)
-        out = self.controller.step(p_fb, self.r_eff)
+        if isinstance(self.controller, L1Controller):
+            out = self.controller.step(p_fb, self.r_eff, self.p_choke)
+        else:
+            out = self.controller.step(p_fb, self.r_eff)
         self.u_c = out.u_c
         return Command(t, out.u_c, _MODES[str(p["controller_type"])], self.r_eff, p_fb, out)

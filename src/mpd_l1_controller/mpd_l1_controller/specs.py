@@ -6,6 +6,7 @@ from __future__ import annotations
 from mpd_common.parameters import ParamSpec
 from mpd_common.validation import INPUT_SPECS
 
+from .input_scaling import SCALINGS
 from .params import LAWS, PREDICTOR_INPUTS, L1Params
 from .pi import PIParams
 
@@ -72,6 +73,17 @@ CORE = (
     ParamSpec("predictor_gain", _D.predictor_gain, "error feedback k_sp of the predictor (10), "
               "-k_sp (p_hat - p_bar_bit): the prediction error decays at a_m - k_sp, which damps "
               "the adaptation loop; 0: the paper's predictor", "1/s", 0.0, 100.0),
+    ParamSpec("input_scaling", _D.input_scaling, "input of (10)-(12): the opening z_c, or "
+              "v = z_c sqrt((p_choke - p_0)/choke_dp_ref) (sqrt_dp), whose gain does not move "
+              "with the operating point; omega_hat and its bounds are per unit of that input "
+              "(set at start: the node then follows the top-side samples)", choices=SCALINGS,
+              read_only=True),
+    ParamSpec("choke_p_0", _D.choke_p_0, "pressure downstream of the choke, for "
+              "input_scaling: sqrt_dp", "bar", 0.0, 100.0),
+    ParamSpec("choke_dp_ref", _D.choke_dp_ref, "reference choke drop p_choke - p_0 at which "
+              "v equals the opening (sqrt_dp)", "bar", 0.1, 1000.0),
+    ParamSpec("choke_dp_min", _D.choke_dp_min, "smallest choke drop the scale of sqrt_dp "
+              "uses, so that z_c = v/s stays finite with no flow", "bar", 0.01, 100.0),
 )
 
 PI = (
@@ -119,7 +131,7 @@ PI_NAMES = tuple(s.name for s in PI)
 WELL = {
     "input_period": "sample_time", "r": "operating_point.r", "p_pore": "window.p_pore",
     "p_frac": "window.p_frac", "design_actuator_wn": "choke.actuator_wn",
-    "design_actuator_zeta": "choke.actuator_zeta",
+    "design_actuator_zeta": "choke.actuator_zeta", "choke_p_0": "choke.p_0",
     "p_envelope_min": "sensors.p_envelope_min", "p_envelope_max": "sensors.p_envelope_max",
     "q_max": "sensors.q_max", "flow_tolerance": "sensors.flow_tolerance",
     "future_tolerance": "sensors.future_tolerance",

@@ -22,7 +22,8 @@ SHIPPED_L1 = {  # docs/model.md, 'The default design' and 'Adaptation'
     "tau_0": 0.0, "law": "gradient", "u_min": 0.0, "u_max": 1.0, "rate_limit": 1.0,
     "proj_eps": 0.1, "p_max": 500.0, "a_r": -0.25, "lead_tau": 0.7,
     "design_actuator_wn": 1.0, "design_actuator_zeta": 0.7, "predictor_input": "actuator_model",
-    "predictor_gain": 0.1, "hold_omega_limited": False}
+    "predictor_gain": 0.1, "hold_omega_limited": False, "input_scaling": "opening",
+    "choke_p_0": 1.0, "choke_dp_ref": 91.483, "choke_dp_min": 1.0}
 #: the paper's structure as printed, with the gains shipped before the default design
 PAPER = {"k": -0.0775, "gamma_omega": 1.157, "a_r": -0.2, "lead_tau": 0.0,
          "predictor_input": "command", "predictor_gain": 0.0}

@@ -62,8 +62,12 @@ def p_bit_coefficient(params: PlantParams, q_bit: float) -> float:
 
 def envelope(a_m: float, params: PlantParams | None = None,
              flows_lpm=(250.0, 600.0, 1000.0), pressures=(300.0, 340.0, 400.0),
-             annulus_scale=(0.7, 1.0, 1.3)) -> Envelope:
-    """ω and θ over flows (l/min), p_bit (bar) and ±30 % on β_a and F_a (scale factors)."""
+             annulus_scale=(0.7, 1.0, 1.3), design: L1Params | None = None) -> Envelope:
+    """ω and θ over flows (l/min), p_bit (bar) and ±30 % on β_a and F_a (scale factors).
+
+    ω is per unit of the input ``design`` works on: the opening, or with input_scaling:
+    sqrt_dp per unit of v = s z_c (ω divided by the design's scale s at that p_choke).
+    """
     base = params or nominal.plant_params()
     omegas, thetas = [], []
     for q_lpm, p_bit, s_beta, s_fa in itertools.product(flows_lpm, pressures, annulus_scale,
@@ -74,7 +78,8 @@ def envelope(a_m: float, params: PlantParams | None = None,
             _, p_choke, _ = steady_state(p_bit, q, Inputs(q_pump=q), p)
         except ValueError:
             continue
-        omegas.append(input_gain(p, p_choke))
+        scale = design.input_scale(p_choke) if design is not None and design.scaled else 1.0
+        omegas.append(input_gain(p, p_choke) / scale)
         thetas.append(p_bit_coefficient(p, q) - a_m)
     return Envelope(min(omegas), max(omegas), min(thetas), max(thetas), len(omegas))
 
@@ -85,7 +90,7 @@ def envelope_condition_9(params: L1Params, actuator_zeta: float | None = None
     table): at the envelope's two extreme ω and at ω_0, with L = max |θ| of the envelope and
     C(s) built on the plant's actuator F(s) (the nominal one, or with damping
     ``actuator_zeta``), not on the design's model of it."""
-    env = envelope(params.a_m)
+    env = envelope(params.a_m, design=params)
     plant = nominal.plant_params()
     zeta = plant.actuator_zeta if actuator_zeta is None else actuator_zeta
     return env, condition_9(params, (env.omega_min, params.omega_0, env.omega_max),

@@ -105,7 +105,7 @@ class Rig:
                                         [(w.sample_time, w.p_bit) for w in s.telemetry])
                 e = est.estimate
                 ctl = controller.process(s.t, e.p_bit if e.valid else math.nan, s.p_bit,
-                                         s.topside.z_c)
+                                         s.topside.z_c, s.topside.p_choke)
             if ctl.command is not None:
                 plant.command(ctl.command.u_c)
             yield s, est, ctl

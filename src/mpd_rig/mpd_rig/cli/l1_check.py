@@ -32,12 +32,14 @@ def main(argv: list[str] | None = None) -> int:
     p = runtime.controller.params
     print(f"controller: a_m = {p.a_m}, k = {p.k}, Gamma = ({p.gamma_omega}, {p.gamma_theta}, "
           f"{p.gamma_sigma}) for (omega, theta, sigma), a_r = {p.a_r}, lead_tau = {p.lead_tau}, "
-          f"law = {p.law}, T = {runtime.T} s  ({path if path.exists() else 'defaults'})")
+          f"law = {p.law}, input {p.input_scaling}, T = {runtime.T} s  "
+          f"({path if path.exists() else 'defaults'})")
     print("\nWith the design bounds (omega_hat projection bounds, L = Theta of theta_hat):")
     print(format_report(runtime.design_check()))
     env, points = envelope_condition_9(p)
     print(f"\nPlant envelope (250-1000 l/min, 300-400 bar, beta_a and F_a +/-30 %, "
-          f"{env.points} points): omega in [{env.omega_min:.2f}, {env.omega_max:.2f}], "
+          f"{env.points} points): omega in [{env.omega_min:.2f}, {env.omega_max:.2f}]"
+          f"{' per unit of v = z_c sqrt(dp/dp_ref)' if p.scaled else ''}, "
           f"theta in [{env.theta_min:.3f}, {env.theta_max:.3f}]")
     print(format_report(points))
     for zeta in RANGES["actuator_zeta"][:2]:
