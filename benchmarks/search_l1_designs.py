@@ -17,7 +17,8 @@ It prints how many designs reached each stage, the range of the kick and loss ra
 choke's travel after the kick among the designs that met stages 1 and 2, and the best design
 with its figures; ``--log`` keeps
 every design as JSON lines. ``bash scripts/bench.sh --only search`` (about 15 minutes on one
-core at the defaults; ``--hold`` searches with ``hold_omega_limited``).
+core at the defaults; ``--hold`` searches with ``hold_omega_limited``, ``--scaled`` with
+``input_scaling: sqrt_dp``, ``--damping`` judges (9) also at the Monte Carlo's actuator ζ).
 """
 
 from __future__ import annotations
@@ -38,9 +39,11 @@ SPACE = {"lead_tau": (0.1, 0.8), "k": (-0.35, -0.08), "a_m": (-0.35, -0.1),
 class Search:
     """The staged score of a design, and a record of every design scored."""
 
-    def __init__(self, runs: int, extra: dict, log_path: str | None) -> None:
+    def __init__(self, runs: int, extra: dict, log_path: str | None,
+                 dampings: tuple[float | None, ...] = (None,)) -> None:
         self.judge = Judge(runs)
         self.extra = extra
+        self.dampings = dampings  #: the plant actuator ζ at which (9) is judged (None: the well's)
         self.records: list[dict] = []
         self._log = open(log_path, "a") if log_path else None  # noqa: SIM115
 
@@ -63,7 +66,8 @@ class Search:
             rec["refused"] = str(e)
             return self._done(rec, 50.0)
         p, T = runtime.controller.params, runtime.T
-        c9 = max(pt.product for pt in envelope_condition_9(p)[1])
+        c9 = max(pt.product for zeta in self.dampings
+                 for pt in envelope_condition_9(p, actuator_zeta=zeta)[1])
         rec["c9"] = c9 = c9 if math.isfinite(c9) else 10.0
         if c9 >= 1.0:
             return self._done(rec, 10.0 + 5.0 * min(c9 - 1.0, 10.0))
@@ -111,9 +115,16 @@ def main() -> int:
     p.add_argument("--generations", type=int, default=8, help="DE generations (8)")
     p.add_argument("--seed", type=int, default=4, help="DE seed (4)")
     p.add_argument("--hold", action="store_true", help="search with hold_omega_limited")
+    p.add_argument("--scaled", action="store_true",
+                   help="search with input_scaling: sqrt_dp (docs/model.md, 'The scaled input')")
+    p.add_argument("--damping", action="store_true",
+                   help="judge (9) also with the plant's actuator at ζ 0.5 and 1.0 (the Monte "
+                        "Carlo's range), not only the well's")
     p.add_argument("--log", help="append every design scored to this JSON-lines file")
     args = p.parse_args()
-    search = Search(args.runs, {"hold_omega_limited": True} if args.hold else {}, args.log)
+    extra = ({"hold_omega_limited": True} if args.hold else {}) | (
+        {"input_scaling": "sqrt_dp"} if args.scaled else {})
+    search = Search(args.runs, extra, args.log, (None, 0.5, 1.0) if args.damping else (None,))
     shipped = [0.7, -0.1, -0.15, -0.25, 0.1, 0.7, 4.63, 1.5]  # the default design
     result = differential_evolution(search.score, list(SPACE.values()), seed=args.seed,
                                     maxiter=args.generations, popsize=8, polish=False,

@@ -9,9 +9,12 @@
 #            plant      src/mpd_plant_sim/mpd_plant_sim/{hydraulics,plant,delay,telemetry}.py
 #            estimator  src/mpd_estimator/mpd_estimator/{estimator,telemetry_correction}.py
 #            controller src/mpd_l1_controller/mpd_l1_controller/{controller,adaptive_laws,lead,
-#                       pi,limits,l1_norm,design_check,params,actuator_model}.py
+#                       pi,limits,l1_norm,design_check,params,actuator_model,
+#                       input_scaling}.py
 #            actuator   src/mpd_l1_controller/mpd_l1_controller/actuator_model.py alone (the
 #                       default design's predictor input; a short run)
+#            scaling    src/mpd_l1_controller/mpd_l1_controller/input_scaling.py alone (the
+#                       opt-in input_scaling: sqrt_dp; a short run)
 #            all        the four above, one after the other
 #     --incremental  keep mutmut's cache of the previous run of the group (mutants of unchanged
 #                    lines are not re-tested while the tests are unchanged); default: fresh run
@@ -61,7 +64,7 @@ group_tests() {
         numerics) echo mpd_common ;;
         plant) echo mpd_plant_sim ;;
         estimator) echo mpd_estimator ;;
-        controller|actuator) echo mpd_l1_controller ;;
+        controller|actuator|scaling) echo mpd_l1_controller ;;
     esac
 }
 group_modules() {
@@ -71,8 +74,10 @@ group_modules() {
         # telemetry_correction.py last: it is the module most likely to change during a run
         estimator) printf 'src/mpd_estimator/mpd_estimator/%s.py\n' estimator telemetry_correction ;;
         controller) printf 'src/mpd_l1_controller/mpd_l1_controller/%s.py\n' \
-            controller adaptive_laws lead pi limits l1_norm design_check params actuator_model ;;
+            controller adaptive_laws lead pi limits l1_norm design_check params actuator_model \
+            input_scaling ;;
         actuator) echo src/mpd_l1_controller/mpd_l1_controller/actuator_model.py ;;
+        scaling) echo src/mpd_l1_controller/mpd_l1_controller/input_scaling.py ;;
     esac
 }
 
@@ -80,7 +85,7 @@ GROUPS_TO_RUN=()
 INCREMENTAL=0
 for arg in "$@"; do
     case "$arg" in
-        numerics|plant|estimator|controller|actuator) GROUPS_TO_RUN+=("$arg") ;;
+        numerics|plant|estimator|controller|actuator|scaling) GROUPS_TO_RUN+=("$arg") ;;
         all) GROUPS_TO_RUN+=(numerics plant estimator controller) ;;
         --incremental) INCREMENTAL=1 ;;
         -h|--help) usage; exit 0 ;;

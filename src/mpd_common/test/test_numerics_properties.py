@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from mpd_common.batch import clip, is_batch
+from mpd_common.batch import clip, is_batch, sqrt
 from mpd_common.discretize import LowPass, phi
 from mpd_common.projection import proj, proj_step
 
@@ -88,6 +88,14 @@ def test_is_batch_when_either_argument_is_an_array():
     a = np.zeros(3)
     assert is_batch(a) and is_batch(a, 1.0) and is_batch(1.0, a) and is_batch(a, a)
     assert not is_batch(1.0) and not is_batch(1.0, 2.0)
+
+
+def test_sqrt_scalar_and_batch_agree():
+    x = np.array([0.0, 2.0, 91.483, 1e-300])
+    roots = sqrt(x)
+    assert isinstance(roots, np.ndarray) and isinstance(sqrt(2.0), float)
+    assert [sqrt(float(v)) for v in x] == list(roots)  # a batch equals the single runs
+    assert sqrt(4.0) == 2.0
 
 
 def test_clip_scalar_and_batch():

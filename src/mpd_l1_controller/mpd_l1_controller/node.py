@@ -183,6 +183,16 @@ class ControllerNode(Node):
             return self._openings[min(self._openings, key=lambda k: abs(k - step))]
         return None
 
+    def _choke(self, step: int) -> float | None:
+        """The measured p_choke of this step (NaN if it was refused). If that top-side
+        sample was lost (a later one has arrived) the nearest one seen; None while it may
+        still come."""
+        if step in self._chokes:
+            return self._chokes[step]
+        if self._chokes and max(self._chokes) > step:
+            return self._chokes[min(self._chokes, key=lambda k: abs(k - step))]
+        return None
+
     def _drain(self) -> None:
         while self._estimates:
             step = min(self._estimates)
@@ -195,9 +205,9 @@ class ControllerNode(Node):
                     del self._truth[old]
             p_choke = None
             if self._scaled:
-                if step not in self._chokes:
+                p_choke = self._choke(step)
+                if p_choke is None:
                     return
-                p_choke = self._chokes.pop(step)
                 for old in [k for k in self._chokes if k < step]:
                     del self._chokes[old]
             z_c = 0.0
