@@ -24,7 +24,7 @@ import itertools
 import numpy as np
 from benchlib import emit, figure, log, parser
 from mpd_l1_controller.params import PAPER_DESIGN
-from mpd_rig.design import SEARCH_9
+from mpd_rig.design import SCALED_9, SEARCH_9
 
 #: named designs: the default, the paper's structure, and the closest ones that meet (9)
 DESIGNS: dict[str, dict[str, object]] = {
@@ -46,6 +46,7 @@ DESIGNS: dict[str, dict[str, object]] = {
     "sqrt_dp_lead_0.4_k_-0.15_hold": {"input_scaling": "sqrt_dp", "lead_tau": 0.4, "k": -0.15,
                                       "gamma_omega": 2.0, "gamma_sigma": 3.0,
                                       "hold_omega_limited": True},
+    "scaled_9": SCALED_9,  # the best of search_l1_designs.py --scaled --damping --hold
 }
 SCENARIOS = ("paper_integrated", "paper_pump_drop")
 

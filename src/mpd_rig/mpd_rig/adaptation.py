@@ -22,9 +22,9 @@ T_PLUG, WINDOW = 100.0, 120.0  #: plugging time and the window ω̂ is given (s)
 
 
 def plugging_fraction(controller: Mapping[str, object]) -> float:
-    """How far ω̂ moves toward the plant's new input gain (eq. 8 at the operating point) in
-    120 s after a live choke plugging (K_c −30 %) at a steady 340 bar: 0 not at all, 1 all
-    the way."""
+    """How far ω̂ moves toward the plant's new input gain (eq. 8 at the operating point, per
+    unit of the design's input) in 120 s after a live choke plugging (K_c −30 %) at a steady
+    340 bar: 0 not at all, 1 all the way."""
     plugged = nominal.plant_params().replace(K_c=0.7 * nominal.plant_params().K_c)
     scenario = parse_scenario(f"""
 name: plugging
@@ -36,7 +36,11 @@ events: [{{t: {T_PLUG}, node: plant, parameter: K_c, value: {plugged.K_c}}}]
     res = simulate(scenario, {"controller": dict(controller)})
     t = res["t"]
     before = int(np.searchsorted(t, T_PLUG - 1e-9)) - 1  # the last sample before the plugging
-    target = input_gain(plugged, float(res["p_choke"][before]))
+    p_choke = float(res["p_choke"][before])
+    design = ControllerRuntime(dict(controller)).controller.params
+    # per unit of the design's input: the opening, or v = s z_c (input_scaling: sqrt_dp)
+    target = input_gain(plugged, p_choke) / (design.input_scale(p_choke) if design.scaled
+                                             else 1.0)
     w0, w1 = res["omega_hat"][before], res["omega_hat"][-1]
     return float((w1 - w0) / (target - w0))
 
