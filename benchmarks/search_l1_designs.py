@@ -18,7 +18,9 @@ choke's travel after the kick among the designs that met stages 1 and 2, and the
 with its figures; ``--log`` keeps
 every design as JSON lines. ``bash scripts/bench.sh --only search`` (about 15 minutes on one
 core at the defaults; ``--hold`` searches with ``hold_omega_limited``, ``--scaled`` with
-``input_scaling: sqrt_dp``, ``--damping`` judges (9) also at the Monte Carlo's actuator ζ).
+``input_scaling: sqrt_dp``, ``--damping`` judges (9) also at the Monte Carlo's actuator ζ;
+``--polish N --start JSON`` refines a design by N Nelder-Mead evaluations of the same score
+instead).
 """
 
 from __future__ import annotations
@@ -108,7 +110,7 @@ class Search:
 
 
 def main() -> int:
-    from scipy.optimize import differential_evolution
+    from scipy.optimize import differential_evolution, minimize
 
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=100, help="Monte Carlo plants (100)")
@@ -120,15 +122,27 @@ def main() -> int:
     p.add_argument("--damping", action="store_true",
                    help="judge (9) also with the plant's actuator at ζ 0.5 and 1.0 (the Monte "
                         "Carlo's range), not only the well's")
+    p.add_argument("--polish", type=int, metavar="N",
+                   help="instead of the global search, N Nelder-Mead evaluations from --start")
+    p.add_argument("--start", default="{}", help="JSON design the search (one member of its "
+                   "first generation) or the polish starts from; missing parameters as shipped")
     p.add_argument("--log", help="append every design scored to this JSON-lines file")
     args = p.parse_args()
     extra = ({"hold_omega_limited": True} if args.hold else {}) | (
         {"input_scaling": "sqrt_dp"} if args.scaled else {})
     search = Search(args.runs, extra, args.log, (None, 0.5, 1.0) if args.damping else (None,))
-    shipped = [0.7, -0.1, -0.15, -0.25, 0.1, 0.7, 4.63, 1.5]  # the default design
-    result = differential_evolution(search.score, list(SPACE.values()), seed=args.seed,
-                                    maxiter=args.generations, popsize=8, polish=False,
-                                    tol=0.0, init="sobol", x0=shipped)
+    shipped = dict(zip(SPACE, [0.7, -0.1, -0.15, -0.25, 0.1, 0.7, 4.63, 1.5], strict=True))
+    start = shipped | {k: v for k, v in json.loads(args.start).items() if k in SPACE}
+    x0 = list(start.values())
+    if args.polish:
+        simplex = [x0] + [[v * (1.03 if i == j else 1.0) for j, v in enumerate(x0)]
+                          for i in range(len(x0))]  # 3 % along each parameter
+        result = minimize(search.score, x0, method="Nelder-Mead", bounds=list(SPACE.values()),
+                          options={"maxfev": args.polish, "initial_simplex": simplex})
+    else:
+        result = differential_evolution(search.score, list(SPACE.values()), seed=args.seed,
+                                        maxiter=args.generations, popsize=8, polish=False,
+                                        tol=0.0, init="sobol", x0=x0)
     recs = search.records
     figs: dict = {}
     figure(figs, "search.designs", len(recs), "", "designs scored")

@@ -8,7 +8,7 @@ from mpd_l1_controller.params import PAPER_DESIGN, L1Params
 from mpd_rig.adaptation import plugging_fraction, reservoir_step
 from mpd_rig.design import SCALED_9, SEARCH_9, envelope, envelope_condition_9
 from mpd_rig.montecarlo import bounds_for, draw_plants, metrics, run_batch
-from mpd_rig.paper_claims import settle_time
+from mpd_rig.paper_claims import check, settle_time
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
 
@@ -101,16 +101,21 @@ def test_the_scaled_input_narrows_the_gain_spread_and_meets_condition_9_but_not_
     assert (kick.lowest, kick.highest) == (0.0, 1.0) and kick.lumped_ratio > 1.5
 
 
-def test_the_closest_scaled_design_meets_condition_9_and_the_kick_target_but_not_the_plugging():
-    # search_l1_designs.py --scaled --damping --hold: (9) 0.86 / 0.98 (ζ 0.7 / worst of 0.5-1.0),
-    # +20 bar to ±1 bar in 14.92 s, kick and loss 0.98 / 1.02 of eq. (7); but ω̂ moves only
-    # 4.6 % of the way after a plugging (target 10 %) and 91.5 % of 200 Monte Carlo plants pass
-    # paper_integrated (target 99 %; bench_l1_designs.py), so it is not the default
+def test_the_closest_scaled_design_meets_condition_9_the_step_adaptation_and_delay_targets():
+    # search_l1_designs.py --scaled --damping --hold, then --polish: (9) 0.908 / 0.996 (ζ 0.7 /
+    # worst of 0.5-1.0), +20 bar to ±1 bar in 14.83 s, kick and loss 0.92 / 0.88 of eq. (7),
+    # ω̂ 17 % of the way after a plugging, the paper's delay claims; what it misses is the
+    # Monte Carlo pass rate on paper_integrated, 98.5 % of 1000 plants (target 99 %; seed 2:
+    # 98.6 %; bench_l1_designs.py --runs 1000), so it is not the default
     for zeta in (0.5, None, 1.0):
         points = envelope_condition_9(L1Params(**SCALED_9), actuator_zeta=zeta)[1]
-        assert all(p.satisfied for p in points) and max(p.product for p in points) < 0.98
+        assert all(p.satisfied for p in points) and max(p.product for p in points) < 0.997
     res = simulate(get_scenario("paper_integrated"), {"controller": SCALED_9})
     assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.0
+    assert max(res["p_bit"] - 340.0) <= 0.5
     for name in ("kick", "loss"):
-        assert abs(reservoir_step(name, SCALED_9).lumped_ratio - 1.0) <= 0.05, name
-    assert 0.0 < plugging_fraction(SCALED_9) < 0.1
+        assert abs(reservoir_step(name, SCALED_9).lumped_ratio - 1.0) <= 0.15, name
+    assert plugging_fraction(SCALED_9) >= 0.15
+    for name in ("paper_delay_unmodified", "paper_delay_compensated"):
+        claims = check(name, simulate(get_scenario(name), {"controller": SCALED_9}).data)
+        assert all(c.holds for c in claims), "\n".join(map(str, claims))

@@ -30,13 +30,14 @@ from . import nominal
 #: the kick and loss targets of the adaptation (not the default)
 SEARCH_9 = {"a_m": -0.27, "k": -0.24, "gamma_omega": 9.4, "gamma_sigma": 2.5, "a_r": -0.32,
             "lead_tau": 0.3, "predictor_gain": 0.37, "design_actuator_zeta": 0.53}
-#: the closest design of the search with the scaled input and the hold, judging (9) also at
-#: the Monte Carlo's actuator damping (search_l1_designs.py --scaled --damping --hold; docs/
-#: model.md, 'The scaled input'): it meets (9) at ζ 0.5-1.0, the step and the kick and loss
-#: targets, and misses the plugging (ω̂ 4.6 % of the way) and the Monte Carlo pass rate
-SCALED_9 = {"input_scaling": "sqrt_dp", "hold_omega_limited": True, "lead_tau": 0.362,
-            "k": -0.211, "a_m": -0.255, "a_r": -0.321, "predictor_gain": 0.181,
-            "design_actuator_zeta": 0.614, "gamma_omega": 2.57, "gamma_sigma": 3.0}
+#: the closest design to issue 10's targets with (9) judged also at the Monte Carlo's actuator
+#: damping: the scaled input with the hold, from search_l1_designs.py --scaled --damping
+#: --hold, refined by --polish (docs/model.md, 'The scaled input'). It meets (9) at ζ 0.5-1.0
+#: (0.996 at worst), the step, the adaptation and the delay targets, and passes 98.5 % of the
+#: Monte Carlo's paper_integrated plants (target 99 %)
+SCALED_9 = {"input_scaling": "sqrt_dp", "hold_omega_limited": True, "lead_tau": 0.324,
+            "k": -0.169, "a_m": -0.24, "a_r": -0.396, "predictor_gain": 0.409,
+            "design_actuator_zeta": 0.628, "gamma_omega": 8.38, "gamma_sigma": 3.21}
 
 
 @dataclass(frozen=True)
