@@ -141,8 +141,12 @@ def _kill_and_restart(r, watch, node, at, label):
     watch.set_plant(pause_at=at)
     watch.spin_until(lambda: watch.paused_at(at), f"the pause at {at} s")
     r.stop(node, signal.SIGKILL)
-    r.start_node(node, label=label)
     watch.set_plant(paused=False)
+    # the node stays gone until the plant has held the command for the frame it no longer
+    # answers (command_stale at that sample): started during the pause, a restart that comes
+    # up before the pause ends answers the re-sent frame in time and no hold is ever seen
+    watch.spin_until(lambda: at in watch.raised("plant", "command_stale"), f"the hold at {at} s")
+    r.start_node(node, label=label)
 
 
 def test_killed_and_restarted_estimator_and_controller_rejoin_during_the_pump_drop(
