@@ -89,7 +89,7 @@ class L1Controller:
         self.u_c = clip(u_c, p.u_min, p.u_max)
         if self._lag is not None:
             self.u_c = np.broadcast_to(self.u_c, self._lag[1].shape).astype(float)
-        v = self._input(self.u_c, p_choke)
+        v = self._input(self.u_c, self._scale(p_choke))
         self._history = deque([v] * (self._n_max + 1), maxlen=self._n_max + 1)
         if self.lead is not None:
             self.lead.reset(np.shape(self.u_c))
@@ -108,9 +108,9 @@ class L1Controller:
             raise ValueError("input_scaling = sqrt_dp needs the measured p_choke")
         return self.params.input_scale(p_choke)
 
-    def _input(self, z_c, p_choke):
-        """The design's input v for the opening z_c: z_c itself, or s z_c with sqrt_dp."""
-        s = self._scale(p_choke)
+    @staticmethod
+    def _input(z_c, s):
+        """The design's input v for the opening z_c at scale s: z_c itself (s None), s z_c."""
         return z_c if s is None else z_c * s
 
     def _models(self) -> list[ActuatorModel]:
@@ -169,7 +169,7 @@ class L1Controller:
             raise RuntimeError("L1Controller.step called before reset()")
         p, T, law = self.params, self.T, self.law
         s = self._scale(p_choke)
-        v_c = self.u_c if s is None else self.u_c * s  # the held opening as v
+        v_c = self._input(self.u_c, s)  # the held opening as v
         r = self._reference(r)
         model = self.actuator
         # (11): adaptive laws from p̃ at this sample, regressor u_c(t − τ_0) or F̂ u_c(t − τ_0);
@@ -194,7 +194,7 @@ class L1Controller:
             v_wanted if s is None else v_wanted / s, self.u_c, p.u_min, p.u_max,
             p.rate_limit * T)
         self.u_c = u_new
-        v_new = u_new if s is None else u_new * s
+        v_new = self._input(u_new, s)
         self._limited = saturated | rate_limited
         self._history.append(v_new)
         # (10) / Remark 2: predictor over [t, t + T] with u_c(t − τ_0), or with the opening

@@ -60,6 +60,13 @@ _STALE_CHECK = 0.25  # s sim: how often the age of the feedback is checked
 _HOLD_REPEAT = 1.0  # s sim: how often the safe-hold command is repeated
 
 
+def _nearest(seen: dict[int, float], step: int) -> float | None:
+    """The value kept for ``step``, else the one of the nearest step seen (None if none)."""
+    if step in seen:
+        return seen[step]
+    return seen[min(seen, key=lambda k: abs(k - step))] if seen else None
+
+
 class ControllerNode(Node):
     """ROS shell of the controller runtime."""
 
@@ -177,20 +184,14 @@ class ControllerNode(Node):
 
         A fresh controller starts from it bumplessly; so does one restarted mid-run.
         """
-        if step in self._openings:
-            return self._openings[step]
-        if self._openings:
-            return self._openings[min(self._openings, key=lambda k: abs(k - step))]
-        return None
+        return _nearest(self._openings, step)
 
     def _choke(self, step: int) -> float | None:
         """The measured p_choke of this step (NaN if it was refused). If that top-side
         sample was lost (a later one has arrived) the nearest one seen; None while it may
         still come."""
-        if step in self._chokes:
-            return self._chokes[step]
-        if self._chokes and max(self._chokes) > step:
-            return self._chokes[min(self._chokes, key=lambda k: abs(k - step))]
+        if step in self._chokes or (self._chokes and max(self._chokes) > step):
+            return _nearest(self._chokes, step)
         return None
 
     def _drain(self) -> None:

@@ -139,12 +139,14 @@ class L1Params:
 
     def input_scale(self, p_choke):
         """v/z_c at the measured choke pressure p_choke (bar): 1 for the opening."""
+        if not self.scaled:
+            return 1.0
         return input_scale(p_choke, self.choke_p_0, self.choke_dp_ref, self.choke_dp_min)
 
     @property
     def input_max(self) -> float:
         """Largest input the design can see: u_max, scaled at p_choke = p_max if sqrt_dp."""
-        return self.u_max * (self.input_scale(self.p_max) if self.scaled else 1.0)
+        return self.u_max * self.input_scale(self.p_max)
 
     @property
     def theta_bound(self) -> float:

@@ -73,8 +73,9 @@ class PIController:
         self.u_i = 0.0
         self.initialised = False
 
-    def reset(self, p_fb, u_c, r: float) -> None:
+    def reset(self, p_fb, u_c, r: float, p_choke=None) -> None:
         """Bumpless (re)start at the fed-back p_fb, set-point r (bar) and opening u_c.
+        (p_choke: the L1's interface; the PI acts on the opening and does not use it.)
 
         The integral takes u_I = u_c − k_p e with e = r − p_fb, so that u_I + k_p e = u_c:
         a standing error does not jump the command through the proportional term, the first
@@ -94,8 +95,8 @@ class PIController:
         self.u_c, self.u_i = (float(v) for v in x)
         self.initialised = True
 
-    def step(self, p_fb, r: float) -> ControlOutput:
-        """One control step from the fed-back p_fb and set-point r (bar)."""
+    def step(self, p_fb, r: float, p_choke=None) -> ControlOutput:
+        """One control step from the fed-back p_fb and set-point r (bar); p_choke unused."""
         if not self.initialised:
             raise RuntimeError("PIController.step called before reset()")
         p = self.params

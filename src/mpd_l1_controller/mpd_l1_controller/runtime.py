@@ -120,7 +120,7 @@ class ControllerRuntime(RuntimeBase):
             trial[name] = new
             controller = self._make_controller(trial)
             if self.controller.initialised and self.u_c is not None:
-                self._reset(controller, self.p_fb, self.u_c, self.r_eff)
+                controller.reset(self.p_fb, self.u_c, self.r_eff, self.p_choke)
             self.controller = controller
         elif name in ("p_pore", "p_frac", "window_margin"):
             self.window = self._window({**self.params.values, name: new})
@@ -130,13 +130,6 @@ class ControllerRuntime(RuntimeBase):
             self.controller.initialised = False
         self.params.values[name] = new
         return AppliedChange(self.t, self.node, name, old, new, 0.0, source)
-
-    def _reset(self, controller: L1Controller | PIController, p_fb, u_c, r) -> None:
-        """Bumpless start of either controller; the L1 also takes the last p_choke."""
-        if isinstance(controller, L1Controller):
-            controller.reset(p_fb, u_c, r, self.p_choke)
-        else:
-            controller.reset(p_fb, u_c, r)
 
     def _grid_point(self, t: float) -> float:
         """The latest grid point t_0 + n·T at or before t (s), to TIME_EPS."""
@@ -252,16 +245,13 @@ class ControllerRuntime(RuntimeBase):
             # rest (e = 0), so the set-point in force steps its proportional term as any later
             # set-point change does (the L1 starts as in the paper either way)
             r_0 = p_fb if at_rest and p["controller_type"] == "pi" else self.r_eff
-            self._reset(self.controller, p_fb, self.u_c, r_0)
+            self.controller.reset(p_fb, self.u_c, r_0, self.p_choke)
         if not p["enabled"]:
             manual = float(p["manual_opening"])
             mode = MODE_MANUAL if manual >= 0.0 else MODE_HOLD
             if manual >= 0.0:
                 self.u_c = manual
             return Command(t, self.u_c, mode, self.r_eff, p_fb, None)
-        if isinstance(self.controller, L1Controller):
-            out = self.controller.step(p_fb, self.r_eff, self.p_choke)
-        else:
-            out = self.controller.step(p_fb, self.r_eff)
+        out = self.controller.step(p_fb, self.r_eff, self.p_choke)
         self.u_c = out.u_c
         return Command(t, out.u_c, _MODES[str(p["controller_type"])], self.r_eff, p_fb, out)

@@ -116,6 +116,7 @@ def test_refusals():
         L1Params(input_scaling="flow")
     with pytest.raises(ValueError, match="must be positive"):
         L1Params(choke_dp_ref=0.0)
+    assert L1Params().input_scale(40.0) == 1.0  # the opening design: v is the opening
     # the sampled-law bound uses the largest scaled input (s at p_choke = p_max)
     assert L1Params(input_scaling="sqrt_dp").input_max == pytest.approx(
         math.sqrt((500.0 - 1.0) / DP_REF))

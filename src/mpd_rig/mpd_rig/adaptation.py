@@ -39,8 +39,7 @@ events: [{{t: {T_PLUG}, node: plant, parameter: K_c, value: {plugged.K_c}}}]
     p_choke = float(res["p_choke"][before])
     design = ControllerRuntime(dict(controller)).controller.params
     # per unit of the design's input: the opening, or v = s z_c (input_scaling: sqrt_dp)
-    target = input_gain(plugged, p_choke) / (design.input_scale(p_choke) if design.scaled
-                                             else 1.0)
+    target = input_gain(plugged, p_choke) / design.input_scale(p_choke)
     w0, w1 = res["omega_hat"][before], res["omega_hat"][-1]
     return float((w1 - w0) / (target - w0))
 

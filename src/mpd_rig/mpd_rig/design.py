@@ -86,8 +86,7 @@ def envelope(a_m: float, params: PlantParams | None = None,
             _, p_choke, _ = steady_state(p_bit, q, Inputs(q_pump=q), p)
         except ValueError:
             continue
-        scale = design.input_scale(p_choke) if design is not None and design.scaled else 1.0
-        omegas.append(input_gain(p, p_choke) / scale)
+        omegas.append(input_gain(p, p_choke) / (design.input_scale(p_choke) if design else 1.0))
         thetas.append(p_bit_coefficient(p, q) - a_m)
     return Envelope(min(omegas), max(omegas), min(thetas), max(thetas), len(omegas))
 

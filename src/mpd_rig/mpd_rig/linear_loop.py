@@ -93,11 +93,7 @@ class _SampledLoop:
         eq = Plant.equilibrium(p_bit, self.plant, self.inputs)
         self.ctl = (PIController(controller, T) if isinstance(controller, PIParams)
                     else L1Controller(controller, T))
-        self._l1 = isinstance(self.ctl, L1Controller)
-        if self._l1:  # an L1 with input_scaling: sqrt_dp also takes the choke pressure
-            self.ctl.reset(p_bit, eq.z_c, p_bit, eq.p_choke)
-        else:
-            self.ctl.reset(p_bit, eq.z_c, p_bit)
+        self.ctl.reset(p_bit, eq.z_c, p_bit, eq.p_choke)  # p_choke: an L1 with sqrt_dp
         self.est = BottomholeEstimator(estimator, dt) if estimator is not None else None
         x_est: list[float] = []
         if self.est is not None:
@@ -124,8 +120,7 @@ class _SampledLoop:
             p_fb = (est.step(model.state.p_pump, inputs.q_pump).p_bit if est is not None
                     else model.p_bit)
             if j == 0:
-                u_c = (ctl.step(p_fb, self.p_bit, model.state.p_choke) if self._l1
-                       else ctl.step(p_fb, self.p_bit)).u_c
+                u_c = ctl.step(p_fb, self.p_bit, model.state.p_choke).u_c
                 queue.append(u_c + d)
                 model.set_command(queue.pop(0))  # the input of τ ago
             model.step()
