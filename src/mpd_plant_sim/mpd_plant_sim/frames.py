@@ -67,6 +67,17 @@ class FramePublisher:
         start = self._truth[0][1] if self._truth else t
         return t + TIME_EPS >= self.next_control > start - self.dt + TIME_EPS
 
+    def end_time(self, t_next: float) -> float:
+        """Sim time (s) of the sample that will end the frame being collected, the next sample
+        being at ``t_next``: its control instant or its last sample by ``frame_period``,
+        whichever comes first (the free-running plant sleeps until then)."""
+        start = self._truth[0][1] if self._truth else t_next
+        t_full = start + (self.max_samples - 1) * self.dt
+        if self.next_control > start - self.dt + TIME_EPS:  # a control instant pending
+            ahead = max(0, math.ceil((self.next_control - t_next - TIME_EPS) / self.dt))
+            return min(t_next + ahead * self.dt, t_full)
+        return t_full
+
     def add(self, s: PlantSample, u_c_held: float, topside_lost: bool) -> FrameEnd:
         """Take sample ``s`` (its top side withheld if ``topside_lost``); publish its telemetry
         words at once, and the frame if ``s`` ends one."""

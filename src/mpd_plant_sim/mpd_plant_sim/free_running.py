@@ -1,16 +1,21 @@
 """Free-running time: the plant runs ``time_scale`` times faster than the wall clock.
 
-Commands are applied when they arrive (between frames, when the plant lets its executor
-run). Without a valid command for ``command_timeout`` s of wall time (a cut link, a dead
-controller) the plant keeps the last one, as a PLC's watchdog would, and raises
-``command_stale`` until commands come back. When the plant falls far behind (more than 200
-samples) it re-anchors its clock instead of bursting forever; the rig status reports the
-real-time factor achieved.
+The plant sleeps until the next frame is due and then integrates its samples at once (one
+wake-up per control period instead of one per sample); a sample is due when the scaled wall
+clock has passed its end. Commands apply as if the plant had woken at every sample: from the
+first sample due after the command arrived (:class:`CommandQueue`), so a command that comes
+late misses the samples it came too late for. Without a valid command for
+``command_timeout`` s of wall time (a cut link, a dead controller) the plant keeps the last
+one, as a PLC's watchdog would, and raises ``command_stale`` until commands come back. When
+the plant falls far behind (more than 200 samples) it re-anchors its clock instead of
+bursting forever; the rig status reports the real-time factor achieved. Parameter changes
+and events that arrive by message apply from the first sample integrated after they arrive.
 """
 
 from __future__ import annotations
 
 import time
+from collections import deque
 from typing import TYPE_CHECKING
 
 from mpd_common.health import Alarms
@@ -23,6 +28,29 @@ if TYPE_CHECKING:
     from .node import PlantNode
 
 _MAX_BURST = 200  # samples integrated without waiting before the clock is re-anchored
+_MAX_WAIT = 0.05  # s wall: the longest sleep (the watchdog and status are checked after it)
+
+
+class CommandQueue:
+    """Commands by arrival (wall time, s), each taken once a sample due after it comes."""
+
+    def __init__(self) -> None:
+        self._queue: deque[tuple[float, float]] = deque()
+
+    def __len__(self) -> int:
+        return len(self._queue)
+
+    def put(self, wall: float, u_c: float) -> None:
+        """A command u_c [-] that arrived at ``wall`` (s, monotonic; in arrival order)."""
+        self._queue.append((wall, u_c))
+
+    def due(self, wall: float) -> float | None:
+        """The newest command that arrived before ``wall`` (a sample's due time), taken with
+        the older ones; None if none did."""
+        u_c = None
+        while self._queue and self._queue[0][0] < wall:
+            u_c = self._queue.popleft()[1]
+        return u_c
 
 
 class FreeRunningDriver:
@@ -30,12 +58,15 @@ class FreeRunningDriver:
 
     def __init__(self, node: PlantNode) -> None:
         self.node = node
+        self.commands = CommandQueue()
         self._wall0 = self._sim0 = 0.0
         self._last_command_wall = 0.0
 
-    def commanded(self, t: float) -> None:
-        """A valid command arrived (sim time ``t`` of the plant): feed the watchdog."""
-        self._last_command_wall = time.monotonic()
+    def commanded(self, u_c: float, t: float) -> None:
+        """A valid command u_c arrived (sim time ``t`` of the plant): queue it for the first
+        sample due from now; feed the watchdog."""
+        self._last_command_wall = now = time.monotonic()
+        self.commands.put(now, u_c)
         if "command_stale" in self.node.health.alarms.active:
             self.node.health.alarm("command_stale", False, t=t)
 
@@ -54,8 +85,13 @@ class FreeRunningDriver:
         self._wall0, self._sim0 = time.monotonic(), self.node.runtime.t
         self._last_command_wall = self._wall0
 
+    def _due_wall(self, t: float, scale: float) -> float:
+        """Wall time (s) at which the sample at sim time t is due (its interval has passed)."""
+        return self._wall0 + (t + self.node.runtime.plant.dt - self._sim0) / scale
+
     def run(self, executor) -> None:
-        """Integrate the samples that are due, then wait (at most 50 ms) for the next one."""
+        """Integrate the samples that are due, then sleep until the next frame is (at most
+        50 ms), letting commands in."""
         node, rt = self.node, self.node.runtime
         dt = rt.plant.dt
         scale = float(node.cfg["time_scale"])
@@ -67,6 +103,9 @@ class FreeRunningDriver:
                 node.frames.publish()
                 return
             node.finish_if_done()
+            u_c = self.commands.due(self._due_wall(rt.t, scale))
+            if u_c is not None:
+                rt.command(u_c)
             _, end = node.take_sample()
             rt.end_step()
             burst += 1
@@ -74,6 +113,6 @@ class FreeRunningDriver:
                 executor.spin_once(timeout_sec=0.0)
         if burst >= _MAX_BURST:  # far behind: re-anchor instead of bursting forever
             self._wall0, self._sim0 = now, rt.t
-        wait = (rt.t + dt - target) / scale
-        executor.spin_once(timeout_sec=max(0.0, min(wait, 0.05)))
+        wait = self._due_wall(node.frames.end_time(rt.t), scale) - time.monotonic()
+        executor.spin_once(timeout_sec=min(max(0.0, wait), _MAX_WAIT))
         self._watchdog()

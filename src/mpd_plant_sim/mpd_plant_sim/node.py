@@ -130,9 +130,9 @@ class PlantNode(Node):
         self.command_guard.accept(t, msg.step)
         if self.lockstep or self.runtime.step_index == 0:  # the lock-step driver takes it
             self._command = msg
-        else:
-            self.apply_command(msg)
-            self.free_driver.commanded(self.runtime.t)
+        else:  # the free-running driver applies it from the first sample due after now
+            self.announce(msg)
+            self.free_driver.commanded(msg.u_c, self.runtime.t)
 
     def _command_problem(self, msg: ChokeCommand) -> str:
         """Why a command must be refused ("" if it can be applied)."""
@@ -153,9 +153,13 @@ class PlantNode(Node):
         return cmd
 
     def apply_command(self, msg: ChokeCommand) -> None:
-        """Apply a command from the current sample on; note the control instant it announces
-        (a command without ``next_stamp`` is awaited again a ``frame_period`` later)."""
+        """Apply a command from the current sample on; note the control instant it announces."""
         self.runtime.command(msg.u_c)
+        self.announce(msg)
+
+    def announce(self, msg: ChokeCommand) -> None:
+        """Note the control instant a command announces, where the frame after it ends (a
+        command without ``next_stamp`` is awaited again a ``frame_period`` later)."""
         nxt = from_time_msg(msg.next_stamp)
         if nxt <= 0.0:
             nxt = from_time_msg(msg.header.stamp) + float(self.cfg["frame_period"])

@@ -1,0 +1,65 @@
+"""Frame ends as the free-running plant predicts them, and its command queue."""
+
+import pytest
+from mpd_plant_sim.frames import FrameEnd, FramePublisher
+from mpd_plant_sim.free_running import CommandQueue
+from mpd_plant_sim.runtime import PlantSample
+
+DT = 0.01
+
+
+class _Publisher:
+    def __init__(self) -> None:
+        self.sent = []
+
+    def publish(self, msg) -> None:
+        self.sent.append(msg)
+
+
+class _Node:
+    """What FramePublisher needs of a node: publishers that keep what they are given."""
+
+    def create_publisher(self, msg_type, topic, qos):
+        return _Publisher()
+
+
+def _sample(step: int) -> PlantSample:
+    return PlantSample(step, step * DT, (300.0, 20.0, 0.01, 0.01, 0.0, 0.3), 340.0, 0.01,
+                       (), ())
+
+
+@pytest.mark.parametrize("period", [0.05, 0.03, 0.07, 0.125, None])
+def test_end_time_names_the_sample_that_ends_each_frame(period):
+    """At every sample, end_time names the sample at which add() then ends the frame: at the
+    announced control instant (controller periods that are not a multiple of dt, longer than
+    frame_period, or none announced) or after frame_period."""
+    frames = FramePublisher(_Node(), DT, 0.05, 0.05)
+    frames.next_control = 0.2
+    ends, predicted = [], []
+    for step in range(400):
+        t = step * DT
+        predicted.append(frames.end_time(t))
+        end = frames.add(_sample(step), 0.3, False)
+        if end is FrameEnd.OPEN:
+            continue
+        ends.append((t, end))
+        assert all(p == pytest.approx(t, abs=1e-9) for p in predicted), (t, predicted)
+        predicted = []
+        if end is FrameEnd.CONTROL and period is not None:
+            frames.next_control = t + period  # the command answering it announces the next
+    kinds = {end for _, end in ends}
+    assert FrameEnd.CONTROL in kinds
+    if period is None or period > 0.05:
+        assert FrameEnd.LENGTH in kinds
+    assert len(frames.pub_topside.sent) == len(ends)
+
+
+def test_a_queued_command_applies_from_the_first_sample_due_after_it_arrived():
+    q = CommandQueue()
+    q.put(1.0, 0.3)
+    q.put(2.0, 0.4)
+    q.put(2.5, 0.5)
+    assert q.due(1.0) is None  # due at the instant it arrived: not yet
+    assert q.due(1.5) == 0.3
+    assert q.due(1.6) is None  # taken once
+    assert q.due(3.0) == 0.5 and len(q) == 0  # several arrived: the newest applies
