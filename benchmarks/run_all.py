@@ -49,6 +49,7 @@ BENCHMARKS = {
     "latency": "bench_latency.py",
     "cpu": "bench_cpu.py",
     "recorder": "bench_recorder.py",
+    "startup": "bench_startup.py",
     "montecarlo": "bench_montecarlo.py",
     "benchmark": "bench_benchmark.py",
 }

@@ -2,7 +2,7 @@
 # Benchmarks of the MPD rig (figures, not tests): offline core, lock-step ROS rig throughput
 # (with monitor and recorder, and without), highest free-running time_scale that still matches
 # offline, loop latency, CPU per node, recorder, Monte Carlo.
-#   bash scripts/bench.sh [--only offline,lockstep,free_scale,latency,cpu,recorder,montecarlo]
+#   bash scripts/bench.sh [--only offline,lockstep,free_scale,latency,cpu,recorder,startup,montecarlo]
 #                         [--baseline DIR | --baseline-ref REF]
 # Prints one table with the machine description and writes benchmarks/results/latest.json
 # (and the lock-step run's per-process profile, benchmarks/results/lockstep_profile.txt);

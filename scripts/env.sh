@@ -30,5 +30,8 @@ export VIRTUAL_ENV="${MPD_VENV}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 # Fast DDS is the only RMW installed; say so explicitly.
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Participants announce themselves every 0.5 s (config/fastdds.xml): late-starting nodes match
+# in well under a second instead of about 3 s. A profile of your own is left as it is.
+export FASTDDS_DEFAULT_PROFILES_FILE="${FASTDDS_DEFAULT_PROFILES_FILE:-${MPD_ROOT}/config/fastdds.xml}"
 # Console scripts and `python -u`-less nodes: flush log lines promptly when piped to files.
 export PYTHONUNBUFFERED="${PYTHONUNBUFFERED:-1}"

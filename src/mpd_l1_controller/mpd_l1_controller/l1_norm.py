@@ -10,11 +10,25 @@ imaginary axis that the grid would exceed MAX_SAMPLES points is refused (ValueEr
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg, signal
+from scipy import linalg
 
 #: most grid points an L1 norm may take (about 1 s of work): poles nearer the imaginary axis
 #: are refused instead
 MAX_SAMPLES = 20_000_000
+
+
+def controllable_form(num, den) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C) of a strictly proper num/den in controllable canonical form (as
+    scipy.signal.tf2ss gives it): A's first row is −den[1:]/den[0], B = e₁, C the numerator
+    over den[0], right-aligned to the state's order."""
+    n = len(den) - 1
+    a = np.eye(n, k=-1)
+    a[0] = -np.asarray(den[1:], dtype=float) / den[0]
+    b = np.zeros((n, 1))
+    b[0, 0] = 1.0
+    c = np.zeros((1, n))
+    c[0, n - len(num):] = np.asarray(num, dtype=float) / den[0]
+    return a, b, c
 
 
 def l1_norm(num, den) -> float:
@@ -41,7 +55,7 @@ def l1_norm(num, den) -> float:
                          f"norm: its slowest pole decays at {slowest:.3g} 1/s and its fastest "
                          f"is {fastest:.3g} rad/s, {n:.3g} samples needed (limit "
                          f"{MAX_SAMPLES:.0e})")
-    a, b, c, _ = signal.tf2ss(num, den)
+    a, b, c = controllable_form(num, den)
     ad = linalg.expm(a * h)
     block = 1000
     rows = np.empty((block, len(den) - 1))  # rows[j] = C e^{A h j}

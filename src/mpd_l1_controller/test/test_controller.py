@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from mpd_l1_controller.controller import L1Controller
 from mpd_l1_controller.design_check import condition_9, format_report
-from mpd_l1_controller.l1_norm import l1_norm
+from mpd_l1_controller.l1_norm import controllable_form, l1_norm
 from mpd_l1_controller.params import L1Params
 
 
@@ -21,6 +21,23 @@ def test_l1_norm_of_known_transfer_functions():
         l1_norm([1.0], [1.0, -1.0])
     with pytest.raises(ValueError, match="strictly proper"):
         l1_norm([1.0, 0.0], [1.0, 1.0])
+    # a third-order lead-lag (zeros in the numerator): the impulse response changes sign
+    # (2s + 1)/(s + 1)³: g = (2t − t²/2) e^{−t}, negative after t = 4; ∫|g| = 1 + 6 e^{−4}
+    assert l1_norm([2.0, 1.0], [1.0, 3.0, 3.0, 1.0]) == pytest.approx(1 + 6 * math.exp(-4),
+                                                                       rel=1e-4)
+
+
+def test_the_controllable_form_is_scipys_state_space_form():
+    from scipy import signal  # the controller itself does not import scipy.signal (start-up)
+
+    rng = np.random.default_rng(0)
+    for order in range(1, 6):
+        for num_order in range(order):
+            num, den = rng.normal(size=num_order + 1), rng.normal(size=order + 1)
+            ours = controllable_form(num, den)
+            theirs = signal.tf2ss(num, den)[:3]
+            for m, n in zip(ours, theirs, strict=True):
+                np.testing.assert_allclose(m, n, rtol=1e-12, atol=1e-12)
 
 
 def test_condition_9_is_computed_and_reported():

@@ -1,0 +1,106 @@
+"""Rig start-up: how long the processes take to discover each other, with and without the
+rig's Fast DDS profile (config/fastdds.xml, participants announcing every 0.5 s).
+
+Each run starts the rig as it is used (``RigProcesses.start_rig``'s order: estimator,
+controller, monitor, recorder, then the plant; lock-step ``paper_integrated`` for 1 s of sim
+time) and reads intervals off the logs: from the launch of the first process to the plant's
+"all nodes matched: starting time", and from the plant's "plant ready" (its own start-up
+done) to that line, the wait for discovery. A second kind of run starts the controller
+``--late`` s after the others (a controller of your own that is slow to start, a restarted
+node): the interval is then from the controller's "controller ready" to the plant's start,
+how long the others take to discover a late joiner. ``--repeats`` runs of each, alternating
+with and without the profile so both share the machine's conditions; medians.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+from benchlib import (
+    ROOT,
+    check_exit,
+    emit,
+    figure,
+    log,
+    log_time,
+    median,
+    next_domain,
+    parser,
+    run_dir,
+)
+
+PROFILE = ROOT / "config" / "fastdds.xml"
+VARIANTS = {"profile": str(PROFILE), "none": None}
+RUN_TIMEOUT = 120.0  # s wall for a 1 s run, start-up included
+
+
+def one_run(tag: str, profile: str | None, late: float = 0.0) -> dict[str, float]:
+    """One start of the rig, the controller ``late`` s after the others; the intervals (s) of
+    the module docstring."""
+    from mpd_rig.launcher import RigProcesses, executable
+
+    rig = RigProcesses(run_dir(tag), next_domain(), scenario="paper_integrated",
+                       wait_for=("estimator", "controller", "monitor", "recorder"),
+                       params={"plant": {"time_mode": "lockstep", "duration": 1.0}})
+    rig.env.pop("FASTDDS_DEFAULT_PROFILES_FILE", None)
+    if profile is not None:
+        rig.env["FASTDDS_DEFAULT_PROFILES_FILE"] = profile
+    with rig:
+        launched = time.time()
+        plan = rig.run_plan("timeseries.csv", "bag").plan()
+        for node, arguments in sorted(plan, key=lambda p: late > 0 and p[0].name == "controller"):
+            if late > 0 and node.name == "controller":
+                time.sleep(late)
+            rig.start(node.name, [executable(node.executable), *arguments])
+        check_exit(rig, "plant", rig.wait("plant", RUN_TIMEOUT))
+        rig.stop_all()
+    text = rig.log("plant")
+    ready, started = log_time(text, "plant ready"), log_time(text, "starting time")
+    joined = log_time(rig.log("controller"), "controller ready")
+    if ready is None or started is None or joined is None:
+        raise RuntimeError(f"plant or controller log lacks its ready or start line:\n"
+                           f"{text[-2000:]}")
+    return {"launch": started - launched, "discovery": started - ready,
+            "late_joiner": started - joined}
+
+
+def measure(repeats: int, late: float) -> dict:
+    runs: dict[tuple[str, bool], list[dict[str, float]]] = {}
+    for i in range(repeats):
+        for joiner in (False, True):
+            for variant, profile in VARIANTS.items():
+                r = one_run(f"startup_{variant}{'_late' if joiner else ''}_{i + 1}", profile,
+                            late if joiner else 0.0)
+                log(f"start-up ({variant}{f', controller {late:g} s late' if joiner else ''}) "
+                    f"run {i + 1}/{repeats}: launch to start {r['launch']:.2f} s, plant ready "
+                    f"to start {r['discovery']:.2f} s, controller ready to start "
+                    f"{r['late_joiner']:.2f} s")
+                runs.setdefault((variant, joiner), []).append(r)
+    figs: dict = {}
+    for (variant, joiner), rs in runs.items():
+        what = ("with config/fastdds.xml (scripts/env.sh's default)" if variant == "profile"
+                else "without a Fast DDS profile (Fast DDS's defaults: announcements every 3 s)")
+        keys = ((("late_joiner", f"the controller, started {late:g} s after the others: its "
+                                 "'controller ready'"),) if joiner else
+                (("launch", "first process launched"), ("discovery", "plant ready")))
+        for key, text in keys:
+            values = [r[key] for r in rs]
+            figure(figs, f"startup.{variant}.{key}", median(values), "s",
+                   f"{text} -> plant's 'starting time', 5 processes, {what}; median of "
+                   f"{len(values)}: {', '.join(f'{v:.2f}' for v in values)}")
+    return figs
+
+
+def main() -> int:
+    p = parser(__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--late", type=float, default=2.0, help="s the late controller waits")
+    args = p.parse_args()
+    emit(measure(args.repeats, args.late), args.json)
+    return 0
+
+
+if __name__ == "__main__":
+    os.chdir(ROOT)
+    raise SystemExit(main())

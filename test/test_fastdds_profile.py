@@ -1,0 +1,57 @@
+"""The rig's Fast DDS profile: exported by scripts/env.sh, and loaded by Fast DDS cleanly.
+
+What it buys (late joiners matched in under a second instead of up to 3 s) is a benchmark
+figure: benchmarks/bench_startup.py.
+"""
+
+import os
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PROFILE = ROOT / "config" / "fastdds.xml"
+_NODE = ("import rclpy; rclpy.init(); n = rclpy.create_node('profile_probe'); "
+         "n.destroy_node(); rclpy.shutdown(); print('node up')")
+
+
+def _exported(extra: dict[str, str]) -> str:
+    env = {k: v for k, v in os.environ.items() if k != "FASTDDS_DEFAULT_PROFILES_FILE"}
+    out = subprocess.run(["bash", "-c", 'source scripts/env.sh && printf %s '
+                          '"$FASTDDS_DEFAULT_PROFILES_FILE"'], cwd=ROOT, env=env | extra,
+                         capture_output=True, text=True, check=True, timeout=30)
+    return out.stdout
+
+
+def test_env_sh_exports_the_profile_and_keeps_one_of_your_own():
+    assert _exported({}) == str(PROFILE)
+    assert _exported({"FASTDDS_DEFAULT_PROFILES_FILE": "/etc/mine.xml"}) == "/etc/mine.xml"
+
+
+def test_the_profile_announces_every_half_second_as_the_default_participant():
+    ns = {"d": "http://www.eprosima.com"}
+    participant = ET.parse(PROFILE).getroot().find("d:profiles/d:participant", ns)
+    assert participant.get("is_default_profile") == "true"
+    period = participant.find("d:rtps/d:builtin/d:discovery_config/d:leaseAnnouncement", ns)
+    seconds = int(period.find("d:sec", ns).text) + int(period.find("d:nanosec", ns).text) * 1e-9
+    assert seconds == pytest.approx(0.5)
+
+
+def _start_node(profile: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, FASTDDS_DEFAULT_PROFILES_FILE=str(profile))
+    return subprocess.run([sys.executable, "-c", _NODE], env=env, capture_output=True,
+                          text=True, timeout=60)
+
+
+def test_fast_dds_loads_the_profile_without_errors(tmp_path):
+    good = _start_node(PROFILE)
+    assert good.returncode == 0 and "node up" in good.stdout
+    assert "Error" not in good.stdout + good.stderr, good.stdout + good.stderr
+    # the check can fail: Fast DDS reports a profile it cannot parse
+    bad = tmp_path / "bad.xml"
+    bad.write_text(PROFILE.read_text().replace("<sec>0</sec>", "<sec>zero</sec>"))
+    broken = _start_node(bad)
+    assert "XMLPARSER" in broken.stdout + broken.stderr
