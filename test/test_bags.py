@@ -135,7 +135,7 @@ def test_replay_and_re_estimate_reproduces_the_recorded_estimate(rig, ros):
     live = rig(sub="replay", scenario="telemetry_bias")
     live.start_node("estimator")
     live.start_recorder("estimate_bag", name="recorder2", topics=["/mpd/estimate"])
-    replay = live.start("replay", [executable("mpd-replay"), str(bag), "--rate", "10",
+    replay = live.start("replay", [executable("mpd-replay"), str(bag), "--rate", "20",
                                    "--topics", "/mpd/topside", "/mpd/telemetry", "--clock",
                                    "--wait-for", "estimator,recorder2,tester"])
     assert replay.wait(timeout=240.0) == 0, live.log("replay")

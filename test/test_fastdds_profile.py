@@ -55,3 +55,14 @@ def test_fast_dds_loads_the_profile_without_errors(tmp_path):
     bad.write_text(PROFILE.read_text().replace("<sec>0</sec>", "<sec>zero</sec>"))
     broken = _start_node(bad)
     assert "XMLPARSER" in broken.stdout + broken.stderr
+
+
+def test_the_across_hosts_profile_carries_the_participant_profile(tmp_path):
+    from mpd_rig.hosts import participant_xml, profile_xml
+
+    text = profile_xml()
+    assert participant_xml() in text and "<heartbeat_period>" in text
+    across = tmp_path / "hosts.xml"
+    across.write_text(text)
+    node = _start_node(across)
+    assert node.returncode == 0 and "Error" not in node.stdout + node.stderr

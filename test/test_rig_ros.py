@@ -67,7 +67,9 @@ def test_lockstep_controller_period_not_a_multiple_of_dt_matches_offline(rig):
 
 
 def test_telemetry_correction_removes_bias_end_to_end(rig):
-    raw, _ = ros_run(rig, "telemetry_bias_uncorrected")
+    # without the correction the biased model leaves p_bit > 1 bar off (offline; a lock-step
+    # ROS run is the offline run, as the corrected one below shows again)
+    raw = simulate(get_scenario("telemetry_bias_uncorrected")).data
     last = raw["t"] >= 180.0
     assert np.mean(raw["p_bit"][last] - 340.0) > 1.0
     corrected, _ = ros_run(rig, "telemetry_bias")

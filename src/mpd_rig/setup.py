@@ -34,8 +34,10 @@ data_files = [
 data_files += _tree_data_files('config', 'share/' + package_name + '/config')
 # The repository-level config/ (plant.yaml, estimator.yaml, controller.yaml, scenarios/*.yaml)
 # is installed as share/mpd_rig/config/... so the rig finds it through the ament index.
+# (and fastdds.xml, the rig's Fast DDS participant profile)
 data_files += _tree_data_files(
-    os.path.join('..', '..', 'config'), 'share/' + package_name + '/config'
+    os.path.join('..', '..', 'config'), 'share/' + package_name + '/config',
+    ('.yaml', '.yml', '.xml'),
 )
 # launch/rig.launch.py, for `ros2 launch mpd_rig rig.launch.py` on a full ROS 2 install
 data_files += _tree_data_files('launch', 'share/' + package_name + '/launch', ('.py',))

@@ -32,10 +32,13 @@ _MAX_WAIT = 0.05  # s wall: the longest sleep (the watchdog and status are check
 
 
 class CommandQueue:
-    """Commands by arrival (wall time, s), each taken once a sample due after it comes."""
+    """Commands by arrival (wall time, s), each taken once a sample due after it comes.
 
-    def __init__(self) -> None:
-        self._queue: deque[tuple[float, float]] = deque()
+    It holds the newest ``maxlen`` commands (a controller sends one per frame; only a flood
+    while time stands could fill it, and then the oldest, superseded ones go first)."""
+
+    def __init__(self, maxlen: int = 1000) -> None:
+        self._queue: deque[tuple[float, float]] = deque(maxlen=maxlen)
 
     def __len__(self) -> int:
         return len(self._queue)

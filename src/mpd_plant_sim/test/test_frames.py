@@ -63,3 +63,10 @@ def test_a_queued_command_applies_from_the_first_sample_due_after_it_arrived():
     assert q.due(1.5) == 0.3
     assert q.due(1.6) is None  # taken once
     assert q.due(3.0) == 0.5 and len(q) == 0  # several arrived: the newest applies
+
+
+def test_a_flood_of_commands_keeps_only_the_newest():
+    q = CommandQueue(maxlen=3)
+    for i in range(10):
+        q.put(float(i), i / 10)
+    assert len(q) == 3 and q.due(7.5) == 0.7 and q.due(100.0) == 0.9

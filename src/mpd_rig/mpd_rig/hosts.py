@@ -10,7 +10,8 @@ of such a rig needs, as environment variables, is:
 * ``FASTDDS_DEFAULT_PROFILES_FILE``: a Fast DDS profile (:func:`profile_xml`) that makes
   reliable writers send heartbeats every ``heartbeat_period`` s instead of Fast DDS's 3 s, so
   that a sample lost on a link is repaired within a fraction of a control period's worth of
-  frames, not seconds later.
+  frames, not seconds later, with the rig's participant profile (``config/fastdds.xml``:
+  announcements every 0.5 s, so a node that starts or restarts late is matched soon).
 
 Pure: no rclpy; ``mpd-hosts-env`` prints the lines for a shell.
 """
@@ -25,14 +26,26 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .cli.pipes import pipe_safe
+from .scenarios import config_dir
 
 HEARTBEAT_PERIOD = 0.05  #: s, the reliable writers' heartbeat period (Fast DDS default: 3 s)
 
 
+def participant_xml() -> str:
+    """The ``<participant>`` profile of the rig's ``config/fastdds.xml`` (its participants
+    announce themselves every 0.5 s), as text."""
+    text = (config_dir() / "fastdds.xml").read_text(encoding="utf-8")
+    start, end = text.find("<participant "), text.find("</participant>")
+    if start < 0 or end < 0:
+        raise ValueError(f"{config_dir() / 'fastdds.xml'}: no <participant> profile")
+    return text[start:end + len("</participant>")]
+
+
 def profile_xml(heartbeat_period: float = HEARTBEAT_PERIOD) -> str:
-    """A Fast DDS XML profile: the default data writer sends heartbeats every
-    ``heartbeat_period`` s, the default data reader answers them at once. Nothing else is
-    changed (the participant's transports and discovery come from the environment)."""
+    """A Fast DDS XML profile: the rig's participant profile (:func:`participant_xml`), and
+    the default data writer sends heartbeats every ``heartbeat_period`` s, the default data
+    reader answers them at once. Nothing else is changed (the participant's transports and
+    peers come from the environment)."""
     if not 0.001 <= heartbeat_period <= 10.0:
         raise ValueError(f"heartbeat_period must be in [0.001, 10] s, got {heartbeat_period!r}")
     sec = int(heartbeat_period)
@@ -41,6 +54,7 @@ def profile_xml(heartbeat_period: float = HEARTBEAT_PERIOD) -> str:
 <!-- written by mpd-hosts-env: reliable repair within {heartbeat_period:g} s on lossy links -->
 <dds xmlns="http://www.eprosima.com">
   <profiles>
+    {participant_xml()}
     <data_writer profile_name="mpd_rig_writer" is_default_profile="true">
       <times>
         <heartbeat_period><sec>{sec}</sec><nanosec>{nanosec}</nanosec></heartbeat_period>
