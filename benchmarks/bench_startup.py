@@ -2,7 +2,7 @@
 rig's Fast DDS profile (config/fastdds.xml, participants announcing every 0.5 s).
 
 Each run starts the rig as it is used (``RigProcesses.start_rig``'s order: estimator,
-controller, monitor, recorder, then the plant; lock-step ``paper_integrated`` for 1 s of sim
+controller, monitor, recorder, then the plant; lock-step ``paper_integrated`` for 5 s of sim
 time) and reads intervals off the logs: from the launch of the first process to the plant's
 "all nodes matched: starting time", and from the plant's "plant ready" (its own start-up
 done) to that line, the wait for discovery. A second kind of run starts the controller
@@ -10,6 +10,9 @@ done) to that line, the wait for discovery. A second kind of run starts the cont
 node): the interval is then from the controller's "controller ready" to the plant's start,
 how long the others take to discover a late joiner. ``--repeats`` runs of each, alternating
 with and without the profile so both share the machine's conditions; medians.
+
+A/B (``--baseline DIR``): every run is also made on the baseline's installed rig
+(benchlib.run_on), with and without this checkout's profile; figures ``NAME.baseline``.
 """
 
 from __future__ import annotations
@@ -28,11 +31,14 @@ from benchlib import (
     next_domain,
     parser,
     run_dir,
+    run_on,
+    serve_call,
+    sides,
 )
 
 PROFILE = ROOT / "config" / "fastdds.xml"
 VARIANTS = {"profile": str(PROFILE), "none": None}
-RUN_TIMEOUT = 120.0  # s wall for a 1 s run, start-up included
+RUN_TIMEOUT = 120.0  # s wall for a 5 s run, start-up included
 
 
 def one_run(tag: str, profile: str | None, late: float = 0.0) -> dict[str, float]:
@@ -42,7 +48,7 @@ def one_run(tag: str, profile: str | None, late: float = 0.0) -> dict[str, float
 
     rig = RigProcesses(run_dir(tag), next_domain(), scenario="paper_integrated",
                        wait_for=("estimator", "controller", "monitor", "recorder"),
-                       params={"plant": {"time_mode": "lockstep", "duration": 1.0}})
+                       params={"plant": {"time_mode": "lockstep", "duration": 5.0}})
     rig.env.pop("FASTDDS_DEFAULT_PROFILES_FILE", None)
     if profile is not None:
         rig.env["FASTDDS_DEFAULT_PROFILES_FILE"] = profile
@@ -65,20 +71,23 @@ def one_run(tag: str, profile: str | None, late: float = 0.0) -> dict[str, float
             "late_joiner": started - joined}
 
 
-def measure(repeats: int, late: float) -> dict:
-    runs: dict[tuple[str, bool], list[dict[str, float]]] = {}
+def measure(repeats: int, late: float, baseline=None) -> dict:
+    runs: dict[tuple, list[dict[str, float]]] = {}
     for i in range(repeats):
         for joiner in (False, True):
             for variant, profile in VARIANTS.items():
-                r = one_run(f"startup_{variant}{'_late' if joiner else ''}_{i + 1}", profile,
-                            late if joiner else 0.0)
-                log(f"start-up ({variant}{f', controller {late:g} s late' if joiner else ''}) "
-                    f"run {i + 1}/{repeats}: launch to start {r['launch']:.2f} s, plant ready "
-                    f"to start {r['discovery']:.2f} s, controller ready to start "
-                    f"{r['late_joiner']:.2f} s")
-                runs.setdefault((variant, joiner), []).append(r)
+                for side in sides(baseline):
+                    r = run_on(side, one_run, tag=f"startup_{variant}{'_late' if joiner else ''}"
+                               f"_{i + 1}{side.suffix}", profile=profile,
+                               late=late if joiner else 0.0)
+                    log(f"start-up ({side.label}, {variant}"
+                        f"{f', controller {late:g} s late' if joiner else ''}) run {i + 1}/"
+                        f"{repeats}: launch to start {r['launch']:.2f} s, plant ready to start "
+                        f"{r['discovery']:.2f} s, controller ready to start "
+                        f"{r['late_joiner']:.2f} s")
+                    runs.setdefault((variant, joiner, side.suffix), []).append(r)
     figs: dict = {}
-    for (variant, joiner), rs in runs.items():
+    for (variant, joiner, suffix), rs in runs.items():
         what = ("with config/fastdds.xml (scripts/env.sh's default)" if variant == "profile"
                 else "without a Fast DDS profile (Fast DDS's defaults: announcements every 3 s)")
         keys = ((("late_joiner", f"the controller, started {late:g} s after the others: its "
@@ -86,18 +95,20 @@ def measure(repeats: int, late: float) -> dict:
                 (("launch", "first process launched"), ("discovery", "plant ready")))
         for key, text in keys:
             values = [r[key] for r in rs]
-            figure(figs, f"startup.{variant}.{key}", median(values), "s",
+            figure(figs, f"startup.{variant}.{key}{suffix}", median(values), "s",
                    f"{text} -> plant's 'starting time', 5 processes, {what}; median of "
                    f"{len(values)}: {', '.join(f'{v:.2f}' for v in values)}")
     return figs
 
 
 def main() -> int:
-    p = parser(__doc__.splitlines()[0])
+    p = parser(__doc__.splitlines()[0], baseline=True)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--late", type=float, default=2.0, help="s the late controller waits")
     args = p.parse_args()
-    emit(measure(args.repeats, args.late), args.json)
+    if args.call:
+        return serve_call(args, globals())
+    emit(measure(args.repeats, args.late, args.baseline), args.json)
     return 0
 
 

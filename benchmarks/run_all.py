@@ -9,7 +9,8 @@ JSON: ``{"date": ..., "machine": {...}, "figures": {name: {"value", "unit", "not
 A/B: ``--baseline DIR`` (a built checkout of other code, e.g. of the landed code, with its own
 .venv) or ``--baseline-ref REF`` (makes one: ``git worktree add --detach build/baseline-REF``,
 reused while it holds REF's commit, set up by its own scripts/setup_env.sh) passes
-``--baseline DIR`` to the benchmarks of AB (lock-step, free-running scale, latency, CPU).
+``--baseline DIR`` to the benchmarks of AB (lock-step, free-running scale, latency, CPU,
+start-up).
 Each of them runs this checkout's script logic on both rigs, run by run alternately (see
 benchlib.run_on): the baseline's own benchmark scripts are not used, since they measure other
 things (e.g. its lock-step benchmark ran without the observers, 100 s); only its installed
@@ -60,7 +61,7 @@ OPTIONAL = {
     "search": "search_l1_designs.py",
 }
 #: the benchmarks that take --baseline
-AB = ("lockstep", "free_scale", "latency", "cpu")
+AB = ("lockstep", "free_scale", "latency", "cpu", "startup")
 
 
 def git_state() -> str:
