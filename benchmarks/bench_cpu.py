@@ -24,7 +24,6 @@ from benchlib import (
     CpuPoller,
     check_alive,
     check_exit,
-    emit,
     figure,
     issues_note,
     log,
@@ -34,7 +33,7 @@ from benchlib import (
     parser,
     run_dir,
     run_on,
-    serve_call,
+    serve_or_measure,
     sides,
     wait_or_dump,
 )
@@ -118,10 +117,8 @@ def main() -> int:
     p.add_argument("--duration", type=float, default=20.0, help="sim s of each run")
     p.add_argument("--repeats", type=int, default=2)
     args = p.parse_args()
-    if args.call:
-        return serve_call(args, globals())
-    emit(measure(args.duration, args.repeats, args.baseline), args.json)
-    return 0
+    return serve_or_measure(args, globals(),
+                            lambda: measure(args.duration, args.repeats, args.baseline))
 
 
 if __name__ == "__main__":

@@ -30,7 +30,6 @@ from benchlib import (
     CpuPoller,
     check_alive,
     check_exit,
-    emit,
     figure,
     issues_note,
     log,
@@ -40,7 +39,7 @@ from benchlib import (
     percentile,
     run_dir,
     run_on,
-    serve_call,
+    serve_or_measure,
     sides,
 )
 
@@ -147,10 +146,8 @@ def main() -> int:
     p.add_argument("--free-duration", type=float, default=30.0)
     p.add_argument("--lockstep-duration", type=float, default=100.0)
     args = p.parse_args()
-    if args.call:
-        return serve_call(args, globals())
-    emit(measure(args.free_duration, args.lockstep_duration, args.baseline), args.json)
-    return 0
+    return serve_or_measure(args, globals(), lambda: measure(
+        args.free_duration, args.lockstep_duration, args.baseline))
 
 
 if __name__ == "__main__":

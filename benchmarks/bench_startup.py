@@ -18,22 +18,20 @@ A/B (``--baseline DIR``): every run is also made on the baseline's installed rig
 from __future__ import annotations
 
 import os
+import statistics
 import time
 
+import benchlib
 from benchlib import (
     ROOT,
     check_exit,
-    emit,
     figure,
     log,
     log_time,
-    median,
     next_domain,
     parser,
     run_dir,
-    run_on,
-    serve_call,
-    sides,
+    serve_or_measure,
 )
 
 PROFILE = ROOT / "config" / "fastdds.xml"
@@ -76,10 +74,10 @@ def measure(repeats: int, late: float, baseline=None) -> dict:
     for i in range(repeats):
         for joiner in (False, True):
             for variant, profile in VARIANTS.items():
-                for side in sides(baseline):
-                    r = run_on(side, one_run, tag=f"startup_{variant}{'_late' if joiner else ''}"
-                               f"_{i + 1}{side.suffix}", profile=profile,
-                               late=late if joiner else 0.0)
+                for side in benchlib.sides(baseline):
+                    tag = f"startup_{variant}{'_late' if joiner else ''}_{i + 1}{side.suffix}"
+                    r = benchlib.run_on(side, one_run, tag=tag, profile=profile,
+                                        late=late if joiner else 0.0)
                     log(f"start-up ({side.label}, {variant}"
                         f"{f', controller {late:g} s late' if joiner else ''}) run {i + 1}/"
                         f"{repeats}: launch to start {r['launch']:.2f} s, plant ready to start "
@@ -95,7 +93,7 @@ def measure(repeats: int, late: float, baseline=None) -> dict:
                 (("launch", "first process launched"), ("discovery", "plant ready")))
         for key, text in keys:
             values = [r[key] for r in rs]
-            figure(figs, f"startup.{variant}.{key}{suffix}", median(values), "s",
+            figure(figs, f"startup.{variant}.{key}{suffix}", statistics.median(values), "s",
                    f"{text} -> plant's 'starting time', 5 processes, {what}; median of "
                    f"{len(values)}: {', '.join(f'{v:.2f}' for v in values)}")
     return figs
@@ -106,10 +104,8 @@ def main() -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--late", type=float, default=2.0, help="s the late controller waits")
     args = p.parse_args()
-    if args.call:
-        return serve_call(args, globals())
-    emit(measure(args.repeats, args.late, args.baseline), args.json)
-    return 0
+    return serve_or_measure(args, globals(),
+                            lambda: measure(args.repeats, args.late, args.baseline))
 
 
 if __name__ == "__main__":

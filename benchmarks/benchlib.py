@@ -491,6 +491,16 @@ def run_on(side: Side, func: Callable[..., dict], **kwargs: object) -> dict:
         return json.loads(out.read_text(encoding="utf-8"))
 
 
+def serve_or_measure(args: argparse.Namespace, scope: dict[str, object],
+                     measure: Callable[[], Figures]) -> int:
+    """The body of an A/B benchmark's main(): the child side of :func:`run_on` when called
+    with ``--call``, otherwise ``measure()`` printed (and written to ``--json``)."""
+    if args.call:
+        return serve_call(args, scope)
+    emit(measure(), args.json)
+    return 0
+
+
 def serve_call(args: argparse.Namespace, scope: dict[str, object]) -> int:
     """The child side of :func:`run_on`: ``scope[func](**kwargs)`` of ``--call``, its result
     written to ``--json``."""

@@ -74,7 +74,8 @@ class FramePublisher:
         start = self._truth[0][1] if self._truth else t_next
         t_full = start + (self.max_samples - 1) * self.dt
         if self.next_control > start - self.dt + TIME_EPS:  # a control instant pending
-            ahead = max(0, math.ceil((self.next_control - t_next - TIME_EPS) / self.dt))
+            # (2 TIME_EPS: at the boundary add() ends the frame at t_next; early is harmless)
+            ahead = max(0, math.ceil((self.next_control - t_next - 2 * TIME_EPS) / self.dt))
             return min(t_next + ahead * self.dt, t_full)
         return t_full
 

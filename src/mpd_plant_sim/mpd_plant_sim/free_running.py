@@ -4,7 +4,11 @@ The plant sleeps until the next frame is due and then integrates its samples at 
 wake-up per control period instead of one per sample); a sample is due when the scaled wall
 clock has passed its end. Commands apply as if the plant had woken at every sample: from the
 first sample due after the command arrived (:class:`CommandQueue`), so a command that comes
-late misses the samples it came too late for. Without a valid command for
+late misses the samples it came too late for. The arrival counts from when the frame it
+answers was due, not from when the plant got it out: a plant that runs late (a stall, more
+work than time) does not charge its own lateness to the controller. Telemetry words go out
+with the frame they precede (in wall time at most a frame period after the sample that
+delivers them; they carry their own stamps). Without a valid command for
 ``command_timeout`` s of wall time (a cut link, a dead controller) the plant keeps the last
 one, as a PLC's watchdog would, and raises ``command_stale`` until commands come back. When
 the plant falls far behind (more than 200 samples) it re-anchors its clock instead of
@@ -64,12 +68,14 @@ class FreeRunningDriver:
         self.commands = CommandQueue()
         self._wall0 = self._sim0 = 0.0
         self._last_command_wall = 0.0
+        self._lateness = 0.0  #: s wall: how late the newest frame went out after it was due
 
     def commanded(self, u_c: float, t: float) -> None:
         """A valid command u_c arrived (sim time ``t`` of the plant): queue it for the first
-        sample due from now; feed the watchdog."""
+        sample due after its arrival, counted from when the newest frame was due; feed the
+        watchdog."""
         self._last_command_wall = now = time.monotonic()
-        self.commands.put(now, u_c)
+        self.commands.put(now - self._lateness, u_c)
         if "command_stale" in self.node.health.alarms.active:
             self.node.health.alarm("command_stale", False, t=t)
 
@@ -109,10 +115,11 @@ class FreeRunningDriver:
             u_c = self.commands.due(self._due_wall(rt.t, scale))
             if u_c is not None:
                 rt.command(u_c)
-            _, end = node.take_sample()
+            s, end = node.take_sample()
             rt.end_step()
             burst += 1
             if end is not FrameEnd.OPEN:
+                self._lateness = max(0.0, time.monotonic() - self._due_wall(s.t, scale))
                 executor.spin_once(timeout_sec=0.0)
         if burst >= _MAX_BURST:  # far behind: re-anchor instead of bursting forever
             self._wall0, self._sim0 = now, rt.t
