@@ -6,10 +6,12 @@ import time
 import pytest
 import rclpy
 from mpd_common.ros import topics
+from mpd_interfaces.msg import ChokeCommand
 from mpd_rig.msgdefs import message_class
 from mpd_rig.readiness import TopsideGate
 from mpd_rig.rig_plan import namespace_args
 from rclpy.experimental import EventsExecutor
+from rclpy.qos import DurabilityPolicy
 
 #: what an observer subscribes to before the top-side stream (the gate's default awaits them)
 AWAITED = (topics.TRUTH, topics.ESTIMATE, topics.COMMAND, topics.CONTROLLER_STATE,
@@ -65,3 +67,34 @@ def test_the_gate_opens_only_once_its_rigs_publishers_are_matched(graph, namespa
         rig.create_publisher(message_class(spec.type_name), spec.name, spec.qos)
     spin(executor, 20.0, until=lambda: bool(opened))
     assert opened, "the gate did not open once its rig's publishers were matched"
+
+
+@pytest.mark.parametrize("history", [True, False])
+def test_the_controllers_streams_are_taken_with_the_durability_offered(graph, history):
+    """Our controller's command keeps a history, so an observer whose reader its writer
+    matches late still gets the first commands; a controller of your own that publishes
+    volatile is still matched (a transient-local reader would not be)."""
+    node, executor = graph
+    controller = node("controller", "")
+    qos = topics.COMMAND.qos if history else topics.COMMAND.live_qos
+    pub = controller.create_publisher(ChokeCommand, topics.COMMAND.name, qos)
+    pub.publish(ChokeCommand(step=1, u_c=0.25))  # before any observer exists
+    observer = node("observer", "")
+    got, made = [], []
+
+    def subscribe(profile):
+        made.append(profile)
+        return observer.create_subscription(ChokeCommand, topics.COMMAND.name,
+                                            got.append, profile)
+
+    opened = []
+    TopsideGate(observer, {}, lambda: opened.append(True),
+                awaited=(topics.COMMAND.name,),
+                as_offered={observer.resolve_topic_name(topics.COMMAND.name): subscribe})
+    spin(executor, 20.0, until=lambda: bool(opened))
+    assert opened and len(made) == 1
+    expected = DurabilityPolicy.TRANSIENT_LOCAL if history else DurabilityPolicy.VOLATILE
+    assert made[0].durability == expected
+    pub.publish(ChokeCommand(step=2, u_c=0.5))
+    spin(executor, 5.0, until=lambda: len(got) >= (2 if history else 1))
+    assert [m.step for m in got] == ([1, 2] if history else [2])

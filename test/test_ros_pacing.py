@@ -5,6 +5,9 @@ import time
 
 from mpd_common.ros import topics
 from mpd_interfaces.msg import ObserverProgress, RigStatus
+from mpd_rig.cli.ros_client import set_parameters
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 
 TIMEOUT = 90.0
 
@@ -16,7 +19,7 @@ def test_plant_waits_for_a_lagging_observer_and_forgets_a_silent_one(rig, ros):
                              topics.RIG_STATUS.qos)
     pub = node.create_publisher(ObserverProgress, topics.PROGRESS.name, topics.PROGRESS.qos)
     r = rig(scenario="paper_integrated", wait_for=("estimator", "controller"),
-            params={"plant": {"duration": 100.0, "observer_max_lag": 300}})
+            params={"plant": {"duration": 100.0, "observer_max_lag": 300, "paused": True}})
     r.start_rig(monitor_csv=None)
 
     def spin(seconds, report_step=None):
@@ -26,7 +29,17 @@ def test_plant_waits_for_a_lagging_observer_and_forgets_a_silent_one(rig, ros):
                 pub.publish(ObserverProgress(node="slow_observer", step=report_step))
             executor.spin_once(timeout_sec=0.05)
 
+    # the plant starts paused and goes on once it has heard from the observer: discovery of
+    # this test's publisher may come after the plant's own peers, and time may not run before
     deadline = time.monotonic() + TIMEOUT
+    while "observer 'slow_observer' reports progress" not in r.log("plant"):
+        assert time.monotonic() < deadline, "the plant never heard from the observer"
+        spin(0.1, report_step=0)
+    client = AsyncParameterClient(node, "plant")
+    assert client.wait_for_services(timeout_sec=TIMEOUT)
+    (res,) = set_parameters(executor, client, [Parameter("paused", value=False)], TIMEOUT,
+                            "plant")
+    assert res.successful, res.reason
     while not (status and status[-1].running and status[-1].step > 0):
         assert time.monotonic() < deadline, "the rig did not start"
         spin(0.1, report_step=0)

@@ -60,11 +60,13 @@ class Monitor(Node):
         self._ended_since = 0.0
         subs = {}
         for msg_type, topic in ((BottomholeTruthFrame, topics.TRUTH),
-                                (BottomholeEstimateFrame, topics.ESTIMATE),
-                                (ChokeCommand, topics.COMMAND),
-                                (ControllerState, topics.CONTROLLER_STATE)):
+                                (BottomholeEstimateFrame, topics.ESTIMATE)):
             sub = self.create_subscription(msg_type, topic.name, self.run.add, topic.qos)
             subs[sub.topic_name] = sub
+        # the controller's streams: subscribed by the gate, with the history they offer
+        as_offered = {self.resolve_topic_name(topic.name): self._subscriber(msg_type, topic)
+                      for msg_type, topic in ((ChokeCommand, topics.COMMAND),
+                                              (ControllerState, topics.CONTROLLER_STATE))}
         sub = self.create_subscription(RigStatus, topics.RIG_STATUS.name, self._on_status,
                                        topics.RIG_STATUS.qos)
         subs[sub.topic_name] = sub
@@ -72,7 +74,11 @@ class Monitor(Node):
         self.progress_reporter = ProgressReporter(self)
         TopsideGate(self, subs, lambda: self.create_subscription(
             TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos),
-            awaited=required(controller_state))
+            awaited=required(controller_state), as_offered=as_offered)
+
+    def _subscriber(self, msg_type: type, topic: topics.Topic):
+        """A function subscribing this monitor's assembler to ``topic`` with a given profile."""
+        return lambda qos: self.create_subscription(msg_type, topic.name, self.run.add, qos)
 
     def _on_topside(self, m: TopsideFrame) -> None:
         self.run.add(m)

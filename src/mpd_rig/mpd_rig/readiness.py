@@ -4,8 +4,14 @@ Start-up: subscribe to the top-side stream last.
 
 The plant starts time once its top-side topic has a subscriber per awaited node. An observer
 that subscribes to the top-side stream only after its other subscriptions are matched to
-every publisher the graph shows (and the rig's publishers exist) therefore cannot miss the
-first samples of a volatile topic such as the controller state.
+every publisher the graph shows (and the rig's publishers exist) misses none of the first
+samples of a volatile topic, as long as each publisher has matched it as well. Discovery is
+not symmetric: over a lossy link a writer may learn of the observer's reader seconds after
+the reader learnt of the writer. The controller's streams (:data:`AS_OFFERED`) therefore
+keep a history (TRANSIENT_LOCAL) that a late match still delivers, and the gate subscribes
+to them once their publishers are in the graph, with the durability they offer: with
+history from our controller, without it from a controller of your own that publishes
+volatile (a transient-local reader would not match it).
 """
 
 from __future__ import annotations
@@ -17,12 +23,15 @@ from mpd_common.ros import topics
 from mpd_interfaces.msg import ObserverProgress
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.subscription import Subscription
 
 #: topics whose publishers must exist and be matched before the gate opens (names as the
 #: nodes create them: a namespace and remappings apply, see :class:`TopsideGate`)
 REQUIRED = tuple(t.name for t in (topics.TRUTH, topics.ESTIMATE, topics.COMMAND,
                                   topics.CONTROLLER_STATE, topics.RIG_STATUS, topics.CLOCK))
+#: topics an observer subscribes to with the durability their publishers offer (see above)
+AS_OFFERED = (topics.COMMAND, topics.CONTROLLER_STATE)
 #: the observers' option for a controller that publishes no ControllerState (one of your own)
 NO_STATE_OPTION = "--no-controller-state"
 
@@ -32,6 +41,18 @@ def required(controller_state: bool = True) -> tuple[str, ...]:
     publishes none."""
     return REQUIRED if controller_state else tuple(
         t for t in REQUIRED if t != topics.CONTROLLER_STATE.name)
+
+
+def offered_qos(node: Node, topic: topics.Topic) -> QoSProfile | None:
+    """The profile to subscribe to ``topic`` (one of :data:`AS_OFFERED`, whose own profile
+    keeps a history) with: its own if every publisher the graph shows offers that history,
+    else :attr:`~mpd_common.ros.topics.Topic.live_qos`; None while there is no publisher."""
+    name = node.resolve_topic_name(topic.name)
+    offered = [info.qos_profile.durability for info in node.get_publishers_info_by_topic(name)]
+    if not offered:
+        return None
+    history = all(d == DurabilityPolicy.TRANSIENT_LOCAL for d in offered)
+    return topic.qos if history else topic.live_qos
 
 
 #: wall time the match must hold before the gate opens: this node's readers see a writer
@@ -47,11 +68,19 @@ class TopsideGate:
 
     def __init__(self, node: Node, subscriptions: Mapping[str, Subscription],
                  open_gate: Callable[[], None], timeout: float = 30.0,
-                 awaited: Sequence[str] = REQUIRED) -> None:
+                 awaited: Sequence[str] = REQUIRED,
+                 as_offered: Mapping[str, Callable[[QoSProfile], Subscription]] | None = None,
+                 ) -> None:
+        """``as_offered`` maps a resolved topic name of :data:`AS_OFFERED` to a function that
+        subscribes to it with a given profile; the gate calls it once the topic's publishers
+        are in the graph (:func:`offered_qos`), or volatile when it opens without them."""
         self.node = node
         wanted = {node.resolve_topic_name(n) for n in awaited}
         self.subs = {n: s for n, s in subscriptions.items() if n in wanted}
-        if not self.subs:
+        spec = {node.resolve_topic_name(t.name): t for t in AS_OFFERED}
+        self.pending = {n: (make, spec[n]) for n, make in (as_offered or {}).items()}
+        self.awaited_pending = wanted & set(self.pending)
+        if not self.subs and not self.awaited_pending:
             node.get_logger().warning(f"none of the awaited topics {sorted(wanted)} is among "
                                       f"this node's subscriptions: the gate waits for nothing")
         self.open_gate = open_gate
@@ -60,7 +89,20 @@ class TopsideGate:
         self.timer = node.create_timer(0.05, self._check,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
 
+    def _subscribe_offered(self) -> None:
+        """Subscribe to the pending topics whose publishers are now in the graph."""
+        for name, (make, topic) in list(self.pending.items()):
+            profile = offered_qos(self.node, topic)
+            if profile is None:
+                continue
+            sub = make(profile)
+            del self.pending[name]
+            if name in self.awaited_pending:
+                self.subs[name] = sub
+
     def _matched(self) -> bool:
+        if any(n in self.pending for n in self.awaited_pending):
+            return False
         for name, sub in self.subs.items():
             in_graph = self.node.count_publishers(name)
             if in_graph == 0 or sub.get_publisher_count() < in_graph:
@@ -70,6 +112,7 @@ class TopsideGate:
     def _check(self) -> None:
         now = time.monotonic()
         late = now > self.deadline
+        self._subscribe_offered()
         if not late:
             if not self._matched():
                 self._matched_at = None
@@ -83,6 +126,9 @@ class TopsideGate:
                                            "subscribing to the top-side stream anyway")
         self.timer.cancel()
         self.node.destroy_timer(self.timer)
+        for make, topic in self.pending.values():  # no publisher yet: volatile matches any
+            make(topic.live_qos)
+        self.pending.clear()
         self.open_gate()
 
 

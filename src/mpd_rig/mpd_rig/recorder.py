@@ -25,7 +25,7 @@ from rclpy.serialization import deserialize_message
 
 from .bagio import BagWriter, qos_dicts, stamp_ns
 from .msgdefs import message_class
-from .readiness import NO_STATE_OPTION, ProgressReporter, TopsideGate, required
+from .readiness import AS_OFFERED, NO_STATE_OPTION, ProgressReporter, TopsideGate, required
 
 PARAMETER_EVENTS = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent")
 
@@ -52,19 +52,28 @@ class Recorder(Node):
         self._latest = 0  # the latest sim time (ns) seen in a sim-stamped message
         self._sim_stamped = {self.resolve_topic_name(t.name) for t in topics.ALL}
         subs = {}
+        as_offered = {}  # the controller's streams: the gate subscribes to them
+        offered = {t.name for t in AS_OFFERED}
         gated = None
         for topic, type_name, qos in wanted:
             resolved = self.resolve_topic_name(topic)
             self._types[resolved] = type_name
             if topic == topics.TOPSIDE.name:
                 gated = (topic, type_name, qos, resolved)
-                continue
-            subs[resolved] = self._subscribe(topic, type_name, qos, resolved)
+            elif topic in offered:
+                as_offered[resolved] = self._subscriber(topic, type_name, resolved)
+            else:
+                subs[resolved] = self._subscribe(topic, type_name, qos, resolved)
         self.progress_reporter = ProgressReporter(self)
         self._topside = self.resolve_topic_name(topics.TOPSIDE.name)
         if gated is not None:
             TopsideGate(self, subs, lambda: self._subscribe(*gated),
-                        awaited=required(controller_state))
+                        awaited=required(controller_state), as_offered=as_offered)
+        else:  # no top-side stream to hold back: the controller's streams now, volatile
+            for spec in AS_OFFERED:
+                make = as_offered.get(self.resolve_topic_name(spec.name))
+                if make is not None:
+                    make(spec.live_qos)
         self.create_timer(flush_period, self._flush)
         self.get_logger().info(f"recording {len(self._types)} topics to {self.writer.path}")
 
@@ -72,6 +81,10 @@ class Recorder(Node):
         return self.create_subscription(message_class(type_name), topic,
                                         lambda data: self._on_message(resolved, data), qos,
                                         raw=True)
+
+    def _subscriber(self, topic: str, type_name: str, resolved: str):
+        """A function subscribing to ``topic`` with a given profile."""
+        return lambda qos: self._subscribe(topic, type_name, qos, resolved)
 
     def _on_message(self, topic: str, data: bytes) -> None:
         self._received += 1

@@ -82,10 +82,10 @@ TRUTH = Topic("mpd/truth", "mpd_interfaces/msg/BottomholeTruthFrame", 2000, Fals
               "top-side frame")
 ESTIMATE = Topic("mpd/estimate", "mpd_interfaces/msg/BottomholeEstimateFrame", 2000, False,
                  "p_bar_bit, q_bar_bit: one frame per top-side frame, an estimate per sample")
-COMMAND = Topic("mpd/choke_command", "mpd_interfaces/msg/ChokeCommand", 2000, False,
+COMMAND = Topic("mpd/choke_command", "mpd_interfaces/msg/ChokeCommand", 2000, True,
                 "choke opening command u_c, one per control instant")
 CONTROLLER_STATE = Topic("mpd/controller_state", "mpd_interfaces/msg/ControllerState", 2000,
-                         False, "L1 controller internals at each control instant")
+                         True, "L1 controller internals at each control instant")
 RIG_STATUS = Topic("mpd/rig_status", "mpd_interfaces/msg/RigStatus", 1, True,
                    "plant time mode, sim time and achieved real-time factor (1 Hz wall)")
 EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, False,
