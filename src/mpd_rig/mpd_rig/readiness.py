@@ -137,10 +137,12 @@ class ProgressReporter:
 
     Reported from the top-side callback every ``every`` steps or ``period`` wall seconds, so
     the lock-step plant can hold time while this observer lags (see the plant's
-    ``observer_max_lag``).
+    ``observer_max_lag``, default 2000 steps: a report at most 500 steps old keeps it
+    conservative) and knows it is alive (it forgets one silent for 10 s). Each report wakes
+    the plant: at x1, 1 a second instead of the 5 of a 0.2 s period.
     """
 
-    def __init__(self, node: Node, every: int = 100, period: float = 0.2) -> None:
+    def __init__(self, node: Node, every: int = 500, period: float = 1.0) -> None:
         self.pub = node.create_publisher(ObserverProgress, topics.PROGRESS.name,
                                          topics.PROGRESS.qos)
         self.msg = ObserverProgress(node=node.get_name())
