@@ -72,7 +72,8 @@ def test_recorded_run_reads_back_identically_with_two_readers(rig):
     steps, control = 15001, 3001
     resent = r.log("plant").count("re-sending the frame")  # lock-step re-sends a stalled one
     assert counts["/mpd/topside"] == control + resent
-    assert counts["/mpd/truth"] == counts["/clock"] == control
+    assert counts["/mpd/truth"] == control
+    assert counts["/clock"] == 1 + 150 / 0.25  # with the first frame at or after each 0.25 s
     assert control <= counts["/mpd/estimate"] <= control + resent
     assert control <= counts["/mpd/choke_command"] <= control + resent
     assert counts["/mpd/controller_state"] == control

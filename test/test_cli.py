@@ -90,6 +90,12 @@ def test_bag_tools_refuse_a_file_that_is_not_a_bag(tmp_path):
         assert "Traceback" not in out.stderr
 
 
+
+def test_mpd_replay_refuses_a_negative_delay_or_rate(tmp_path):
+    for option in (("--delay", "-1"), ("--rate", "-2")):
+        out = cli("mpd-replay", str(tmp_path / "bag"), *option)
+        assert out.returncode == 2 and "must be >= 0" in out.stderr, out.stderr
+
 def test_mpd_l1_check_reports_condition_9_and_the_loop_poles():
     out = cli("mpd-l1-check")
     assert out.returncode == 0, out.stderr

@@ -56,8 +56,11 @@ class SampleGuard:
 
     A sample is refused when its step does not match its stamp, when its stamp lies more than
     ``future_tolerance`` seconds ahead of the receiver's clock, or when it goes back in time
-    from the last accepted one. :meth:`admit` also tells a re-sent sample (the last accepted
-    one again, which the caller answers again) from a second, different one for that step.
+    from the last accepted one. The step right after the last accepted one is not held to the
+    clock: the stream vouches for its time, and a receiver whose clock lags the stream (after
+    a partition its samples' backlog can come back before its /clock does) must still work
+    through it. :meth:`admit` also tells a re-sent sample (the last accepted one again, which
+    the caller answers again) from a second, different one for that step.
     """
 
     def __init__(self, period: float, future_tolerance: float = 1.0) -> None:
@@ -79,12 +82,16 @@ class SampleGuard:
         if abs(t - expected) > 0.5 * self.period:
             return (f"step {step} does not match its stamp t = {t:.3f} s (step {step} is at "
                     f"{expected:.3f} s)")
-        ahead = self.ahead_of_clock(t, now)
+        ahead = "" if self.is_next(step) else self.ahead_of_clock(t, now)
         if ahead:
             return ahead
         if self.last_step is not None and step < self.last_step:
             return f"step {step} goes back from step {self.last_step} (t = {self.last_t:.3f} s)"
         return ""
+
+    def is_next(self, step: int) -> bool:
+        """True for the step right after the last accepted one."""
+        return self.last_step is not None and step == self.last_step + 1
 
     def ahead_of_clock(self, t: float, now: float | None) -> str:
         """Why stamp t (s) lies too far ahead of the clock ``now`` (s; None: no clock yet)."""

@@ -40,6 +40,17 @@ def test_sample_guard_checks_step_against_stamp_order_and_future():
         SampleGuard(0.0)
 
 
+def test_sample_guard_does_not_hold_the_next_sample_to_a_lagging_clock():
+    g = SampleGuard(0.01, future_tolerance=1.0)
+    g.accept(31.0, 3100)
+    # the clock stood at 30 s through a partition; the stream's backlog comes back first
+    assert g.admit(31.01, 3101, now=30.0) == (False, "") and g.last_step == 3101
+    assert g.is_next(3102) and not g.is_next(3103) and not SampleGuard(0.01).is_next(0)
+    assert "1.030 s ahead of the clock" in g.admit(31.03, 3103, now=30.0).refusal  # a gap
+    assert "ahead of the clock" in g.problem(1000.0, 100000, now=30.0)
+    assert "does not match" in g.problem(40.0, 3102, now=30.0)  # the next step, but not its time
+
+
 def test_alarms_latch_and_report_changes_only():
     a = Alarms()
     assert a.set("x", False) is None

@@ -4,14 +4,17 @@ Thin ROS shell over :class:`mpd_estimator.runtime.EstimatorRuntime`. Driven by t
 measurements it receives, not by timers: every top-side sample produces one estimate, and
 every top-side frame one estimate frame (its samples in order). A sample is processed only
 once every telemetry word the plant published up to it has arrived
-(TopsideFrame.telemetry_count), so the order of the two topics cannot change results.
+(TopsideFrame.telemetry_count), so the order of the two topics cannot change results; a word
+that came and was refused is not waited for.
 
 Every message is checked before it reaches the core (:mod:`mpd_common.validation`): values
 finite and inside the configured envelope, the step matching its stamp, no stamp from the
-future or going back. Refused messages are counted, logged (throttled) and reported on
-``/diagnostics``; an unusable next sample is answered with an estimate marked invalid, so the
-controller holds. Without top-side samples for ``topside_timeout`` s (sim) the node raises the
-``topside_stale`` alarm; it clears, and the estimator re-initialises, when samples return.
+future or going back (the next sample or word of a stream is not held to the node's clock,
+which can lag the stream after a partition). Refused messages are counted, logged
+(throttled) and reported on ``/diagnostics``; an unusable next sample is answered with an
+estimate marked invalid, so the controller holds. Without top-side samples for
+``topside_timeout`` s (sim) the node raises the ``topside_stale`` alarm; it clears, and the
+estimator re-initialises, when samples return.
 """
 
 from __future__ import annotations
@@ -87,6 +90,8 @@ class EstimatorNode(Node):
         self._waiting: deque[tuple[_Sample, str]] = deque()
         self._words: dict[int, BottomholeTelemetry] = {}
         self._words_used = 0  # telemetry words consumed so far (by sequence)
+        self._newest_word: int | None = None  # the highest sequence taken
+        self._refused_words: set[int] = set()  # expected words refused: not waited for
         self._count_base: int | None = None  # words published before this node started
         self._announced = 0  # telemetry words the plant says it has published
         self._hold_until: float | None = None
@@ -102,18 +107,29 @@ class EstimatorNode(Node):
         now = self.health.now()
         if not problem and not t_sample <= t:
             problem = f"taken downhole at {t_sample:.3f} s, after its arrival at {t:.3f} s"
-        if not problem:
+        if not problem and not self._is_next_word(msg.sequence):  # the next word: as SampleGuard
             problem = self.guard.ahead_of_clock(t, now)
         announced = self._announced if self._count_base is not None else msg.sequence
-        if not problem and not self._words_used <= msg.sequence <= announced + _WORDS_AHEAD:
+        expected = self._words_used <= msg.sequence <= announced + _WORDS_AHEAD
+        if not problem and not expected:
             problem = (f"sequence {msg.sequence} is outside the expected "
                        f"{self._words_used}..{announced + _WORDS_AHEAD}")
         if problem:
             self.health.reject(topics.TELEMETRY.name, what, problem)
+            if expected and msg.sequence not in self._words:  # it will not come again
+                self._refused_words.add(msg.sequence)
+                self._drain()
             return
         self.health.accept(topics.TELEMETRY.name, t)
         self._words[msg.sequence] = msg
+        self._refused_words.discard(msg.sequence)
+        self._newest_word = max(msg.sequence, -1 if self._newest_word is None
+                                else self._newest_word)
         self._drain()
+
+    def _is_next_word(self, sequence: int) -> bool:
+        """True for the word right after the newest one taken."""
+        return self._newest_word is not None and sequence == self._newest_word + 1
 
     def _on_topside(self, msg: TopsideFrame) -> None:
         admission = admit_frame(
@@ -158,7 +174,7 @@ class EstimatorNode(Node):
             self._hold_timer = None
         while self._waiting:
             msg, bad = self._waiting[0]
-            missing = any(seq not in self._words
+            missing = any(seq not in self._words and seq not in self._refused_words
                           for seq in range(self._words_used, msg.telemetry_count))
             if missing and len(self._waiting) <= int(self.cfg["max_telemetry_wait"]):
                 break
@@ -171,6 +187,7 @@ class EstimatorNode(Node):
                                                          msg.telemetry_count)
                      if seq in self._words]
             self._words_used = max(self._words_used, msg.telemetry_count)
+            self._refused_words = {seq for seq in self._refused_words if seq >= self._words_used}
             self._process(msg, bad, words)
         self._publish()
 

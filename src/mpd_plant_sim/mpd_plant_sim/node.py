@@ -56,8 +56,9 @@ NODE_SPECS = {s.name: s for s in (
               "matched before time starts", read_only=True),
     ParamSpec("start_timeout", 120.0, "wall time to wait for those nodes", "s", 1.0, 3600.0,
               read_only=True),
-    ParamSpec("clock_period", 0.05, "shortest sim time between /clock messages; /clock goes "
-              "out with a frame, stamped with its newest sample", "s", 0.001, 1.0,
+    ParamSpec("clock_period", 0.25, "shortest sim time between /clock messages; /clock goes "
+              "out with a frame, stamped with its newest sample (the nodes' sim-time timers "
+              "and logs need no more; the loop runs on the frames' stamps)", "s", 0.001, 1.0,
               read_only=True),
     ParamSpec("frame_period", 0.05, "longest sim time a frame of samples spans when no control "
               "instant ends it sooner (before the first command, while a command is held)",

@@ -3,7 +3,8 @@
 The recorded CDR bytes are published as they are (no decoding). Options: ``--rate``,
 ``--clock`` (publish /clock from bag time so sim-time nodes follow the bag; the recorded
 /clock is then not replayed), topic selection and remapping, a start offset, looping, and
-waiting for subscribers before starting. A bag recorded before the frame messages (one
+waiting for nodes and subscribers before starting (then ``--delay`` more, default 1 s, for the
+awaited nodes' own matches). A bag recorded before the frame messages (one
 TopsideMeasurement, BottomholeTruth, BottomholeEstimate per sample) is replayed as frames
 (:mod:`mpd_rig.legacy`, ``--frame-samples``), so today's nodes take it.
 
@@ -67,6 +68,7 @@ class Replay(Node):
             else None
         self.wait_for = [n for n in args.wait_for.split(",") if n]
         self.started = False
+        self.ready_since: float | None = None  # wall time the awaited nodes were first seen
         self.index = 0
         self.loops = 0
         self.get_logger().info(f"replaying {len(self.messages)} messages on "
@@ -82,7 +84,10 @@ class Replay(Node):
     def spin_once(self, executor) -> None:
         if not self.started:
             executor.spin_once(timeout_sec=0.05)
-            if self._ready():
+            if self._ready() and self.ready_since is None:
+                self.ready_since = time.monotonic()
+            if self.ready_since is not None \
+                    and time.monotonic() >= self.ready_since + self.args.delay:
                 self.started = True
                 self.t0_wall = time.monotonic()
                 self.t0_bag = self.messages[0].log_time_ns
@@ -139,7 +144,15 @@ def main(argv: list[str] | None = None) -> int:
                              "replayed as frames of this many samples (default 5)")
     parser.add_argument("--wait-for", default="",
                         help="comma-separated nodes to wait for (and a subscriber per topic)")
+    parser.add_argument("--delay", type=float, default=None,
+                        help="wall seconds to wait before playing, once the awaited nodes are "
+                             "there (default 1 with --wait-for, for their own subscriptions "
+                             "to match each other's publishers, else 0)")
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
+    if args.delay is None:
+        args.delay = 1.0 if args.wait_for else 0.0
+    if args.delay < 0.0:
+        parser.error("--delay must be >= 0")
     if args.rate < 0.0 or args.start_offset < 0.0 or args.clock_period <= 0.0:
         parser.error("--rate and --start-offset must be >= 0, --clock-period > 0")
     if args.frame_samples < 1:
