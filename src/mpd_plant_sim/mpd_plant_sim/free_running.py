@@ -120,7 +120,8 @@ class FreeRunningDriver:
             burst += 1
             if end is not FrameEnd.OPEN:
                 self._lateness = max(0.0, time.monotonic() - self._due_wall(s.t, scale))
-                executor.spin_once(timeout_sec=0.0)
+                if rt.t + dt <= target + TIME_EPS:  # more is due: let commands in between
+                    executor.spin_once(timeout_sec=0.0)
         if burst >= _MAX_BURST:  # far behind: re-anchor instead of bursting forever
             self._wall0, self._sim0 = now, rt.t
         wait = self._due_wall(node.frames.end_time(rt.t), scale) - time.monotonic()

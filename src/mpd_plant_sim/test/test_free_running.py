@@ -97,8 +97,10 @@ class _Executor:
         self.node, self.clock, self.latency, self.period = node, clock, latency, period
         self.pending: list[tuple[float, int]] = []
         self.seen = 0
+        self.calls = 0
 
     def spin_once(self, timeout_sec: float) -> None:
+        self.calls += 1
         for step, wall in self.node.ends[self.seen:]:
             heapq.heappush(self.pending, (wall + self.latency, step))
         self.seen = len(self.node.ends)
@@ -126,6 +128,7 @@ def _run(monkeypatch, scale: float, latency: float, cost: float, steps: int = 20
     delays = [k - step for k, step in node.runtime.applied]
     late = [wall - node.free_driver._due_wall(node.runtime.plant.t0 + k * DT, scale)
             for k, wall in node.ends]
+    _run.spins_per_frame = executor.calls / len(node.ends)
     return delays, late
 
 
@@ -135,6 +138,9 @@ def test_on_time_frames_go_out_when_due_and_commands_apply_at_the_next_sample(mo
     delays, late = _run(monkeypatch, scale, latency=0.2 * DT / scale, cost=0.0)
     assert len(delays) > 300 and set(delays) == {1}
     assert max(abs(x) for x in late) < 1e-9  # each frame out exactly when its end is due
+    # one executor call for the sleep the command cuts short, one for the rest of it: a
+    # wake-up costs CPU (about 0.1 ms on this machine), so none is spent in between
+    assert _run.spins_per_frame == pytest.approx(2.0, abs=0.01)
 
 
 def test_a_late_command_misses_the_samples_it_came_too_late_for(monkeypatch):
