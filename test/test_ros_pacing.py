@@ -19,7 +19,8 @@ def test_plant_waits_for_a_lagging_observer_and_forgets_a_silent_one(rig, ros):
                              topics.RIG_STATUS.qos)
     pub = node.create_publisher(ObserverProgress, topics.PROGRESS.name, topics.PROGRESS.qos)
     r = rig(scenario="paper_integrated", wait_for=("estimator", "controller"),
-            params={"plant": {"duration": 100.0, "observer_max_lag": 300, "paused": True}})
+            params={"plant": {"duration": 100.0, "observer_max_lag": 300, "paused": True,
+                                      "observer_silence": 3.0}})
     r.start_rig(monitor_csv=None)
 
     def spin(seconds, report_step=None):
@@ -52,9 +53,11 @@ def test_plant_waits_for_a_lagging_observer_and_forgets_a_silent_one(rig, ros):
     assert status[-1].step == held, "the plant advanced past a lagging observer"
     spin(3.0, report_step=1000)  # the observer catches up: time goes on
     assert status[-1].step == 1301
-    spin(14.0)  # silent for more than 10 s: forgotten, the run completes
+    spin(5.0)  # silent for more than observer_silence (3 s): forgotten, the run completes
+    assert status[-1].step > 1301, "the plant still waits for an observer silent for 5 s"
     assert r.wait("plant", TIMEOUT) == 0, r.log("plant")[-2000:]
     assert "observer 'slow_observer' silent" in r.log("plant")
-    # the plant says how long it held time for observers: about the 9 s held above
+    # the plant says how long it held time for observers: about 9 s at step 301, the rest of
+    # the 3 s at step 1301 and the 3 s of silence before it forgot the observer there
     held = float(re.search(r"held time for lagging observers: ([0-9.]+) s", r.log("plant"))[1])
-    assert 8.0 < held < 30.0, held
+    assert 10.0 < held < 25.0, held

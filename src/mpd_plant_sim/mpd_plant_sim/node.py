@@ -68,6 +68,9 @@ NODE_SPECS = {s.name: s for s in (
     ParamSpec("observer_max_lag", 2000, "lock-step: hold time while the monitor or recorder "
               "is more than this many steps behind (their queues hold 10 000)", "steps", 100,
               9000),
+    ParamSpec("observer_silence", 10.0, "lock-step: wall time after an observer's last "
+              "progress report after which the plant no longer waits for it (a killed monitor "
+              "or recorder cannot stall the rig)", "s", 1.0, 600.0),
     ParamSpec("paused", False, "hold simulated time; set false to go on"),
     ParamSpec("pause_at", 0.0, "sim time at which the plant pauses itself (0: never)", "s",
               0.0, 1e7),
