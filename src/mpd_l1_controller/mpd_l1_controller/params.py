@@ -21,7 +21,8 @@ RENAMED = {"gamma_c": "the single gain gamma_c was replaced by one gain per chan
 #: the paper's structure as printed, with the gains this rig shipped before the default design
 #: (docs/model.md, 'The default design'): the command u_c in (10)-(12), D(s) = 1/s, no
 #: predictor error feedback. L1Params(**PAPER_DESIGN) is the design the paper's equations
-#: describe; the unit tests of eqs. (10)-(12) as printed use it.
+#: describe but for the set-point prefilter (a_r = -0.2; a_r = 0 gives the paper's k_g r);
+#: the unit tests of eqs. (10)-(12) as printed use it.
 PAPER_DESIGN = {"k": -0.0775, "gamma_omega": 1.157, "a_r": -0.2, "lead_tau": 0.0,
                 "predictor_input": "command", "predictor_gain": 0.0}
 
