@@ -11,7 +11,8 @@ arrival is the loop latency as a third process on the same machine sees it (its 
 delay is in both stamps; figures ``.probe_p*``). Measured free-running at time_scale 1 for
 30 s (the realistic case: the loop idles between frames) and in lock-step for 100 s sim (the
 loop runs flat out, so queueing shows). Both probes are in the plant's wait_for. Target:
-p99 < 2 ms in both.
+p99 < 2 ms in both. ``p99_settled`` is the p99 without the first second of sim time: in
+some free-running runs a start-up stall of a few hundred ms delays a dozen commands there.
 
 A/B (``--baseline DIR``): each run is also made on the baseline's rig (this script's
 ``one_run`` under DIR's python, benchlib.run_on), this then baseline per mode; figures
@@ -48,6 +49,7 @@ PROBES = {"probe": ("latency_probe", "events"), "probe_src": ("latency_probe_src
 CONTROL_PERIOD = 0.05  # s
 DT = 0.01  # s, plant sample period
 TARGET_P99 = 2.0  # ms
+SETTLED = 1.0  # s sim: the steady-state figures leave out the control steps before this
 
 
 def one_run(tag: str, mode: str, duration: float) -> dict:
@@ -81,6 +83,7 @@ def one_run(tag: str, mode: str, duration: float) -> dict:
     controls = int(round(duration / CONTROL_PERIOD)) + 1
     return {"lat": [cmd[k] - top[k] for k in sorted(cmd) if k in top],
             "lat_src": [cmd_src[k] - top_src[k] for k in sorted(cmd_src) if k in top_src],
+            "lat_src_steps": [k for k in sorted(cmd_src) if k in top_src],
             "commands": len(cmd), "topside": len(top), "frames": data["frames"],
             "orphans": sum(1 for k in cmd if k not in top), "duplicates": data["duplicates"],
             "expected_cmd": controls,
@@ -118,6 +121,11 @@ def figures(tag: str, what: str, r: dict, sfx: str) -> dict:
            (f"p90 {1e3 * percentile(src, 90):.2f} ms, max {1e3 * max(src):.2f} ms; " if src
             else "") + f"target < {TARGET_P99:g} ms: "
            + ("met" if p99 < TARGET_P99 else "TARGET MISSED"))
+    settled = [v for k, v in zip(r["lat_src_steps"], src, strict=True) if k * DT >= SETTLED]
+    if settled:
+        figure(figs, f"latency.{tag}.p99_settled{sfx}", 1e3 * percentile(settled, 99), "ms",
+               f"as p99, without the control steps of the first {SETTLED:g} s of sim time "
+               f"(start-up), {len(settled)} control steps, max {1e3 * max(settled):.2f} ms")
     for q in (50, 99):
         figure(figs, f"latency.{tag}.probe_p{q}{sfx}", 1e3 * percentile(lat, q), "ms",
                "arrival of command k minus arrival of its top-side message at an "
