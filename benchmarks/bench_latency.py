@@ -81,9 +81,10 @@ def one_run(tag: str, mode: str, duration: float) -> dict:
     top_src = {int(k): v for k, v in src["topside_src"].items()}
     cmd_src = {int(k): v for k, v in src["command_src"].items()}
     controls = int(round(duration / CONTROL_PERIOD)) + 1
+    src_steps = [k for k in sorted(cmd_src) if k in top_src]
     return {"lat": [cmd[k] - top[k] for k in sorted(cmd) if k in top],
-            "lat_src": [cmd_src[k] - top_src[k] for k in sorted(cmd_src) if k in top_src],
-            "lat_src_steps": [k for k in sorted(cmd_src) if k in top_src],
+            "lat_src": [cmd_src[k] - top_src[k] for k in src_steps],
+            "lat_src_steps": src_steps,
             "commands": len(cmd), "topside": len(top), "frames": data["frames"],
             "orphans": sum(1 for k in cmd if k not in top), "duplicates": data["duplicates"],
             "expected_cmd": controls,

@@ -20,7 +20,7 @@ def test_plant_waits_for_a_lagging_observer_and_forgets_a_silent_one(rig, ros):
     pub = node.create_publisher(ObserverProgress, topics.PROGRESS.name, topics.PROGRESS.qos)
     r = rig(scenario="paper_integrated", wait_for=("estimator", "controller"),
             params={"plant": {"duration": 100.0, "observer_max_lag": 300, "paused": True,
-                                      "observer_silence": 3.0}})
+                              "observer_silence": 3.0}})
     r.start_rig(monitor_csv=None)
 
     def spin(seconds, report_step=None):

@@ -139,12 +139,12 @@ class LockstepDriver:
         """Hold time while an observer lags more than observer_max_lag steps."""
         node = self.node
         max_lag = int(node.cfg["observer_max_lag"])
-        if node.pacer.lagging(step, max_lag, float(node.cfg["observer_silence"])) is None:
+        silence = float(node.cfg["observer_silence"])
+        if node.pacer.lagging(step, max_lag, silence) is None:
             return
         start = time.monotonic()
         try:
-            while node.pacer.lagging(step, max_lag,
-                                     float(node.cfg["observer_silence"])) is not None:
+            while node.pacer.lagging(step, max_lag, silence) is not None:
                 executor.spin_once(timeout_sec=0.01)
                 node.publish_status()
                 if shutdown_requested():
