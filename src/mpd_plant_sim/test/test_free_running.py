@@ -11,13 +11,19 @@ DT = 0.01
 
 
 class _Clock:
-    """The wall clock the driver reads (time.monotonic), advanced by the fake parts."""
+    """The wall clock the driver reads (time.monotonic) and sleeps on, advanced by the fake
+    parts; it counts the sleeps (each is a wake-up)."""
 
     def __init__(self) -> None:
         self.now = 100.0
+        self.sleeps = 0
 
     def monotonic(self) -> float:
         return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.sleeps += 1
+        self.now += seconds
 
 
 class _Publisher:
@@ -89,28 +95,41 @@ class _Node:
         return s, end
 
 
-class _Executor:
-    """A controller that answers each control frame ``latency`` s (wall) after it went out,
-    announcing the next instant ``period`` s later; its u_c encodes the step it answers."""
+class _Controller:
+    """Answers each control frame ``latency`` s (wall) after it went out, announcing the next
+    instant ``period`` s later; its u_c encodes the step it answers. The plant takes the
+    commands that have arrived when it polls (``_Node.poll_commands``), with their arrival."""
 
     def __init__(self, node: _Node, clock: _Clock, latency: float, period: float) -> None:
         self.node, self.clock, self.latency, self.period = node, clock, latency, period
         self.pending: list[tuple[float, int]] = []
         self.seen = 0
-        self.calls = 0
 
-    def spin_once(self, timeout_sec: float) -> None:
-        self.calls += 1
+    def poll(self) -> None:
         for step, wall in self.node.ends[self.seen:]:
             heapq.heappush(self.pending, (wall + self.latency, step))
         self.seen = len(self.node.ends)
-        if self.pending and self.pending[0][0] <= self.clock.now + timeout_sec:
+        while self.pending and self.pending[0][0] <= self.clock.now:
             at, step = heapq.heappop(self.pending)
-            self.clock.now = max(self.clock.now, at)
             self.node.frames.next_control = self.node.runtime.plant.t0 + step * DT + self.period
-            self.node.free_driver.commanded(step / 1e4, self.node.runtime.t)
-        else:
-            self.clock.now += timeout_sec
+            self.node.free_driver.commanded(step / 1e4, self.node.runtime.t, at)
+
+
+class _Executor:
+    """Counts the driver's executor calls; a call with a timeout blocks (a wake-up): it
+    returns early when a command arrives, as an executor wakes on a subscription's message."""
+
+    def __init__(self, clock: _Clock, controller: _Controller) -> None:
+        self.clock, self.controller = clock, controller
+        self.calls = self.blocking = 0
+
+    def spin_once(self, timeout_sec: float) -> None:
+        self.calls += 1
+        if timeout_sec > 0.0:
+            self.blocking += 1
+            self.controller.poll()
+            arrivals = [at for at, _ in self.controller.pending]
+            self.clock.now = min([self.clock.now + timeout_sec, *arrivals])
 
 
 def _run(monkeypatch, scale: float, latency: float, cost: float, steps: int = 2000):
@@ -122,13 +141,16 @@ def _run(monkeypatch, scale: float, latency: float, cost: float, steps: int = 20
     node.free_driver = free_running.FreeRunningDriver(node)
     node.frames.next_control = node.runtime.plant.t0 + DT
     node.free_driver.anchor()
-    executor = _Executor(node, clock, latency, 0.05)
+    controller = _Controller(node, clock, latency, 0.05)
+    node.poll_commands = controller.poll
+    executor = _Executor(clock, controller)
     while node.runtime.plant.k < steps:
         node.free_driver.run(executor)
     delays = [k - step for k, step in node.runtime.applied]
     late = [wall - node.free_driver._due_wall(node.runtime.plant.t0 + k * DT, scale)
             for k, wall in node.ends]
     _run.spins_per_frame = executor.calls / len(node.ends)
+    _run.wakeups_per_frame = (clock.sleeps + executor.blocking) / len(node.ends)
     return delays, late
 
 
@@ -138,9 +160,10 @@ def test_on_time_frames_go_out_when_due_and_commands_apply_at_the_next_sample(mo
     delays, late = _run(monkeypatch, scale, latency=0.2 * DT / scale, cost=0.0)
     assert len(delays) > 300 and set(delays) == {1}
     assert max(abs(x) for x in late) < 1e-9  # each frame out exactly when its end is due
-    # one executor call for the sleep the command cuts short, one for the rest of it: a
-    # wake-up costs CPU (about 0.1 ms on this machine), so none is spent in between
-    assert _run.spins_per_frame == pytest.approx(2.0, abs=0.01)
+    # one wake-up per frame: the command does not cut the sleep short (a wake-up costs CPU,
+    # about 0.3 ms on this machine); one executor call after it, for what else came
+    assert _run.wakeups_per_frame == pytest.approx(1.0, abs=0.01)
+    assert _run.spins_per_frame == pytest.approx(1.0, abs=0.01)
 
 
 def test_a_late_command_misses_the_samples_it_came_too_late_for(monkeypatch):
