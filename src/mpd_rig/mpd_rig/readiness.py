@@ -7,10 +7,11 @@ that subscribes to the top-side stream only after its other subscriptions are ma
 every publisher the graph shows (and the rig's publishers exist) misses none of the first
 samples of a volatile topic, as long as each publisher has matched it as well. Discovery is
 not symmetric: over a lossy link a writer may learn of the observer's reader seconds after
-the reader learnt of the writer. The controller's streams (:data:`AS_OFFERED`) therefore
-keep a history (TRANSIENT_LOCAL) that a late match still delivers, and the gate subscribes
-to them once their publishers are in the graph, with the durability they offer: with
-history from our controller, without it from a controller of your own that publishes
+the reader learnt of the writer (a monitor lost the first 11 estimate frames so). The
+streams of :data:`AS_OFFERED` (truth, estimate, command, controller state) therefore keep a
+history (TRANSIENT_LOCAL) that a late match still delivers, and the gate subscribes to them
+once their publishers are in the graph, with the durability they offer: with history from
+the rig's nodes, without it from an estimator or controller of your own that publishes
 volatile (a transient-local reader would not match it).
 """
 
@@ -31,7 +32,7 @@ from rclpy.subscription import Subscription
 REQUIRED = tuple(t.name for t in (topics.TRUTH, topics.ESTIMATE, topics.COMMAND,
                                   topics.CONTROLLER_STATE, topics.RIG_STATUS, topics.CLOCK))
 #: topics an observer subscribes to with the durability their publishers offer (see above)
-AS_OFFERED = (topics.COMMAND, topics.CONTROLLER_STATE)
+AS_OFFERED = (topics.TRUTH, topics.ESTIMATE, topics.COMMAND, topics.CONTROLLER_STATE)
 #: the observers' option for a controller that publishes no ControllerState (one of your own)
 NO_STATE_OPTION = "--no-controller-state"
 
