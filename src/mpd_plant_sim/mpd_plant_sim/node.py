@@ -182,10 +182,10 @@ class PlantNode(Node):
     def announce(self, msg: ChokeCommand) -> None:
         """Note the control instant a command announces, where the frame after it ends (a
         command without ``next_stamp`` is awaited again a ``frame_period`` later)."""
-        nxt = from_time_msg(msg.next_stamp)
+        stamp, nxt = from_time_msg(msg.header.stamp), from_time_msg(msg.next_stamp)
         if nxt <= 0.0:
-            nxt = from_time_msg(msg.header.stamp) + float(self.cfg["frame_period"])
-        self.frames.next_control = nxt
+            nxt = stamp + float(self.cfg["frame_period"])
+        self.frames.announce(stamp, nxt)
 
     # ----- samples
     def take_sample(self) -> tuple[PlantSample, FrameEnd]:

@@ -1,6 +1,7 @@
 """The free-running driver on a fake wall clock: when frames go out and commands apply."""
 
 import heapq
+import math
 
 import pytest
 from mpd_plant_sim import free_running
@@ -11,19 +12,13 @@ DT = 0.01
 
 
 class _Clock:
-    """The wall clock the driver reads (time.monotonic) and sleeps on, advanced by the fake
-    parts; it counts the sleeps (each is a wake-up)."""
+    """The wall clock the driver reads (time.monotonic), advanced by the fake parts."""
 
     def __init__(self) -> None:
         self.now = 100.0
-        self.sleeps = 0
 
     def monotonic(self) -> float:
         return self.now
-
-    def sleep(self, seconds: float) -> None:
-        self.sleeps += 1
-        self.now += seconds
 
 
 class _Publisher:
@@ -65,16 +60,21 @@ class _Runtime:
 
 
 class _Health:
-    class alarms:  # noqa: N801 (the attribute the driver reads)
-        active: set = set()
+    """Records the alarms raised (``raised``)."""
 
-    def alarm(self, *args, **kwargs) -> None:
-        pass
+    def __init__(self) -> None:
+        self.alarms = type("Alarms", (), {"active": set()})()
+        self.raised: list[str] = []
+
+    def alarm(self, code: str, active: bool, *args, **kwargs) -> None:
+        if active:
+            self.raised.append(code)
 
 
 class _Node:
     def __init__(self, clock: _Clock, scale: float, cost: float) -> None:
-        self.cfg = {"time_scale": scale, "command_timeout": 3.0}
+        # a watchdog just above the frame period (50 ms wall at x1) plus the latency
+        self.cfg = {"time_scale": scale, "command_timeout": 0.07}
         self.runtime = _Runtime(clock, 1.7, cost)
         self.frames = FramePublisher(_RosNode(), DT, 0.05, 0.05)
         self.health = _Health()
@@ -97,11 +97,13 @@ class _Node:
 
 class _Controller:
     """Answers each control frame ``latency`` s (wall) after it went out, announcing the next
-    instant ``period`` s later; its u_c encodes the step it answers. The plant takes the
-    commands that have arrived when it polls (``_Node.poll_commands``), with their arrival."""
+    instant of its grid, every ``period`` s from the first sample; its u_c encodes the step it
+    answers. The plant takes the commands that have arrived when it polls
+    (``_Node.poll_commands``), with their arrival."""
 
     def __init__(self, node: _Node, clock: _Clock, latency: float, period: float) -> None:
         self.node, self.clock, self.latency, self.period = node, clock, latency, period
+        self.origin = node.runtime.plant.t0 + DT  # the first control instant: sample 1
         self.pending: list[tuple[float, int]] = []
         self.seen = 0
 
@@ -111,46 +113,52 @@ class _Controller:
         self.seen = len(self.node.ends)
         while self.pending and self.pending[0][0] <= self.clock.now:
             at, step = heapq.heappop(self.pending)
-            self.node.frames.next_control = self.node.runtime.plant.t0 + step * DT + self.period
+            stamp = self.node.runtime.plant.t0 + step * DT
+            n = math.floor((stamp - self.origin + 1e-9) / self.period)  # the instant answered
+            self.node.frames.announce(stamp, self.origin + (n + 1) * self.period)
             self.node.free_driver.commanded(step / 1e4, self.node.runtime.t, at)
 
 
 class _Executor:
-    """Counts the driver's executor calls; a call with a timeout blocks (a wake-up): it
-    returns early when a command arrives, as an executor wakes on a subscription's message."""
+    """Counts the driver's executor calls; a call with a timeout is a wait (a wake-up at its
+    end: no message but the commands, which do not wake the plant, comes)."""
 
-    def __init__(self, clock: _Clock, controller: _Controller) -> None:
-        self.clock, self.controller = clock, controller
-        self.calls = self.blocking = 0
+    def __init__(self, clock: _Clock) -> None:
+        self.clock = clock
+        self.calls = self.waits = 0
 
     def spin_once(self, timeout_sec: float) -> None:
         self.calls += 1
         if timeout_sec > 0.0:
-            self.blocking += 1
-            self.controller.poll()
-            arrivals = [at for at, _ in self.controller.pending]
-            self.clock.now = min([self.clock.now + timeout_sec, *arrivals])
+            self.waits += 1
+            self.clock.now += timeout_sec
 
 
-def _run(monkeypatch, scale: float, latency: float, cost: float, steps: int = 2000):
-    """Sample delays (applied from − answered) of every command, and the frames' lateness."""
+def _run(monkeypatch, scale: float, latency: float, cost: float, steps: int = 2000,
+         period: float = 0.05):
+    """Sample delays (applied from − answered) of every command, and the lateness of the
+    frames that end at a control instant; a controller of ``period`` s."""
     clock = _Clock()
     monkeypatch.setattr(free_running, "time", clock)
     monkeypatch.setattr(free_running, "shutdown_requested", lambda: False)
     node = _Node(clock, scale, cost)
     node.free_driver = free_running.FreeRunningDriver(node)
-    node.frames.next_control = node.runtime.plant.t0 + DT
     node.free_driver.anchor()
-    controller = _Controller(node, clock, latency, 0.05)
+    controller = _Controller(node, clock, latency, period)
+    # as the node starts free-running: the first command (taken in lock-step) has announced
+    # the first instant, one period after its own
+    node.frames.announce(controller.origin - period, controller.origin)
     node.poll_commands = controller.poll
-    executor = _Executor(clock, controller)
+    executor = _Executor(clock)
     while node.runtime.plant.k < steps:
         node.free_driver.run(executor)
     delays = [k - step for k, step in node.runtime.applied]
     late = [wall - node.free_driver._due_wall(node.runtime.plant.t0 + k * DT, scale)
             for k, wall in node.ends]
     _run.spins_per_frame = executor.calls / len(node.ends)
-    _run.wakeups_per_frame = (clock.sleeps + executor.blocking) / len(node.ends)
+    _run.wakeups_per_frame = executor.waits / len(node.ends)
+    _run.control_frames = len(node.ends)
+    _run.alarms = node.health.raised
     return delays, late
 
 
@@ -160,10 +168,26 @@ def test_on_time_frames_go_out_when_due_and_commands_apply_at_the_next_sample(mo
     delays, late = _run(monkeypatch, scale, latency=0.2 * DT / scale, cost=0.0)
     assert len(delays) > 300 and set(delays) == {1}
     assert max(abs(x) for x in late) < 1e-9  # each frame out exactly when its end is due
-    # one wake-up per frame: the command does not cut the sleep short (a wake-up costs CPU,
-    # about 0.3 ms on this machine); one executor call after it, for what else came
+    # one wake-up per frame: the command does not cut the wait short (a wake-up costs CPU,
+    # 0.2-0.3 ms on this machine)
     assert _run.wakeups_per_frame == pytest.approx(1.0, abs=0.01)
     assert _run.spins_per_frame == pytest.approx(1.0, abs=0.01)
+    # the watchdog counts from the newest command that came, taken before it looks
+    assert _run.alarms == []
+
+
+@pytest.mark.parametrize("period", [0.02, 0.03, 0.045])
+def test_a_controller_faster_than_the_frame_or_off_the_sample_grid_is_answered_on_time(
+        monkeypatch, period):
+    # frames end at its instants (every 2 or 3 samples, or 45 ms on the 10 ms grid), each
+    # out when due although the command announcing it is taken only when the plant wakes:
+    # the plant predicts the instant from the controller's last interval
+    delays, late = _run(monkeypatch, 1.0, latency=0.2 * DT, cost=0.0, period=period)
+    assert _run.control_frames == pytest.approx(20.0 / period, abs=2)  # none skipped
+    assert len(delays) > 300 and set(delays) == {1}
+    assert max(abs(x) for x in late) < 1e-9
+    # an early wake-up where the prediction falls a sample short (off the grid), no more
+    assert _run.wakeups_per_frame <= 2.0
 
 
 def test_a_late_command_misses_the_samples_it_came_too_late_for(monkeypatch):

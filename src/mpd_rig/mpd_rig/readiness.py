@@ -12,7 +12,9 @@ streams of :data:`AS_OFFERED` (truth, estimate, command, controller state) there
 history (TRANSIENT_LOCAL) that a late match still delivers, and the gate subscribes to them
 once their publishers are in the graph, with the durability they offer: with history from
 the rig's nodes, without it from an estimator or controller of your own that publishes
-volatile (a transient-local reader would not match it).
+volatile (a transient-local reader would not match it). The history of the truth and
+estimate frames is taken only when the rig's status says time has not started yet (step 0):
+an observer that joins a running rig subscribes to them volatile, as to the top side.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 
 from mpd_common.ros import topics
-from mpd_interfaces.msg import ObserverProgress
+from mpd_interfaces.msg import ObserverProgress, RigStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -33,6 +35,10 @@ REQUIRED = tuple(t.name for t in (topics.TRUTH, topics.ESTIMATE, topics.COMMAND,
                                   topics.CONTROLLER_STATE, topics.RIG_STATUS, topics.CLOCK))
 #: topics an observer subscribes to with the durability their publishers offer (see above)
 AS_OFFERED = (topics.TRUTH, topics.ESTIMATE, topics.COMMAND, topics.CONTROLLER_STATE)
+#: of those, the sample streams: their history is taken only while the rig's time has not
+#: started (an observer joining a running rig would otherwise get up to 100 s of old frames,
+#: rows without their top side)
+FRESH_RUN_ONLY = (topics.TRUTH.name, topics.ESTIMATE.name)
 #: the observers' option for a controller that publishes no ControllerState (one of your own)
 NO_STATE_OPTION = "--no-controller-state"
 
@@ -87,15 +93,28 @@ class TopsideGate:
         self.open_gate = open_gate
         self.deadline = time.monotonic() + timeout
         self._matched_at: float | None = None
+        self._fresh_only = {node.resolve_topic_name(n) for n in FRESH_RUN_ONLY}
+        self.started: bool | None = None  #: has the rig's time started (None: no status yet)
+        self._status_sub = node.create_subscription(RigStatus, topics.RIG_STATUS.name,
+                                                    self._on_status, topics.RIG_STATUS.qos)
         self.timer = node.create_timer(0.05, self._check,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
 
+    def _on_status(self, m: RigStatus) -> None:
+        self.started = m.step > 0
+
     def _subscribe_offered(self) -> None:
-        """Subscribe to the pending topics whose publishers are now in the graph."""
+        """Subscribe to the pending topics whose publishers are now in the graph (a sample
+        stream's history only once the rig's status says its time has not started)."""
         for name, (make, topic) in list(self.pending.items()):
             profile = offered_qos(self.node, topic)
             if profile is None:
                 continue
+            if name in self._fresh_only and profile.durability == DurabilityPolicy.TRANSIENT_LOCAL:
+                if self.started is None:
+                    continue
+                if self.started:
+                    profile = topic.live_qos
             sub = make(profile)
             del self.pending[name]
             if name in self.awaited_pending:
@@ -127,6 +146,7 @@ class TopsideGate:
                                            "subscribing to the top-side stream anyway")
         self.timer.cancel()
         self.node.destroy_timer(self.timer)
+        self.node.destroy_subscription(self._status_sub)
         for make, topic in self.pending.values():  # no publisher yet: volatile matches any
             make(topic.live_qos)
         self.pending.clear()

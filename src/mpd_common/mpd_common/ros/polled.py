@@ -3,13 +3,14 @@ each with the wall time it arrived.
 
 A node that sleeps between its own deadlines (the free-running plant between frames) would
 otherwise be woken by every message, and a wake-up costs CPU (cold caches after the sleep,
-the executor's dispatch: about 0.3 ms on this machine). With this subscription the message
+the executor's dispatch: 0.2-0.3 ms on this machine). With this subscription the message
 waits in the middleware's queue until the node next wakes for its own reasons, and the
 middleware's reception time (``MessageInfo.received_timestamp``) says when it came, so the
 node can still act as if it had woken for it.
 
 rclpy's ``Node.create_subscription`` registers every subscription with the node's executor,
-and the EventsExecutor of this build cannot pass a ``MessageInfo`` to a callback. This class
+and the EventsExecutor of this build fails (SystemError) on a callback that takes a
+``MessageInfo``. This class
 therefore holds rclpy's subscription handle (``rclpy_implementation.Subscription``, the object
 ``create_subscription`` wraps) without the wrapper. The subscription belongs to the node (it
 is listed under it by ``ros2 topic info -v``) and is destroyed with :meth:`destroy`, before the
@@ -35,8 +36,8 @@ class PolledSubscription:
         check_is_valid_msg_type(msg_type)  # also loads the type support
         self.msg_type = msg_type
         with node.handle:
-            self._handle = _rclpy.Subscription(node.handle, msg_type,
-                                               node.resolve_topic_name(topic),
+            # the name as given: rcl resolves it and applies the remappings, as for rclpy's
+            self._handle = _rclpy.Subscription(node.handle, msg_type, topic,
                                                qos.get_c_qos_profile(), None)
 
     def take(self) -> Iterator[tuple[Any, float]]:
