@@ -12,9 +12,11 @@ streams of :data:`AS_OFFERED` (truth, estimate, command, controller state) there
 history (TRANSIENT_LOCAL) that a late match still delivers, and the gate subscribes to them
 once their publishers are in the graph, with the durability they offer: with history from
 the rig's nodes, without it from an estimator or controller of your own that publishes
-volatile (a transient-local reader would not match it). The history of the truth and
-estimate frames is taken only when the rig's status says time has not started yet (step 0):
-an observer that joins a running rig subscribes to them volatile, as to the top side.
+volatile (a transient-local reader would not match it). A history is taken only while the
+rig's status says its time has not started (step 0, not running), or when no status has come
+within :data:`_STATUS_WAIT` of the publishers appearing (a replay that waits for its
+subscribers publishes none before): an observer that joins a running rig subscribes to them
+volatile, as to the top side, and gets no rows of old frames or old commands.
 """
 
 from __future__ import annotations
@@ -35,10 +37,9 @@ REQUIRED = tuple(t.name for t in (topics.TRUTH, topics.ESTIMATE, topics.COMMAND,
                                   topics.CONTROLLER_STATE, topics.RIG_STATUS, topics.CLOCK))
 #: topics an observer subscribes to with the durability their publishers offer (see above)
 AS_OFFERED = (topics.TRUTH, topics.ESTIMATE, topics.COMMAND, topics.CONTROLLER_STATE)
-#: of those, the sample streams: their history is taken only while the rig's time has not
-#: started (an observer joining a running rig would otherwise get up to 100 s of old frames,
-#: rows without their top side)
-FRESH_RUN_ONLY = (topics.TRUTH.name, topics.ESTIMATE.name)
+#: wall time (s) to wait for the rig's status (latched, sent every wall second) once an
+#: offered topic's publishers are in the graph, before taking its history without one
+_STATUS_WAIT = 2.0
 #: the observers' option for a controller that publishes no ControllerState (one of your own)
 NO_STATE_OPTION = "--no-controller-state"
 
@@ -93,25 +94,27 @@ class TopsideGate:
         self.open_gate = open_gate
         self.deadline = time.monotonic() + timeout
         self._matched_at: float | None = None
-        self._fresh_only = {node.resolve_topic_name(n) for n in FRESH_RUN_ONLY}
         self.started: bool | None = None  #: has the rig's time started (None: no status yet)
+        self._offered_since: float | None = None  # when an offered topic's publishers appeared
         self._status_sub = node.create_subscription(RigStatus, topics.RIG_STATUS.name,
                                                     self._on_status, topics.RIG_STATUS.qos)
         self.timer = node.create_timer(0.05, self._check,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _on_status(self, m: RigStatus) -> None:
-        self.started = m.step > 0
+        self.started = m.step > 0 or m.running
 
     def _subscribe_offered(self) -> None:
-        """Subscribe to the pending topics whose publishers are now in the graph (a sample
-        stream's history only once the rig's status says its time has not started)."""
+        """Subscribe to the pending topics whose publishers are now in the graph (with a
+        history only if the rig's time has not started, see the module's docstring)."""
         for name, (make, topic) in list(self.pending.items()):
             profile = offered_qos(self.node, topic)
             if profile is None:
                 continue
-            if name in self._fresh_only and profile.durability == DurabilityPolicy.TRANSIENT_LOCAL:
-                if self.started is None:
+            if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL:
+                now = time.monotonic()
+                self._offered_since = self._offered_since or now
+                if self.started is None and now - self._offered_since < _STATUS_WAIT:
                     continue
                 if self.started:
                     profile = topic.live_qos
@@ -147,7 +150,8 @@ class TopsideGate:
         self.timer.cancel()
         self.node.destroy_timer(self.timer)
         self.node.destroy_subscription(self._status_sub)
-        for make, topic in self.pending.values():  # no publisher yet: volatile matches any
+        # no publisher (or no status) yet: volatile matches any
+        for make, topic in self.pending.values():
             make(topic.live_qos)
         self.pending.clear()
         self.open_gate()
