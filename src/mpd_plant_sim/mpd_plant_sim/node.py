@@ -238,7 +238,6 @@ class PlantNode(Node):
                 self._started_wall = time.monotonic()
                 self.free_driver.anchor()
                 self.status.restart(self.runtime.t)
-                self.publish_status(force=True)  # an observer joining now sees it running
                 self.get_logger().info("all nodes matched: starting time")
             elif time.monotonic() > self._start_deadline:
                 raise NodeExit(1, f"nodes [{self.cfg['wait_for']}] not up and matched within "
