@@ -6,7 +6,7 @@ import time
 import pytest
 import rclpy
 from mpd_common.ros import topics
-from mpd_interfaces.msg import ChokeCommand
+from mpd_interfaces.msg import BottomholeEstimateFrame, ChokeCommand, RigStatus
 from mpd_rig.msgdefs import message_class
 from mpd_rig.readiness import TopsideGate
 from mpd_rig.rig_plan import namespace_args
@@ -69,6 +69,24 @@ def test_the_gate_opens_only_once_its_rigs_publishers_are_matched(graph, namespa
     assert opened, "the gate did not open once its rig's publishers were matched"
 
 
+def _gated_observer(node, executor, msg_type, topic: topics.Topic):
+    """An observer whose gate subscribes to ``topic`` as offered, once the gate has opened:
+    (the messages it got, the profile it subscribed with)."""
+    observer = node("observer", "")
+    got, made = [], []
+
+    def subscribe(profile):
+        made.append(profile)
+        return observer.create_subscription(msg_type, topic.name, got.append, profile)
+
+    opened = []
+    TopsideGate(observer, {}, lambda: opened.append(True), awaited=(topic.name,),
+                as_offered={observer.resolve_topic_name(topic.name): subscribe})
+    spin(executor, 20.0, until=lambda: bool(opened))
+    assert opened and len(made) == 1
+    return got, made[0]
+
+
 @pytest.mark.parametrize("history", [True, False])
 def test_the_controllers_streams_are_taken_with_the_durability_offered(graph, history):
     """Our controller's command keeps a history, so an observer whose reader its writer
@@ -79,22 +97,30 @@ def test_the_controllers_streams_are_taken_with_the_durability_offered(graph, hi
     qos = topics.COMMAND.qos if history else topics.COMMAND.live_qos
     pub = controller.create_publisher(ChokeCommand, topics.COMMAND.name, qos)
     pub.publish(ChokeCommand(step=1, u_c=0.25))  # before any observer exists
-    observer = node("observer", "")
-    got, made = [], []
-
-    def subscribe(profile):
-        made.append(profile)
-        return observer.create_subscription(ChokeCommand, topics.COMMAND.name,
-                                            got.append, profile)
-
-    opened = []
-    TopsideGate(observer, {}, lambda: opened.append(True),
-                awaited=(topics.COMMAND.name,),
-                as_offered={observer.resolve_topic_name(topics.COMMAND.name): subscribe})
-    spin(executor, 20.0, until=lambda: bool(opened))
-    assert opened and len(made) == 1
+    got, profile = _gated_observer(node, executor, ChokeCommand, topics.COMMAND)
     expected = DurabilityPolicy.TRANSIENT_LOCAL if history else DurabilityPolicy.VOLATILE
-    assert made[0].durability == expected
+    assert profile.durability == expected
     pub.publish(ChokeCommand(step=2, u_c=0.5))
     spin(executor, 5.0, until=lambda: len(got) >= (2 if history else 1))
     assert [m.step for m in got] == ([1, 2] if history else [2])
+
+
+@pytest.mark.parametrize("step", [0, 500])
+def test_an_observer_takes_the_estimate_history_only_before_time_starts(graph, step):
+    """The estimator's frames keep a history for an observer its writer matches late; an
+    observer joining a running rig (the status says step 500) takes them volatile instead,
+    or it would get up to 100 s of old frames without their top side."""
+    node, executor = graph
+    estimator, plant = node("estimator", ""), node("plant", "")
+    pub = estimator.create_publisher(BottomholeEstimateFrame, topics.ESTIMATE.name,
+                                     topics.ESTIMATE.qos)
+    status = plant.create_publisher(RigStatus, topics.RIG_STATUS.name, topics.RIG_STATUS.qos)
+    pub.publish(BottomholeEstimateFrame(step=[step]))  # before any observer exists
+    status.publish(RigStatus(step=step, running=step > 0))
+    got, profile = _gated_observer(node, executor, BottomholeEstimateFrame, topics.ESTIMATE)
+    fresh = step == 0
+    assert profile.durability == (DurabilityPolicy.TRANSIENT_LOCAL if fresh
+                                  else DurabilityPolicy.VOLATILE)
+    pub.publish(BottomholeEstimateFrame(step=[step + 5]))
+    spin(executor, 5.0, until=lambda: len(got) >= (2 if fresh else 1))
+    assert [list(m.step) for m in got] == ([[step], [step + 5]] if fresh else [[step + 5]])

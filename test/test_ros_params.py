@@ -135,18 +135,30 @@ def test_a_node_started_without_use_sim_time_sets_it(idle_rig, ros):
     assert "use_sim_time was false: set to true" in idle_rig.log("estimator2")
 
 
-def test_the_plant_takes_no_command_history(idle_rig, ros):
-    # a plant started again must not receive the (up to 2000) commands of an earlier run: its
-    # command subscription is volatile, as `ros2 topic info -v /mpd/choke_command` shows
+@pytest.mark.parametrize(("topic", "writer", "reader"), [
+    ("/mpd/choke_command", "controller", "plant"),
+    ("/mpd/estimate", "estimator", "controller"),
+    ("/mpd/truth", "plant", "controller")])
+def test_the_loop_takes_no_history_the_observers_may(rig, ros, topic, writer, reader):
+    # the writer keeps a history for an observer matched late, but a node of the loop
+    # started again must not receive the (up to 2000) frames or commands of an earlier run:
+    # its subscription is volatile, as `ros2 topic info -v` shows
     from rclpy.qos import DurabilityPolicy
 
     node, executor = ros
+    # the controller reads the truth only when it is fed back (decoupled)
+    feedback = "truth" if topic == "/mpd/truth" else "estimate"
+    r = rig(params={"plant": {"wait_for": "estimator,controller,nobody"},
+                    "controller": {"feedback": feedback}})
+    for name in ("estimator", "controller", "plant"):
+        r.start_node(name)
     deadline = time.monotonic() + TIMEOUT
     while True:
-        subs = {i.node_name: i for i in node.get_subscriptions_info_by_topic(
-            "/mpd/choke_command")}
-        if "plant" in subs:
+        subs = {i.node_name: i for i in node.get_subscriptions_info_by_topic(topic)}
+        pubs = {i.node_name: i for i in node.get_publishers_info_by_topic(topic)}
+        if reader in subs and writer in pubs:
             break
-        assert time.monotonic() < deadline, "the plant's command subscription never appeared"
+        assert time.monotonic() < deadline, f"{reader} or {writer} never appeared on {topic}"
         executor.spin_once(timeout_sec=0.1)
-    assert subs["plant"].qos_profile.durability == DurabilityPolicy.VOLATILE
+    assert subs[reader].qos_profile.durability == DurabilityPolicy.VOLATILE
+    assert pubs[writer].qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL

@@ -79,7 +79,7 @@ class ControllerNode(Node):
         self.pub_state = self.create_publisher(ControllerState, topics.CONTROLLER_STATE.name,
                                                topics.CONTROLLER_STATE.qos)
         self.create_subscription(BottomholeEstimateFrame, topics.ESTIMATE.name,
-                                 self._on_estimate, topics.ESTIMATE.qos)
+                                 self._on_estimate, topics.ESTIMATE.live_qos)
         # the measured opening is needed only to start bumplessly (and p_choke only by an L1
         # with sqrt_dp), the true p_bit only in decoupled mode: those subscriptions exist
         # only while needed (they cost callbacks)
@@ -116,7 +116,7 @@ class ControllerNode(Node):
         truth = self.runtime.params["feedback"] == "truth"
         if truth and self._sub_truth is None:
             self._sub_truth = self.create_subscription(
-                BottomholeTruthFrame, topics.TRUTH.name, self._on_truth, topics.TRUTH.qos)
+                BottomholeTruthFrame, topics.TRUTH.name, self._on_truth, topics.TRUTH.live_qos)
         elif not truth and self._sub_truth is not None:
             self.destroy_subscription(self._sub_truth)
             self._sub_truth = None

@@ -51,6 +51,8 @@ class FramePublisher:
         self.pub_clock = node.create_publisher(Clock, topics.CLOCK.name, topics.CLOCK.qos)
         #: sim time (s) of the control instant the controller announced last
         self.next_control = 0.0
+        #: sim time (s) from the last command's stamp to the instant it announced
+        self.control_interval = 0.0
         self.telemetry_count = 0  #: telemetry words published so far
         self.last_topside: TopsideFrame | None = None  #: the newest frame published
         self._truth: list[tuple[int, float, float, float]] = []
@@ -67,15 +69,37 @@ class FramePublisher:
         start = self._truth[0][1] if self._truth else t
         return t + TIME_EPS >= self.next_control > start - self.dt + TIME_EPS
 
+    def announce(self, stamp: float, next_control: float) -> None:
+        """A command stamped ``stamp`` (s) announced the control instant ``next_control``."""
+        self.next_control = next_control
+        self.control_interval = max(0.0, next_control - stamp)
+
     def end_time(self, t_next: float) -> float:
-        """Sim time (s) of the sample that will end the frame being collected, the next sample
-        being at ``t_next``: its control instant or its last sample by ``frame_period``,
-        whichever comes first (the free-running plant sleeps until then)."""
+        """Sim time (s) at which the free-running plant should next wake, the next sample
+        being at ``t_next``: the sample of the frame's control instant or its last sample by
+        ``frame_period``, whichever comes first.
+
+        Before the command announcing the frame's instant has been taken (free-running, it is
+        taken when the plant wakes), the instant is predicted: the first of the controller's
+        ``control_interval`` steps from the last instant announced that lies in this frame,
+        if at most two steps away (a controller silent for longer is not predicted). The
+        interval runs from the sample that answered the last instant, at or after it, so the
+        prediction is at or before the controller's next instant while its period does not
+        shrink: the plant wakes in time (or early, and waits again). Once a predicted instant
+        has passed unannounced (the command is late), the plant wakes at every sample until
+        the command has come or the frame is full. Frames still end only where a command
+        says (:meth:`add`)."""
         start = self._truth[0][1] if self._truth else t_next
         t_full = start + (self.max_samples - 1) * self.dt
-        if self.next_control > start - self.dt + TIME_EPS:  # a control instant pending
+        control, first = self.next_control, start - self.dt + TIME_EPS
+        if control <= first and self.control_interval > 0.0:  # not announced yet
+            n = math.floor((first - control) / self.control_interval) + 1
+            predicted = control + n * self.control_interval
+            if n <= 2:
+                control = predicted
+        if control > first:  # a control instant pending
             # (2 TIME_EPS: at the boundary add() ends the frame at t_next; early is harmless)
-            ahead = max(0, math.ceil((self.next_control - t_next - 2 * TIME_EPS) / self.dt))
+            ahead = max(0, math.ceil((control - t_next - 2 * TIME_EPS) / self.dt))
             return min(t_next + ahead * self.dt, t_full)
         return t_full
 

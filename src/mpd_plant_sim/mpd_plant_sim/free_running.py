@@ -2,18 +2,23 @@
 
 The plant sleeps until the next frame is due and then integrates its samples at once (one
 wake-up per control period instead of one per sample); a sample is due when the scaled wall
-clock has passed its end. Commands apply as if the plant had woken at every sample: from the
-first sample due after the command arrived (:class:`CommandQueue`), so a command that comes
-late misses the samples it came too late for. The arrival counts from when the frame it
-answers was due, not from when the plant got it out: a plant that runs late (a stall, more
-work than time) does not charge its own lateness to the controller. Telemetry words go out
-with the frame they precede (in wall time at most a frame period after the sample that
-delivers them; they carry their own stamps). Without a valid command for
-``command_timeout`` s of wall time (a cut link, a dead controller) the plant keeps the last
-one, as a PLC's watchdog would, and raises ``command_stale`` until commands come back. When
-the plant falls far behind (more than 200 samples) it re-anchors its clock instead of
-bursting forever; the rig status reports the real-time factor achieved. Parameter changes
-and events that arrive by message apply from the first sample integrated after they arrive.
+clock has passed its end. Commands do not wake it (other messages and requests do): it takes
+them out when it wakes, each with the time the middleware received it
+(:class:`~mpd_common.ros.polled.PolledSubscription`), and they apply as if the plant had woken
+at every sample: from the first sample due after the command arrived (:class:`CommandQueue`),
+so a command that comes late misses the samples it came too late for. The arrival counts from
+when the frame it answers was due, not from when the plant got it out: a plant that runs late
+(a stall, more work than time) does not charge its own lateness to the controller. Until it
+has taken the command that announces the next control instant, the plant predicts that
+instant from the controller's last interval (:meth:`.FramePublisher.end_time`) and wakes by
+then. Telemetry words go out with the frame they precede (in wall time at most a frame
+period after the sample that delivers them; they carry their own stamps). Without a valid
+command for ``command_timeout`` s of wall time (a cut link, a dead controller) the plant
+keeps the last one, as a PLC's watchdog would, and raises ``command_stale`` until commands
+come back. When the plant falls far behind (more than 200 samples) it re-anchors its clock
+instead of bursting forever; the rig status reports the real-time factor achieved. Parameter
+changes and events that arrive by message apply from the first sample integrated after they
+arrive.
 """
 
 from __future__ import annotations
@@ -70,12 +75,12 @@ class FreeRunningDriver:
         self._last_command_wall = 0.0
         self._lateness = 0.0  #: s wall: how late the newest frame went out after it was due
 
-    def commanded(self, u_c: float, t: float) -> None:
-        """A valid command u_c arrived (sim time ``t`` of the plant): queue it for the first
-        sample due after its arrival, counted from when the newest frame was due; feed the
-        watchdog."""
-        self._last_command_wall = now = time.monotonic()
-        self.commands.put(now - self._lateness, u_c)
+    def commanded(self, u_c: float, t: float, arrival: float) -> None:
+        """A valid command u_c arrived at wall time ``arrival`` (s, monotonic; the plant's
+        sim time ``t`` when it was taken): queue it for the first sample due after its
+        arrival, counted from when the newest frame was due; feed the watchdog."""
+        self._last_command_wall = max(self._last_command_wall, arrival)
+        self.commands.put(arrival - self._lateness, u_c)
         if "command_stale" in self.node.health.alarms.active:
             self.node.health.alarm("command_stale", False, t=t)
 
@@ -99,9 +104,12 @@ class FreeRunningDriver:
         return self._wall0 + (t + self.node.runtime.plant.dt - self._sim0) / scale
 
     def run(self, executor) -> None:
-        """Integrate the samples that are due, then sleep until the next frame is (at most
-        50 ms), letting commands in."""
+        """Take the commands that came, integrate the samples that are due, then wait until
+        the next frame is (at most 50 ms): a command does not cut the wait short, parameter
+        requests, events and the observers' progress do."""
         node, rt = self.node, self.node.runtime
+        node.poll_commands()
+        self._watchdog()
         dt = rt.plant.dt
         scale = float(node.cfg["time_scale"])
         now = time.monotonic()
@@ -122,8 +130,8 @@ class FreeRunningDriver:
                 self._lateness = max(0.0, time.monotonic() - self._due_wall(s.t, scale))
                 if rt.t + dt <= target + TIME_EPS:  # more is due: let commands in between
                     executor.spin_once(timeout_sec=0.0)
+                    node.poll_commands()
         if burst >= _MAX_BURST:  # far behind: re-anchor instead of bursting forever
             self._wall0, self._sim0 = now, rt.t
         wait = self._due_wall(node.frames.end_time(rt.t), scale) - time.monotonic()
         executor.spin_once(timeout_sec=min(max(0.0, wait), _MAX_WAIT))
-        self._watchdog()

@@ -6,8 +6,9 @@ it composes do the rest: :mod:`.frames` (sample publishing, one frame per contro
 :mod:`.lockstep` and :mod:`.free_running` (the two time modes, parameter ``time_mode``),
 :mod:`.alarms` and :mod:`.status`, :mod:`.pacing` (observers in lock-step).
 
-Commands are checked on arrival (an opening in [0, 1], a step the plant has published, a
-stamp that matches the step); refused ones are counted and reported on ``/diagnostics``.
+Commands are checked when taken (an opening in [0, 1], a step the plant has published, a
+stamp that matches the step): in lock-step on arrival, free-running when the plant next wakes
+for a frame; refused ones are counted and reported on ``/diagnostics``.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from mpd_common.ros import topics
 from mpd_common.ros.health import NodeHealth
 from mpd_common.ros.main import NodeExit, run
 from mpd_common.ros.parameters import as_parameters
+from mpd_common.ros.polled import PolledSubscription
 from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg
 from mpd_common.scenario import load_scenario
@@ -27,6 +29,7 @@ from mpd_common.schedule import TIME_EPS
 from mpd_common.validation import SampleGuard
 from mpd_interfaces.msg import ChokeCommand
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 
 from .alarms import PlantAlarms
 from .frames import FrameEnd, FramePublisher
@@ -90,10 +93,14 @@ class PlantNode(Node):
         self.frames = FramePublisher(self, dt, float(self.cfg["frame_period"]),
                                      float(self.cfg["clock_period"]))
         self.status = StatusReporter(self, str(self.cfg["time_mode"]))
-        self.sub_command = self.create_subscription(ChokeCommand, topics.COMMAND.name,
-                                                    self._on_command,
-                                                    topics.COMMAND.live_qos)  # no history
         self.lockstep = self.cfg["time_mode"] == "lockstep"
+        # no history; lock-step waits for each command, free-running takes them out when it
+        # wakes for a frame, by arrival (a command does not wake it: one wake-up per frame)
+        self.sub_command: Subscription | PolledSubscription = (
+            self.create_subscription(ChokeCommand, topics.COMMAND.name, self._on_command,
+                                     topics.COMMAND.live_qos) if self.lockstep else
+            PolledSubscription(self, ChokeCommand, topics.COMMAND.name,
+                               topics.COMMAND.live_qos))
         self.pacer = ObserverPacer(self)
         self.lockstep_driver = LockstepDriver(self)
         self.free_driver = FreeRunningDriver(self)
@@ -123,7 +130,15 @@ class PlantNode(Node):
                 self.get_logger().info(f"{p.name} set to {p.value!r}")
 
     # ----- commands
-    def _on_command(self, msg: ChokeCommand) -> None:
+    def poll_commands(self) -> None:
+        """Free-running: take the commands that came since the last call (none in lock-step,
+        where they arrive by callback)."""
+        if isinstance(self.sub_command, PolledSubscription):
+            for msg, arrival in self.sub_command.take():
+                self._on_command(msg, arrival)
+
+    def _on_command(self, msg: ChokeCommand, arrival: float | None = None) -> None:
+        """Check a command that arrived at ``arrival`` (s, monotonic; None: now)."""
         problem = self._command_problem(msg)
         if problem:
             self.health.reject(topics.COMMAND.name, f"choke command for step {msg.step}",
@@ -136,7 +151,8 @@ class PlantNode(Node):
             self._command = msg
         else:  # the free-running driver applies it from the first sample due after now
             self.announce(msg)
-            self.free_driver.commanded(msg.u_c, self.runtime.t)
+            self.free_driver.commanded(msg.u_c, self.runtime.t,
+                                       time.monotonic() if arrival is None else arrival)
 
     def _command_problem(self, msg: ChokeCommand) -> str:
         """Why a command must be refused ("" if it can be applied)."""
@@ -149,10 +165,12 @@ class PlantNode(Node):
 
     def peek_command(self) -> ChokeCommand | None:
         """The newest valid command not yet taken (lock-step), if any."""
+        self.poll_commands()
         return self._command
 
     def take_command(self) -> ChokeCommand | None:
         """Take the newest valid command (lock-step): it is not returned again."""
+        self.poll_commands()
         cmd, self._command = self._command, None
         return cmd
 
@@ -164,10 +182,10 @@ class PlantNode(Node):
     def announce(self, msg: ChokeCommand) -> None:
         """Note the control instant a command announces, where the frame after it ends (a
         command without ``next_stamp`` is awaited again a ``frame_period`` later)."""
-        nxt = from_time_msg(msg.next_stamp)
+        stamp, nxt = from_time_msg(msg.header.stamp), from_time_msg(msg.next_stamp)
         if nxt <= 0.0:
-            nxt = from_time_msg(msg.header.stamp) + float(self.cfg["frame_period"])
-        self.frames.next_control = nxt
+            nxt = stamp + float(self.cfg["frame_period"])
+        self.frames.announce(stamp, nxt)
 
     # ----- samples
     def take_sample(self) -> tuple[PlantSample, FrameEnd]:
@@ -252,6 +270,11 @@ class PlantNode(Node):
         self._report_end()
         self.running = False
         self.publish_status(force=True)
+
+    def destroy_node(self) -> None:
+        if isinstance(self.sub_command, PolledSubscription):
+            self.sub_command.destroy()
+        super().destroy_node()
 
     def _report_end(self) -> None:
         """Log (once, at the end of the run) the inputs accepted and refused and, in

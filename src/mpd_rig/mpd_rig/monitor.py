@@ -59,13 +59,11 @@ class Monitor(Node):
         self._last_graph = 0.0
         self._ended_since = 0.0
         subs = {}
-        for msg_type, topic in ((BottomholeTruthFrame, topics.TRUTH),
-                                (BottomholeEstimateFrame, topics.ESTIMATE)):
-            sub = self.create_subscription(msg_type, topic.name, self.run.add, topic.qos)
-            subs[sub.topic_name] = sub
-        # the controller's streams: subscribed by the gate, with the history they offer
+        # truth, estimate, command, state: subscribed by the gate, with the history offered
         as_offered = {self.resolve_topic_name(topic.name): self._subscriber(msg_type, topic)
-                      for msg_type, topic in ((ChokeCommand, topics.COMMAND),
+                      for msg_type, topic in ((BottomholeTruthFrame, topics.TRUTH),
+                                              (BottomholeEstimateFrame, topics.ESTIMATE),
+                                              (ChokeCommand, topics.COMMAND),
                                               (ControllerState, topics.CONTROLLER_STATE))}
         sub = self.create_subscription(RigStatus, topics.RIG_STATUS.name, self._on_status,
                                        topics.RIG_STATUS.qos)

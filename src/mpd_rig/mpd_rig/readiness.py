@@ -7,11 +7,16 @@ that subscribes to the top-side stream only after its other subscriptions are ma
 every publisher the graph shows (and the rig's publishers exist) misses none of the first
 samples of a volatile topic, as long as each publisher has matched it as well. Discovery is
 not symmetric: over a lossy link a writer may learn of the observer's reader seconds after
-the reader learnt of the writer. The controller's streams (:data:`AS_OFFERED`) therefore
-keep a history (TRANSIENT_LOCAL) that a late match still delivers, and the gate subscribes
-to them once their publishers are in the graph, with the durability they offer: with
-history from our controller, without it from a controller of your own that publishes
-volatile (a transient-local reader would not match it).
+the reader learnt of the writer (a monitor lost the first 11 estimate frames so). The
+streams of :data:`AS_OFFERED` (truth, estimate, command, controller state) therefore keep a
+history (TRANSIENT_LOCAL) that a late match still delivers, and the gate subscribes to them
+once their publishers are in the graph, with the durability they offer: with history from
+the rig's nodes, without it from an estimator or controller of your own that publishes
+volatile (a transient-local reader would not match it). A history is taken only while the
+rig's status says its time has not started (step 0, not running), or when no status has come
+within :data:`_STATUS_WAIT` of the publishers appearing (a replay that waits for its
+subscribers publishes none before): an observer that joins a running rig subscribes to them
+volatile, as to the top side, and gets no rows of old frames or old commands.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 
 from mpd_common.ros import topics
-from mpd_interfaces.msg import ObserverProgress
+from mpd_interfaces.msg import ObserverProgress, RigStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
@@ -31,7 +36,10 @@ from rclpy.subscription import Subscription
 REQUIRED = tuple(t.name for t in (topics.TRUTH, topics.ESTIMATE, topics.COMMAND,
                                   topics.CONTROLLER_STATE, topics.RIG_STATUS, topics.CLOCK))
 #: topics an observer subscribes to with the durability their publishers offer (see above)
-AS_OFFERED = (topics.COMMAND, topics.CONTROLLER_STATE)
+AS_OFFERED = (topics.TRUTH, topics.ESTIMATE, topics.COMMAND, topics.CONTROLLER_STATE)
+#: wall time (s) to wait for the rig's status (latched, sent every wall second) once an
+#: offered topic's publishers are in the graph, before taking its history without one
+_STATUS_WAIT = 2.0
 #: the observers' option for a controller that publishes no ControllerState (one of your own)
 NO_STATE_OPTION = "--no-controller-state"
 
@@ -86,15 +94,30 @@ class TopsideGate:
         self.open_gate = open_gate
         self.deadline = time.monotonic() + timeout
         self._matched_at: float | None = None
+        self.started: bool | None = None  #: has the rig's time started (None: no status yet)
+        self._offered_since: float | None = None  # when an offered topic's publishers appeared
+        self._status_sub = node.create_subscription(RigStatus, topics.RIG_STATUS.name,
+                                                    self._on_status, topics.RIG_STATUS.qos)
         self.timer = node.create_timer(0.05, self._check,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
 
+    def _on_status(self, m: RigStatus) -> None:
+        self.started = m.step > 0 or m.running
+
     def _subscribe_offered(self) -> None:
-        """Subscribe to the pending topics whose publishers are now in the graph."""
+        """Subscribe to the pending topics whose publishers are now in the graph (with a
+        history only if the rig's time has not started, see the module's docstring)."""
         for name, (make, topic) in list(self.pending.items()):
             profile = offered_qos(self.node, topic)
             if profile is None:
                 continue
+            if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL:
+                now = time.monotonic()
+                self._offered_since = self._offered_since or now
+                if self.started is None and now - self._offered_since < _STATUS_WAIT:
+                    continue
+                if self.started:
+                    profile = topic.live_qos
             sub = make(profile)
             del self.pending[name]
             if name in self.awaited_pending:
@@ -126,7 +149,9 @@ class TopsideGate:
                                            "subscribing to the top-side stream anyway")
         self.timer.cancel()
         self.node.destroy_timer(self.timer)
-        for make, topic in self.pending.values():  # no publisher yet: volatile matches any
+        self.node.destroy_subscription(self._status_sub)
+        # no publisher (or no status) yet: volatile matches any
+        for make, topic in self.pending.values():
             make(topic.live_qos)
         self.pending.clear()
         self.open_gate()

@@ -52,7 +52,7 @@ class Recorder(Node):
         self._latest = 0  # the latest sim time (ns) seen in a sim-stamped message
         self._sim_stamped = {self.resolve_topic_name(t.name) for t in topics.ALL}
         subs = {}
-        as_offered = {}  # the controller's streams: the gate subscribes to them
+        as_offered = {}  # truth, estimate, command, state: the gate subscribes to them
         offered = {t.name for t in AS_OFFERED}
         gated = None
         for topic, type_name, qos in wanted:
@@ -69,7 +69,7 @@ class Recorder(Node):
         if gated is not None:
             TopsideGate(self, subs, lambda: self._subscribe(*gated),
                         awaited=required(controller_state), as_offered=as_offered)
-        else:  # no top-side stream to hold back: the controller's streams now, volatile
+        else:  # no top-side stream to hold back: the offered streams now, volatile
             for spec in AS_OFFERED:
                 make = as_offered.get(self.resolve_topic_name(spec.name))
                 if make is not None:

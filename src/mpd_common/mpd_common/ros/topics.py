@@ -3,16 +3,18 @@
 Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choices:
 
 * Data streams the next node must process sample by sample (top-side, estimate and truth
-  frames, telemetry): RELIABLE, VOLATILE, KEEP_LAST with a deep queue (2000 frames, 100 s of
-  sim time at the 50 ms control period), so that no sample is dropped when a consumer lags
-  (lock-step relies on it; a monitor or recorder may fall far behind a fast lock-step run
-  and catch up). A frame carries every plant sample of one control period.
-* The choke command and the controller state: RELIABLE, TRANSIENT_LOCAL, depth 2000 (100 s
-  at 20 Hz): an observer (monitor, recorder) whose subscription the controller's writer has
-  not matched yet when the first ones go out still gets them on matching, and one that lags
-  loses none. Only observers read the state, so its history harms nobody. The plant
-  subscribes to the command VOLATILE (:attr:`Topic.live_qos`): a plant started again would
-  otherwise receive up to 2000 stale commands of an earlier run.
+  frames, telemetry): RELIABLE, KEEP_LAST with a deep queue (2000 frames, 100 s of sim time
+  at the 50 ms control period), so that no sample is dropped when a consumer lags (lock-step
+  relies on it; a monitor or recorder may fall far behind a fast lock-step run and catch
+  up). A frame carries every plant sample of one control period. Top-side and telemetry are
+  VOLATILE: the plant starts time only once its top-side writer has matched every awaited
+  reader.
+* The estimate and truth frames, the choke command and the controller state: RELIABLE,
+  TRANSIENT_LOCAL, depth 2000 (100 s at 20 Hz): an observer (monitor, recorder) whose
+  subscription the writer has not matched yet when the first ones go out still gets them on
+  matching, and one that lags loses none. The loop's own readers (the plant of the command,
+  the controller of the estimate and the truth) subscribe VOLATILE (:attr:`Topic.live_qos`):
+  a node started again would otherwise receive up to 2000 stale frames of an earlier run.
 * Status and applied changes: RELIABLE, TRANSIENT_LOCAL, so a late subscriber (a monitor, the
   recorder) gets the latest status and the recent history of changes.
 * Refused changes: RELIABLE, VOLATILE, depth 100, on a topic of their own, so that a flood of
@@ -77,10 +79,10 @@ TOPSIDE = Topic("mpd/topside", "mpd_interfaces/msg/TopsideFrame", 2000, False,
                 "fast top-side measurements: one frame per control period, every plant sample")
 TELEMETRY = Topic("mpd/telemetry", "mpd_interfaces/msg/BottomholeTelemetry", 100, False,
                   "slow, delayed mud-pulse telemetry of p_bit and q_bit")
-TRUTH = Topic("mpd/truth", "mpd_interfaces/msg/BottomholeTruthFrame", 2000, False,
+TRUTH = Topic("mpd/truth", "mpd_interfaces/msg/BottomholeTruthFrame", 2000, True,
               "the plant's true p_bit, q_bit (debug and decoupled mode), one frame per "
               "top-side frame")
-ESTIMATE = Topic("mpd/estimate", "mpd_interfaces/msg/BottomholeEstimateFrame", 2000, False,
+ESTIMATE = Topic("mpd/estimate", "mpd_interfaces/msg/BottomholeEstimateFrame", 2000, True,
                  "p_bar_bit, q_bar_bit: one frame per top-side frame, an estimate per sample")
 COMMAND = Topic("mpd/choke_command", "mpd_interfaces/msg/ChokeCommand", 2000, True,
                 "choke opening command u_c, one per control instant")

@@ -1,0 +1,60 @@
+"""A subscription that no executor dispatches: its messages are taken when the node asks,
+each with the wall time it arrived.
+
+A node that sleeps between its own deadlines (the free-running plant between frames) would
+otherwise be woken by every message, and a wake-up costs CPU (cold caches after the sleep,
+the executor's dispatch: 0.2-0.3 ms on this machine). With this subscription the message
+waits in the middleware's queue until the node next wakes for its own reasons, and the
+middleware's reception time (``MessageInfo.received_timestamp``) says when it came, so the
+node can still act as if it had woken for it.
+
+rclpy's ``Node.create_subscription`` registers every subscription with the node's executor,
+and the EventsExecutor of this build fails (SystemError) on a callback that takes a
+``MessageInfo``. This class
+therefore holds rclpy's subscription handle (``rclpy_implementation.Subscription``, the object
+``create_subscription`` wraps) without the wrapper. The subscription belongs to the node (it
+is listed under it by ``ros2 topic info -v``) and is destroyed with :meth:`destroy`, before the
+node.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from typing import Any
+
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.type_support import check_is_valid_msg_type
+
+
+class PolledSubscription:
+    """Subscription of ``node`` to ``topic`` whose messages :meth:`take` returns."""
+
+    def __init__(self, node: Node, msg_type: type, topic: str, qos: QoSProfile) -> None:
+        check_is_valid_msg_type(msg_type)  # also loads the type support
+        self.msg_type = msg_type
+        with node.handle:
+            # the name as given: rcl resolves it and applies the remappings, as for rclpy's
+            self._handle = _rclpy.Subscription(node.handle, msg_type, topic,
+                                               qos.get_c_qos_profile(), None)
+
+    def take(self) -> Iterator[tuple[Any, float]]:
+        """Every message queued so far, oldest first, each with its arrival (s, on the
+        ``time.monotonic`` clock): the reception time the middleware stamped on it (system
+        clock), or now if it stamped none."""
+        while (taken := self._handle.take_message(self.msg_type, False)) is not None:
+            msg, info = taken
+            received = int(info.get("received_timestamp") or 0)
+            now = time.monotonic()
+            age = (time.time_ns() - received) * 1e-9 if received > 0 else 0.0
+            yield msg, now - min(max(age, 0.0), 1.0)  # a stepped system clock moves it ≤ 1 s
+
+    def get_publisher_count(self) -> int:
+        """Publishers matched to this subscription."""
+        return self._handle.get_publisher_count()
+
+    def destroy(self) -> None:
+        """Destroy the subscription (before its node)."""
+        self._handle.destroy_when_not_in_use()

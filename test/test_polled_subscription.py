@@ -1,0 +1,39 @@
+"""PolledSubscription: a subscription the executor does not dispatch, whose messages come out
+when the node asks, in order, each with the time it arrived."""
+
+import time
+
+from mpd_common.ros import topics
+from mpd_common.ros.polled import PolledSubscription
+from mpd_interfaces.msg import ChokeCommand
+
+
+def test_messages_wait_for_take_in_order_with_their_arrival_time(ros, spin_until):
+    node, executor = ros
+    sub = PolledSubscription(node, ChokeCommand, topics.COMMAND.name, topics.COMMAND.live_qos)
+    pub = node.create_publisher(ChokeCommand, topics.COMMAND.name, topics.COMMAND.qos)
+    try:
+        spin_until(lambda: sub.get_publisher_count() == 1, "the publisher to match", 30.0)
+        sent = []
+        for step in range(5):
+            sent.append(time.monotonic())
+            pub.publish(ChokeCommand(step=step, u_c=0.1 * step))
+            time.sleep(0.02)
+        for _ in range(20):  # the executor does not take them: no callback, none lost
+            executor.spin_once(timeout_sec=0.01)
+        taken_at = time.monotonic()
+        taken = list(sub.take())
+        assert [m.step for m, _ in taken] == [0, 1, 2, 3, 4]
+        assert [m.u_c for m, _ in taken] == [0.1 * k for k in range(5)]
+        # each arrived when it was sent (not when it was taken, 0.3 s later); 5 ms for the
+        # delivery on a loaded machine
+        for (_, arrival), at in zip(taken, sent, strict=True):
+            assert at - 1e-3 <= arrival <= at + 5e-3
+        assert taken_at - taken[0][1] > 0.2
+        assert list(sub.take()) == []
+        # it is the node's subscription, as the stock tools show it
+        infos = node.get_subscriptions_info_by_topic(topics.COMMAND.name)
+        assert [i.node_name for i in infos] == [node.get_name()]
+    finally:
+        sub.destroy()
+        node.destroy_publisher(pub)
