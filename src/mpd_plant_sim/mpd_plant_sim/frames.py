@@ -94,9 +94,8 @@ class FramePublisher:
         control, first = self.next_control, start - self.dt + TIME_EPS
         if control <= first and self.control_interval > 0.0:  # not announced yet
             n = math.floor((first - control) / self.control_interval) + 1
-            predicted = control + n * self.control_interval
             if n <= 2:
-                control = predicted
+                control += n * self.control_interval
         if control > first:  # a control instant pending
             # (2 TIME_EPS: at the boundary add() ends the frame at t_next; early is harmless)
             ahead = max(0, math.ceil((control - t_next - 2 * TIME_EPS) / self.dt))

@@ -95,7 +95,7 @@ class PlantNode(Node):
         self.status = StatusReporter(self, str(self.cfg["time_mode"]))
         self.lockstep = self.cfg["time_mode"] == "lockstep"
         # no history; lock-step waits for each command, free-running takes them out when it
-        # wakes for a frame, by arrival (a command does not wake it: one wake-up per frame)
+        # wakes, by arrival (a command does not wake it; other messages and requests do)
         self.sub_command: Subscription | PolledSubscription = (
             self.create_subscription(ChokeCommand, topics.COMMAND.name, self._on_command,
                                      topics.COMMAND.live_qos) if self.lockstep else
