@@ -118,8 +118,13 @@ def test_topside_outage_holds_the_choke_and_recovers_bumplessly(rig, ros, spin_u
     # 55 s), as in the offline run of the scenario
     late = ros_data["t"] >= 55.0
     assert np.max(np.abs(ros_data["p_bit"][late] - 340.0)) < 0.02
+    # the loop is back in step after the outage, as offline to the last bit: the plant
+    # waits again for every command and applies it from the sample it answers (a release
+    # from the hold that comes after the instant it announces is caught up on the held
+    # opening, which the controller repeats until its estimate is valid again)
     offline = simulate(get_scenario("topside_dropout")).data
-    assert np.max(np.abs(ros_data["p_bit"] - offline["p_bit"])) < 0.05
+    for name in ("p_bit", "u_c"):
+        assert np.array_equal(ros_data[name], offline[name], equal_nan=True), name
     assert "command_stale" not in {a.code for a in watch.alarms}
 
 

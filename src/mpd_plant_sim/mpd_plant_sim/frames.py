@@ -69,6 +69,12 @@ class FramePublisher:
         start = self._truth[0][1] if self._truth else t
         return t + TIME_EPS >= self.next_control > start - self.dt + TIME_EPS
 
+    def overdue(self, t: float) -> bool:
+        """True when the control instant announced last is at or before the sample at t (s):
+        it has not been answered (answering it announces the next one). Lock-step after a
+        hold: the command that ended it may announce an instant the plant has passed."""
+        return self.next_control <= t + TIME_EPS
+
     def announce(self, stamp: float, next_control: float) -> None:
         """A command stamped ``stamp`` (s) announced the control instant ``next_control``."""
         self.next_control = next_control

@@ -6,8 +6,11 @@ from that sample on, as the offline simulation does, and integrates on. Meanwhil
 the frame every 0.5 s wall. Hold policy: without a command for ``command_timeout`` s (a
 killed or restarting estimator or controller) it keeps the last command, runs on at
 ``time_scale`` and raises ``command_stale`` until a command answering one of those samples
-returns; after ``lockstep_timeout`` s without any command it stops. Before each frame it holds
-time while an observer (monitor, recorder) lags more than ``observer_max_lag`` steps.
+returns; after ``lockstep_timeout`` s without any command it stops. The command that ends a
+hold may announce an instant the plant has already passed: the plant then waits at its next
+sample for the command answering that instant (applied late, from that sample on) and goes on
+in step. Before each frame it holds time while an observer (monitor, recorder) lags more than
+``observer_max_lag`` steps.
 """
 
 from __future__ import annotations
@@ -56,6 +59,11 @@ class LockstepDriver:
                 self._held_step(executor, s)
                 rt.end_step()
                 return
+            if end is not FrameEnd.CONTROL and node.frames.overdue(s.t):
+                # the instant passed during a hold: this sample ends the frame, and the
+                # plant waits for the controller's late answer (it answers every instant)
+                node.frames.publish()
+                end = FrameEnd.CONTROL
             if end is FrameEnd.CONTROL:
                 cmd = self._wait_command(executor, s)
                 if cmd is None:

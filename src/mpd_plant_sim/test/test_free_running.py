@@ -11,16 +11,6 @@ from mpd_plant_sim.runtime import PlantSample
 DT = 0.01
 
 
-class _Clock:
-    """The wall clock the driver reads (time.monotonic), advanced by the fake parts."""
-
-    def __init__(self) -> None:
-        self.now = 100.0
-
-    def monotonic(self) -> float:
-        return self.now
-
-
 class _Publisher:
     def publish(self, msg) -> None:
         pass
@@ -43,7 +33,7 @@ class _Plant:
 class _Runtime:
     """Sample k's interval uses u_c; each integration costs ``cost`` s of wall time."""
 
-    def __init__(self, clock: _Clock, t0: float, cost: float) -> None:
+    def __init__(self, clock, t0: float, cost: float) -> None:
         self.clock, self.cost, self.plant = clock, cost, _Plant(t0)
         self.applied: list[tuple[int, int]] = []  # (sample applied from, step answered)
 
@@ -72,7 +62,7 @@ class _Health:
 
 
 class _Node:
-    def __init__(self, clock: _Clock, scale: float, cost: float) -> None:
+    def __init__(self, clock, scale: float, cost: float) -> None:
         # a watchdog just above the frame period (50 ms wall at x1) plus the latency
         self.cfg = {"time_scale": scale, "command_timeout": 0.07}
         self.runtime = _Runtime(clock, 1.7, cost)
@@ -107,7 +97,7 @@ class _Controller:
     answers. The plant takes the commands that have arrived when it polls
     (``_Node.poll_commands``), with their arrival."""
 
-    def __init__(self, node: _Node, clock: _Clock, latency: float, period: float) -> None:
+    def __init__(self, node: _Node, clock, latency: float, period: float) -> None:
         self.node, self.clock, self.latency, self.period = node, clock, latency, period
         self.origin = node.runtime.plant.t0 + DT  # the first control instant: sample 1
         self.pending: list[tuple[float, int, int]] = []  # (arrival, step, instant)
@@ -137,7 +127,7 @@ class _Executor:
     """Counts the driver's executor calls; a call with a timeout is a wait (a wake-up at its
     end: no message but the commands, which do not wake the plant, comes)."""
 
-    def __init__(self, clock: _Clock, plant: _Plant) -> None:
+    def __init__(self, clock, plant: _Plant) -> None:
         self.clock, self.plant = clock, plant
         self.calls = self.waits = 0
         self.wait_steps: list[int] = []  # the plant's step at each wait
@@ -150,16 +140,14 @@ class _Executor:
             self.clock.now += timeout_sec
 
 
-def _run(monkeypatch, scale: float, latency: float, cost: float, steps: int = 2000,
+def _run(wall_clock, scale: float, latency: float, cost: float, steps: int = 2000,
          period: float = 0.05, hiccup: tuple[int, float] = (0, 0.0),
          silent_from: int = 10**9):
     """Sample delays (applied from − answered) of every command, and the lateness of the
     frames that end at a control instant; a controller of ``period`` s, its first command
     from step ``hiccup[0]`` on ``hiccup[1]`` s later than the others, none from step
     ``silent_from`` on."""
-    clock = _Clock()
-    monkeypatch.setattr(free_running, "time", clock)
-    monkeypatch.setattr(free_running, "shutdown_requested", lambda: False)
+    clock = wall_clock
     node = _Node(clock, scale, cost)
     node.free_driver = free_running.FreeRunningDriver(node)
     node.free_driver.anchor()
@@ -184,9 +172,9 @@ def _run(monkeypatch, scale: float, latency: float, cost: float, steps: int = 20
 
 
 @pytest.mark.parametrize("scale", [1.0, 40.0])
-def test_on_time_frames_go_out_when_due_and_commands_apply_at_the_next_sample(monkeypatch,
+def test_on_time_frames_go_out_when_due_and_commands_apply_at_the_next_sample(wall_clock,
                                                                                scale):
-    delays, late = _run(monkeypatch, scale, latency=0.2 * DT / scale, cost=0.0)
+    delays, late = _run(wall_clock, scale, latency=0.2 * DT / scale, cost=0.0)
     assert len(delays) > 300 and set(delays) == {1}
     assert max(abs(x) for x in late) < 1e-9  # each frame out exactly when its end is due
     # one wake-up per frame: the command does not cut the wait short (a wake-up costs CPU,
@@ -199,11 +187,11 @@ def test_on_time_frames_go_out_when_due_and_commands_apply_at_the_next_sample(mo
 
 @pytest.mark.parametrize("period", [0.02, 0.03, 0.045])
 def test_a_controller_faster_than_the_frame_or_off_the_sample_grid_is_answered_on_time(
-        monkeypatch, period):
+        wall_clock, period):
     # frames end at its instants (every 2 or 3 samples, or 45 ms on the 10 ms grid), each
     # out when due although the command announcing it is taken only when the plant wakes:
     # the plant predicts the instant from the controller's last interval
-    delays, late = _run(monkeypatch, 1.0, latency=0.2 * DT, cost=0.0, period=period)
+    delays, late = _run(wall_clock, 1.0, latency=0.2 * DT, cost=0.0, period=period)
     assert _run.control_frames == pytest.approx(20.0 / period, abs=2)  # none skipped
     assert len(delays) > 300 and set(delays) == {1}
     assert max(abs(x) for x in late) < 1e-9
@@ -211,33 +199,33 @@ def test_a_controller_faster_than_the_frame_or_off_the_sample_grid_is_answered_o
     assert _run.wakeups_per_frame <= 2.0
 
 
-def test_a_late_command_misses_the_samples_it_came_too_late_for(monkeypatch):
+def test_a_late_command_misses_the_samples_it_came_too_late_for(wall_clock):
     # 3.5 sample periods late at x40: applied from the fourth sample after the frame's end
-    delays, _ = _run(monkeypatch, 40.0, latency=3.5 * DT / 40.0, cost=0.0)
+    delays, _ = _run(wall_clock, 40.0, latency=3.5 * DT / 40.0, cost=0.0)
     assert set(delays) == {4}
 
 
-def test_an_overloaded_plant_does_not_charge_its_lateness_to_the_controller(monkeypatch):
+def test_an_overloaded_plant_does_not_charge_its_lateness_to_the_controller(wall_clock):
     # each sample costs twice its due time at x40: frames go out late, commands still apply
     # at the sample after the frame they answer, as for a plant on time
-    delays, late = _run(monkeypatch, 40.0, latency=0.2 * DT / 40.0, cost=2 * DT / 40.0)
+    delays, late = _run(wall_clock, 40.0, latency=0.2 * DT / 40.0, cost=2 * DT / 40.0)
     assert max(late) > 0.01 and set(delays) == {1}
 
 
-def test_one_late_command_costs_a_late_frame_not_the_rest_of_the_run(monkeypatch):
+def test_one_late_command_costs_a_late_frame_not_the_rest_of_the_run(wall_clock):
     # a 20 ms controller whose command at step 500 comes 30 ms late: the frames after it end
     # on time again (the prediction catches up by whole intervals), and the plant does not
     # wake at every sample meanwhile
-    delays, late = _run(monkeypatch, 1.0, latency=0.2 * DT, cost=0.0, period=0.02,
+    delays, late = _run(wall_clock, 1.0, latency=0.2 * DT, cost=0.0, period=0.02,
                         hiccup=(500, 0.03))
     assert sum(x > 1e-9 for x in late) <= 2
     assert _run.control_frames >= 20.0 / 0.02 - 3
     assert _run.wakeups_per_frame <= 1.1
 
 
-def test_a_silent_controller_is_not_predicted_for_long(monkeypatch):
+def test_a_silent_controller_is_not_predicted_for_long(wall_clock):
     # a 20 ms controller that stops at step 500: after two missed instants the plant waits
     # a whole frame (5 samples) again instead of waking at every sample
-    _run(monkeypatch, 1.0, latency=0.2 * DT, cost=0.0, period=0.02, silent_from=500)
+    _run(wall_clock, 1.0, latency=0.2 * DT, cost=0.0, period=0.02, silent_from=500)
     waits = [k for k in _run.wait_steps if k > 510]
     assert len(waits) <= 1.05 * (2000 - 510) / 5
