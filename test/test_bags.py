@@ -12,12 +12,14 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from mpd_common.ros import topics
+from mpd_common.ros.time import to_time_msg
 from mpd_interfaces.msg import BottomholeEstimateFrame, BottomholeTruthFrame, TopsideFrame
 from mpd_l1_controller.params import PAPER_DESIGN
-from mpd_rig.bagio import read_run
+from mpd_rig.bagio import BagWriter, read_run
 from mpd_rig.launcher import executable
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
+from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
@@ -230,6 +232,39 @@ def test_a_per_sample_bag_replays_as_frames_into_a_live_estimator(rig):
     recorded = sorted({s[0]: s for s in recorded}.values())
     assert len(again) == len(recorded) == 1201
     assert again == recorded
+
+
+def test_a_looping_replay_hands_a_late_subscriber_the_current_loop_only(rig, ros, tmp_path):
+    """The truth keeps a history (TRANSIENT_LOCAL, 2000 frames) for late observers; a loop
+    of the replay must not hand one the end of earlier loops before the current one."""
+    bag = tmp_path / "loop_bag"
+    writer = BagWriter(bag)
+    name = "/" + topics.TRUTH.name  # as a recorder names it
+    writer.add_topic(name, "mpd_interfaces/msg/BottomholeTruthFrame")
+    for step in range(200):  # 10 s of bag: 1 s a loop at --rate 10
+        msg = BottomholeTruthFrame(step=[step], t=[step * 0.05], p_bit=[340.0], q_bit=[0.01])
+        msg.header.stamp = to_time_msg(step * 0.05)
+        writer.write(name, serialize_message(msg), round(step * 0.05e9))
+    writer.close()
+    r = rig(sub="loop")
+    replay = r.start("replay", [executable("mpd-replay"), str(bag), "--rate", "10", "--loop"])
+    time.sleep(4.5)  # four loops and a half: without a new publisher per loop, 900 in history
+    assert replay.poll() is None, r.log("replay")
+    node, executor = ros
+    got = []  # (arrival wall time, step)
+    node.create_subscription(BottomholeTruthFrame, topics.TRUTH.name,
+                             lambda m: got.append((time.monotonic(), m.step[0])),
+                             topics.TRUTH.qos)
+    deadline = time.monotonic() + 60.0
+    while not got or time.monotonic() < got[0][0] + 2.0:
+        assert time.monotonic() < deadline, "no replayed truth came"
+        executor.spin_once(timeout_sec=0.05)
+    steps = [step for _, step in got]
+    assert all(b in (a + 1, 0) for a, b in zip(steps, steps[1:], strict=False)), steps
+    # a loop takes 1 s: the history handed at once holds no start of a loop after its first
+    # message, and the first wrap is the end of the loop it joined
+    wraps = [at - got[0][0] for (at, step) in got[1:] if step == 0]
+    assert len(wraps) >= 1 and (len(wraps) == 1 or wraps[1] - wraps[0] > 0.5), wraps
 
 
 @pytest.mark.parametrize("bad", ["missing", "empty"])

@@ -6,6 +6,7 @@ import time
 from mpd_common.ros import topics
 from mpd_common.ros.polled import PolledSubscription
 from mpd_interfaces.msg import ChokeCommand
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 
 def test_messages_wait_for_take_in_order_with_their_arrival_time(ros, spin_until):
@@ -34,6 +35,25 @@ def test_messages_wait_for_take_in_order_with_their_arrival_time(ros, spin_until
         # it is the node's subscription, as the stock tools show it
         infos = node.get_subscriptions_info_by_topic(topics.COMMAND.name)
         assert [i.node_name for i in infos] == [node.get_name()]
+    finally:
+        sub.destroy()
+        node.destroy_publisher(pub)
+
+
+def test_a_publisher_with_an_incompatible_qos_is_warned_about(ros, capfd):
+    """As for any rclpy subscription: a reliable reader, a best-effort writer."""
+    node, executor = ros
+    sub = PolledSubscription(node, ChokeCommand, topics.COMMAND.name, topics.COMMAND.live_qos)
+    pub = node.create_publisher(ChokeCommand, topics.COMMAND.name,
+                                QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    try:
+        deadline, err = time.monotonic() + 30.0, ""
+        while "offering incompatible QoS" not in err:
+            assert time.monotonic() < deadline, f"no warning; stderr: {err[-2000:]}"
+            executor.spin_once(timeout_sec=0.05)
+            err += capfd.readouterr().err
+        assert "mpd/choke_command'" in err and "RELIABILITY" in err, err
+        assert sub.get_publisher_count() == 0
     finally:
         sub.destroy()
         node.destroy_publisher(pub)

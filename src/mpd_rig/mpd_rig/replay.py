@@ -2,11 +2,13 @@
 
 The recorded CDR bytes are published as they are (no decoding). Options: ``--rate``,
 ``--clock`` (publish /clock from bag time so sim-time nodes follow the bag; the recorded
-/clock is then not replayed), topic selection and remapping, a start offset, looping, and
-waiting for nodes and subscribers before starting (then ``--delay`` more, default 1 s, for the
-awaited nodes' own matches). A bag recorded before the frame messages (one
-TopsideMeasurement, BottomholeTruth, BottomholeEstimate per sample) is replayed as frames
-(:mod:`mpd_rig.legacy`, ``--frame-samples``), so today's nodes take it.
+/clock is then not replayed), topic selection and remapping, a start offset, looping (a late
+subscriber to a topic with a history is handed the current loop's messages only, unless it
+joins while the last loop's subscribers are still acknowledging its end), and waiting
+for nodes and subscribers before starting (then ``--delay`` more, default 1 s, for the awaited
+nodes' own matches). A bag recorded before the frame messages (one TopsideMeasurement,
+BottomholeTruth, BottomholeEstimate per sample) is replayed as frames (:mod:`mpd_rig.legacy`,
+``--frame-samples``), so today's nodes take it.
 
 Recipe, re-estimating a recorded run with a live estimator (open loop)::
 
@@ -27,8 +29,9 @@ from pathlib import Path
 from mpd_common.ros import topics
 from mpd_common.ros.main import NodeExit, run, shutdown_requested
 from mpd_common.ros.time import to_time_msg
+from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_parameter_events
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_parameter_events
 from rosgraph_msgs.msg import Clock
 
 from .bagio import read_messages
@@ -37,6 +40,7 @@ from .msgdefs import message_class
 
 _QOS = {"/" + t.name.lstrip("/"): t.qos for t in topics.ALL}
 _QOS["/parameter_events"] = qos_profile_parameter_events
+_RETIRE_AFTER = 5.0  # s wall: the longest an old loop's publisher waits for acknowledgements
 
 
 class Replay(Node):
@@ -59,11 +63,12 @@ class Replay(Node):
         start = self.messages[0].log_time_ns + round(args.start_offset * 1e9)
         self.messages = [m for m in self.messages if m.log_time_ns >= start]
         self.publishers_by_topic = {}
+        self._kinds: dict[str, tuple] = {}  # topic -> (type, name, QoS) of its publisher
         for m in self.messages:
-            if m.topic not in self.publishers_by_topic:
-                qos = _QOS.get(m.topic, QoSProfile(depth=1000))
-                self.publishers_by_topic[m.topic] = self.create_publisher(
-                    message_class(m.type_name), remap.get(m.topic, m.topic), qos)
+            if m.topic not in self._kinds:
+                self._kinds[m.topic] = (message_class(m.type_name), remap.get(m.topic, m.topic),
+                                        _QOS.get(m.topic, QoSProfile(depth=1000)))
+                self.publishers_by_topic[m.topic] = self.create_publisher(*self._kinds[m.topic])
         self.clock = self.create_publisher(Clock, "/clock", topics.CLOCK.qos) if args.clock \
             else None
         self.wait_for = [n for n in args.wait_for.split(",") if n]
@@ -71,6 +76,7 @@ class Replay(Node):
         self.ready_since: float | None = None  # wall time the awaited nodes were first seen
         self.index = 0
         self.loops = 0
+        self._retiring: list[tuple] = []  # (publisher of an earlier loop, wall deadline)
         self.get_logger().info(f"replaying {len(self.messages)} messages on "
                                f"{sorted(self.publishers_by_topic)} at x{args.rate:g}")
 
@@ -82,6 +88,8 @@ class Replay(Node):
             if self.wait_for else True
 
     def spin_once(self, executor) -> None:
+        if self._retiring:
+            self._retire()
         if not self.started:
             executor.spin_once(timeout_sec=0.05)
             if self._ready() and self.ready_since is None:
@@ -117,10 +125,39 @@ class Replay(Node):
     def _end_of_bag(self) -> None:
         self.loops += 1
         if self.args.loop:
+            self._forget_history()
             self.index = 0
             self.t0_wall = time.monotonic()
             return
         raise NodeExit(0, f"replayed {len(self.messages)} messages")
+
+    def _forget_history(self) -> None:
+        """Before a loop starts again: new publishers for the topics that keep a history
+        (TRANSIENT_LOCAL), so a subscriber joining later is handed this loop's messages only,
+        not the end of the last one. An old publisher that no one subscribes to goes at once;
+        one that has subscribers stays until they have acknowledged what it sent (the
+        writer's heartbeat, about 3 s; at most _RETIRE_AFTER s), so none loses the end of a
+        loop, and a subscriber joining meanwhile may still be handed the old history."""
+        now = time.monotonic()
+        for topic, (kind, name, qos) in self._kinds.items():
+            if qos.durability != DurabilityPolicy.TRANSIENT_LOCAL:
+                continue
+            old = self.publishers_by_topic[topic]
+            if old.get_subscription_count() == 0:
+                self.destroy_publisher(old)
+            else:
+                self._retiring.append((old, now + _RETIRE_AFTER))
+            self.publishers_by_topic[topic] = self.create_publisher(kind, name, qos)
+
+    def _retire(self) -> None:
+        """Destroy the old publishers whose messages are acknowledged (or that waited long
+        enough)."""
+        now = time.monotonic()
+        for entry in list(self._retiring):
+            old, deadline = entry
+            if now > deadline or old.wait_for_all_acked(Duration(seconds=0)):
+                self.destroy_publisher(old)
+                self._retiring.remove(entry)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -14,7 +14,9 @@ and the EventsExecutor of this build fails (SystemError) on a callback that take
 therefore holds rclpy's subscription handle (``rclpy_implementation.Subscription``, the object
 ``create_subscription`` wraps) without the wrapper. The subscription belongs to the node (it
 is listed under it by ``ros2 topic info -v``) and is destroyed with :meth:`destroy`, before the
-node.
+node. Its middleware events get rclpy's default handlers, so a publisher offering an
+incompatible QoS or type is warned about, as for any subscription (they are the node's
+waitables: the executor wakes for those events only).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -35,10 +38,17 @@ class PolledSubscription:
     def __init__(self, node: Node, msg_type: type, topic: str, qos: QoSProfile) -> None:
         check_is_valid_msg_type(msg_type)  # also loads the type support
         self.msg_type = msg_type
+        self._node = node
         with node.handle:
             # the name as given: rcl resolves it and applies the remappings, as for rclpy's
             self._handle = _rclpy.Subscription(node.handle, msg_type, topic,
                                                qos.get_c_qos_profile(), None)
+        with self._handle:
+            resolved = self._handle.get_topic_name()
+        self._events = SubscriptionEventCallbacks().create_event_handlers(
+            node.default_callback_group, self._handle, resolved)
+        for handler in self._events:
+            node.add_waitable(handler)
 
     def take(self) -> Iterator[tuple[Any, float]]:
         """Every message queued so far, oldest first, each with its arrival (s, on the
@@ -56,5 +66,9 @@ class PolledSubscription:
         return self._handle.get_publisher_count()
 
     def destroy(self) -> None:
-        """Destroy the subscription (before its node)."""
+        """Destroy the subscription and its event handlers (before its node)."""
+        for handler in self._events:
+            self._node.remove_waitable(handler)
+            handler.destroy()
+        self._events = []
         self._handle.destroy_when_not_in_use()
