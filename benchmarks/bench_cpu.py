@@ -10,6 +10,10 @@ medians. Target: at most 3 % of a core for each of plant, estimator and controll
 observers are reported separately. The lock-step half of figure 5 comes from the lock-step
 runs (bench_lockstep.py).
 
+The floor (``cpu.free_x1.plant_io_floor``): the plant's messages alone, sent and taken by
+io_floor.py (a bare rclpy process answered by another, no model, checks, parameters or
+status), one run of ``duration`` s per repeat. The plant's share above it is its own work.
+
 A/B (``--baseline DIR``): each run is also made on the baseline's rig (this script's
 ``one_run`` under DIR's python, benchlib.run_on), alternating this, baseline; figures
 ``NAME.baseline``.
@@ -17,7 +21,11 @@ A/B (``--baseline DIR``): each run is also made on the baseline's rig (this scri
 
 from __future__ import annotations
 
+import json
+import os
 import signal
+import subprocess
+import sys
 from pathlib import Path
 
 from benchlib import (
@@ -69,6 +77,23 @@ def one_run(tag: str, duration: float) -> dict:
     return {"cpu": shares, "wall": wall, "other": poller.other_load(), "issues": issues}
 
 
+def floor_run(duration: float) -> dict:
+    """One io_floor.py pair (plant traffic, answerer) for ``duration`` wall s."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()))
+    script = str(Path(__file__).with_name("io_floor.py"))
+    answerer = subprocess.Popen([sys.executable, script, "answerer", str(duration + 90.0)],
+                                env=env, stdout=subprocess.DEVNULL)
+    try:
+        out = subprocess.run([sys.executable, script, "plant", str(duration)], env=env,
+                             capture_output=True, text=True, timeout=duration + 120.0)
+    finally:
+        answerer.kill()
+        answerer.wait()
+    if out.returncode != 0:
+        raise RuntimeError(f"io_floor.py plant failed ({out.returncode}): {out.stderr[-2000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def figures(runs: list[dict], sfx: str) -> dict:
     """The figures of one side's runs (names suffixed ``sfx``)."""
     figs: dict = {}
@@ -100,15 +125,25 @@ def figures(runs: list[dict], sfx: str) -> dict:
 
 def measure(duration: float = 20.0, repeats: int = 2, baseline: Path | None = None) -> dict:
     runs: dict = {side: [] for side in sides(baseline)}
+    floors = []
     for i in range(repeats):
         for side, done in runs.items():
             log(f"cpu ({side.label}): free-running x1 for {duration:g} s, run {i + 1}/"
                 f"{repeats} ...")
             done.append(run_on(side, one_run, tag=f"cpu_free_x1_{i + 1}{side.suffix}",
                                duration=duration))
+        log(f"cpu: the plant's traffic alone (io_floor.py) for {duration:g} s ...")
+        floors.append(floor_run(duration))
     figs: dict = {}
     for side, done in runs.items():
         figs.update(figures(done, side.suffix))
+    vals = [100 * f["cpu"] for f in floors]
+    figure(figs, "cpu.free_x1.plant_io_floor", median(vals), "% core",
+           f"io_floor.py: the free-running plant's messages at x1 (5-sample top-side and "
+           f"truth frames at 20 Hz, /clock at 4 Hz, commands polled), no model, checks, "
+           f"parameters or status; median of {len(vals)}: "
+           + ", ".join(f"{v:.1f}" for v in vals)
+           + f"; {floors[-1]['frames']} frames, {floors[-1]['commands']} commands taken")
     return figs
 
 
