@@ -40,6 +40,7 @@ class FramePublisher:
 
     def __init__(self, node: Node, dt: float, frame_period: float, clock_period: float) -> None:
         self.dt = dt
+        self.frame_period = frame_period
         self.max_samples = max(1, round(frame_period / dt))
         self.clock_period = clock_period
         self.pub_topside = node.create_publisher(TopsideFrame, topics.TOPSIDE.name,
@@ -75,10 +76,17 @@ class FramePublisher:
         hold: the command that ended it may announce an instant the plant has passed."""
         return self.next_control <= t + TIME_EPS
 
-    def announce(self, stamp: float, next_control: float) -> None:
-        """A command stamped ``stamp`` (s) announced the control instant ``next_control``."""
+    def announce(self, stamp: float, next_control: float) -> bool:
+        """A command stamped ``stamp`` (s) announced the control instant ``next_control``.
+
+        An instant not after the stamp (none given: 0) is taken as ``frame_period`` after
+        it: the frame after the command ends there. False for such a command."""
+        given = next_control > stamp + TIME_EPS
+        if not given:
+            next_control = stamp + self.frame_period
         self.next_control = next_control
-        self.control_interval = max(0.0, next_control - stamp)
+        self.control_interval = next_control - stamp
+        return given
 
     def end_time(self, t_next: float) -> float:
         """Sim time (s) at which the free-running plant should next wake, the next sample

@@ -181,11 +181,14 @@ class PlantNode(Node):
 
     def announce(self, msg: ChokeCommand) -> None:
         """Note the control instant a command announces, where the frame after it ends (a
-        command without ``next_stamp`` is awaited again a ``frame_period`` later)."""
+        command without ``next_stamp``, or with one not after its stamp, is awaited again a
+        ``frame_period`` later)."""
         stamp, nxt = from_time_msg(msg.header.stamp), from_time_msg(msg.next_stamp)
-        if nxt <= 0.0:
-            nxt = stamp + float(self.cfg["frame_period"])
-        self.frames.announce(stamp, nxt)
+        if not self.frames.announce(stamp, nxt) and nxt > 0.0:
+            self.get_logger().warning(
+                f"choke command for step {msg.step}: next_stamp {nxt:.3f} s is not after its "
+                f"stamp {stamp:.3f} s; the next command is awaited {self.cfg['frame_period']} s "
+                "after it", throttle_duration_sec=10.0)
 
     # ----- samples
     def take_sample(self) -> tuple[PlantSample, FrameEnd]:

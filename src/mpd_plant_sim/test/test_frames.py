@@ -54,6 +54,20 @@ def test_end_time_names_the_sample_that_ends_each_frame(period):
     assert len(frames.pub_topside.sent) == len(ends)
 
 
+@pytest.mark.parametrize(("next_stamp", "given"), [(1.30, True), (1.25, False), (1.20, False),
+                                                  (0.0, False)])
+def test_an_announced_instant_not_after_the_command_means_a_frame_period_later(next_stamp,
+                                                                                given):
+    """A next_stamp at or before the command's stamp (a controller's bug, or none: 0) would
+    leave no instant ahead: the next frame ends frame_period after the command instead."""
+    frames = FramePublisher(_Node(), DT, 0.05, 0.05)
+    assert frames.announce(1.25, next_stamp) is given
+    expected = next_stamp if given else 1.30
+    assert frames.next_control == pytest.approx(expected)
+    assert frames.control_interval == pytest.approx(expected - 1.25)
+    assert not frames.overdue(1.26) and frames.overdue(expected)
+
+
 def test_a_queued_command_applies_from_the_first_sample_due_after_it_arrived():
     q = CommandQueue()
     q.put(1.0, 0.3)

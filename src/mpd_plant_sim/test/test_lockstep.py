@@ -117,8 +117,8 @@ class _Controller:
     controller node does, ``latency`` s (wall) after the frame went out; its u_c encodes the
     step it answers. The executor delivers what has arrived."""
 
-    def __init__(self, node: _Node, clock, latency: float) -> None:
-        self.node, self.clock, self.latency = node, clock, latency
+    def __init__(self, node: _Node, clock, latency: float, ahead: int = PERIOD) -> None:
+        self.node, self.clock, self.latency, self.ahead = node, clock, latency, ahead
         self.pending: list[tuple[float, ChokeCommand]] = []
         self.seen = 0
 
@@ -128,30 +128,35 @@ class _Controller:
             if isinstance(frame, TopsideFrame):
                 for step in frame.step:
                     if step % PERIOD == 0:
-                        self.pending.append((self.clock.now + self.latency, self._answer(step)))
+                        self.pending.append((self.clock.now + self.latency,
+                                             self._answer(step, self.ahead)))
         self.seen = len(sent)
         self.clock.now += timeout_sec
         while self.pending and self.pending[0][0] <= self.clock.now:
             self.node.command = self.pending.pop(0)[1]
 
     @staticmethod
-    def _answer(step: int) -> ChokeCommand:
+    def _answer(step: int, ahead: int) -> ChokeCommand:
+        """The command for ``step``, announcing the instant ``ahead`` steps later."""
         cmd = ChokeCommand()
         cmd.header.stamp = to_time_msg(step * DT)
         cmd.step = step
         cmd.u_c = step / 1e4
-        cmd.next_stamp = to_time_msg((step + PERIOD) * DT)
+        cmd.next_stamp = to_time_msg((step + ahead) * DT)
         return cmd
 
 
-@pytest.mark.parametrize("latency", [0.001, 0.016])
-def test_after_a_topside_dropout_every_control_instant_is_answered_again(wall_clock, latency):
+@pytest.mark.parametrize(("latency", "ahead"), [(0.001, PERIOD), (0.016, PERIOD), (0.001, 0)])
+def test_after_a_topside_dropout_every_control_instant_is_answered_again(wall_clock, latency,
+                                                                          ahead):
     """0.016 s: the command that ends the hold (answering step 150) comes 8 held samples
-    later (2 ms each at x5), when the instant it announces (155) has passed."""
+    later (2 ms each at x5), when the instant it announces (155) has passed. ahead 0: a
+    controller that announces its own instant (next_stamp = stamp) is awaited a frame_period
+    (here its period) after each command."""
     clock = wall_clock
     node = _Node(clock)
     driver = lockstep.LockstepDriver(node)
-    executor = _Controller(node, clock, latency)
+    executor = _Controller(node, clock, latency, ahead)
     while node.runtime.step_index < 400:
         driver.run_frame(executor)
     applied = node.runtime.applied
