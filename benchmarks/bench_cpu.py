@@ -10,9 +10,10 @@ medians. Target: at most 3 % of a core for each of plant, estimator and controll
 observers are reported separately. The lock-step half of figure 5 comes from the lock-step
 runs (bench_lockstep.py).
 
-The floor (``cpu.free_x1.plant_io_floor``): the plant's messages alone, sent and taken by
-io_floor.py (a bare rclpy process answered by another, no model, checks, parameters or
-status), one run of ``duration`` s per repeat. The plant's share above it is its own work.
+The floor (``cpu.free_x1.plant_io_floor``): the plant's messages alone, sent by io_floor.py
+(a bare rclpy process, no model, checks, parameters or status) to the rig's fan-out (an
+answerer, one reader per observer), one run of ``duration`` s per repeat. The plant's share
+above it is its own work.
 
 A/B (``--baseline DIR``): each run is also made on the baseline's rig (this script's
 ``one_run`` under DIR's python, benchlib.run_on), alternating this, baseline; figures
@@ -78,17 +79,21 @@ def one_run(tag: str, duration: float) -> dict:
 
 
 def floor_run(duration: float) -> dict:
-    """One io_floor.py pair (plant traffic, answerer) for ``duration`` wall s."""
+    """One io_floor.py run (the plant's traffic, an answerer, one reader per observer) for
+    ``duration`` wall s."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()))
     script = str(Path(__file__).with_name("io_floor.py"))
-    answerer = subprocess.Popen([sys.executable, script, "answerer", str(duration + 90.0)],
-                                env=env, stdout=subprocess.DEVNULL)
+    others = [subprocess.Popen([sys.executable, script, role, str(duration + 90.0)], env=env,
+                               stdout=subprocess.DEVNULL)
+              for role in ("answerer", *("reader" for _ in OBSERVERS))]
     try:
-        out = subprocess.run([sys.executable, script, "plant", str(duration)], env=env,
-                             capture_output=True, text=True, timeout=duration + 120.0)
+        out = subprocess.run([sys.executable, script, "plant", str(duration),
+                              str(len(OBSERVERS))], env=env, capture_output=True, text=True,
+                             timeout=duration + 120.0)
     finally:
-        answerer.kill()
-        answerer.wait()
+        for p in others:
+            p.kill()
+            p.wait()
     if out.returncode != 0:
         raise RuntimeError(f"io_floor.py plant failed ({out.returncode}): {out.stderr[-2000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -140,8 +145,8 @@ def measure(duration: float = 20.0, repeats: int = 2, baseline: Path | None = No
     vals = [100 * f["cpu"] for f in floors]
     figure(figs, "cpu.free_x1.plant_io_floor", median(vals), "% core",
            f"io_floor.py: the free-running plant's messages at x1 (5-sample top-side and "
-           f"truth frames at 20 Hz, /clock at 4 Hz, commands polled), no model, checks, "
-           f"parameters or status; median of {len(vals)}: "
+           f"truth frames at 20 Hz to 3 and 2 readers, /clock at 4 Hz, commands polled), no "
+           f"model, checks, parameters or status; median of {len(vals)}: "
            + ", ".join(f"{v:.1f}" for v in vals)
            + f"; {floors[-1]['frames']} frames, {floors[-1]['commands']} commands taken")
     return figs

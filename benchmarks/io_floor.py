@@ -5,10 +5,13 @@ the rig's topics and QoS: a 5-sample ``TopsideFrame`` and ``BottomholeTruthFrame
 50 ms (wall), /clock every 0.25 s; it waits in the EventsExecutor between frames and takes
 the commands with a ``PolledSubscription``, as the plant does. No model, no checks, no
 parameters or status. ``python io_floor.py answerer SECONDS`` answers each top-side frame
-with a ``ChokeCommand`` (the controller's traffic, without its work). The plant side prints
-one JSON line: its utime+stime share of a core over SECONDS after the first match, the frames
-sent and the commands taken. Benchmark use only (bench_cpu.py): the difference between the
-plant's share and this floor is what the plant's own Python costs.
+with a ``ChokeCommand`` (the estimator's and the controller's traffic, without their work);
+``python io_floor.py reader SECONDS`` takes the top-side and truth frames (an observer: the
+rig's monitor and recorder each do). With an answerer and two readers the plant side has the
+rig's fan-out: three readers of each top-side frame, two of each truth frame. The plant side
+waits for them, then prints one JSON line: its utime+stime share of a core over SECONDS, the
+frames sent and the commands taken. Benchmark use only (bench_cpu.py): the difference between
+the plant's share and this floor is what the plant's own Python costs.
 """
 
 from __future__ import annotations
@@ -54,8 +57,9 @@ def frames(k: int) -> tuple[TopsideFrame, BottomholeTruthFrame]:
     return top, truth
 
 
-def plant(node: Node, executor: EventsExecutor, seconds: float) -> dict:
-    """Frames out on the wall clock, commands polled at each wake-up."""
+def plant(node: Node, executor: EventsExecutor, seconds: float, readers: int) -> dict:
+    """Frames out on the wall clock, commands polled at each wake-up, once the answerer and
+    ``readers`` observers have matched."""
     pub_top = node.create_publisher(TopsideFrame, topics.TOPSIDE.name, topics.TOPSIDE.qos)
     pub_truth = node.create_publisher(BottomholeTruthFrame, topics.TRUTH.name,
                                       topics.TRUTH.qos)
@@ -63,9 +67,11 @@ def plant(node: Node, executor: EventsExecutor, seconds: float) -> dict:
     commands = PolledSubscription(node, ChokeCommand, topics.COMMAND.name,
                                   topics.COMMAND.live_qos)
     deadline = time.monotonic() + 60.0
-    while pub_top.get_subscription_count() == 0 or commands.get_publisher_count() == 0:
+    while (pub_top.get_subscription_count() < 1 + readers
+           or pub_truth.get_subscription_count() < readers
+           or commands.get_publisher_count() == 0):
         if time.monotonic() > deadline:
-            raise RuntimeError("no answerer matched within 60 s")
+            raise RuntimeError(f"the answerer and {readers} readers did not match in 60 s")
         executor.spin_once(timeout_sec=0.05)
     cpu0, wall0 = cpu_seconds(), time.monotonic()
     sent = taken = 0
@@ -96,25 +102,41 @@ def answerer(node: Node, executor: EventsExecutor, seconds: float) -> None:
         pub.publish(cmd)
 
     node.create_subscription(TopsideFrame, topics.TOPSIDE.name, answer, topics.TOPSIDE.qos)
+    spin(executor, seconds)
+
+
+def reader(node: Node, executor: EventsExecutor, seconds: float) -> None:
+    """Takes every top-side and truth frame, as an observer does."""
+    node.create_subscription(TopsideFrame, topics.TOPSIDE.name, lambda m: None,
+                             topics.TOPSIDE.qos)
+    node.create_subscription(BottomholeTruthFrame, topics.TRUTH.name, lambda m: None,
+                             topics.TRUTH.qos)
+    spin(executor, seconds)
+
+
+def spin(executor: EventsExecutor, seconds: float) -> None:
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         executor.spin_once(timeout_sec=0.1)
 
 
 def main() -> int:
-    if len(sys.argv) != 3 or sys.argv[1] not in ("plant", "answerer"):
-        print("usage: io_floor.py plant|answerer SECONDS", file=sys.stderr)
+    roles = {"answerer": answerer, "reader": reader}
+    if len(sys.argv) < 3 or sys.argv[1] not in ("plant", *roles):
+        print("usage: io_floor.py plant SECONDS [READERS] | answerer SECONDS | reader SECONDS",
+              file=sys.stderr)
         return 2
     role, seconds = sys.argv[1], float(sys.argv[2])
     rclpy.init()
-    node = Node(f"io_floor_{role}")
+    node = Node(f"io_floor_{role}_{os.getpid()}")
     executor = EventsExecutor()
     executor.add_node(node)
     try:
         if role == "plant":
-            print(json.dumps(plant(node, executor, seconds)), flush=True)
+            readers = int(sys.argv[3]) if len(sys.argv) > 3 else 0
+            print(json.dumps(plant(node, executor, seconds, readers)), flush=True)
         else:
-            answerer(node, executor, seconds)
+            roles[role](node, executor, seconds)
     finally:
         executor.shutdown()
         node.destroy_node()
