@@ -66,29 +66,31 @@ def plant(node: Node, executor: EventsExecutor, seconds: float, readers: int) ->
     pub_clock = node.create_publisher(Clock, topics.CLOCK.name, topics.CLOCK.qos)
     commands = PolledSubscription(node, ChokeCommand, topics.COMMAND.name,
                                   topics.COMMAND.live_qos)
-    deadline = time.monotonic() + 60.0
-    while (pub_top.get_subscription_count() < 1 + readers
-           or pub_truth.get_subscription_count() < readers
-           or commands.get_publisher_count() == 0):
-        if time.monotonic() > deadline:
-            raise RuntimeError(f"the answerer and {readers} readers did not match in 60 s")
-        executor.spin_once(timeout_sec=0.05)
-    cpu0, wall0 = cpu_seconds(), time.monotonic()
-    sent = taken = 0
-    due = wall0
-    while due < wall0 + seconds:
-        due += FRAME
-        while (wait := due - time.monotonic()) > 0.0:
-            executor.spin_once(timeout_sec=wait)
-        taken += sum(1 for _ in commands.take())
-        top, truth = frames(sent * SAMPLES)
-        pub_top.publish(top)
-        pub_truth.publish(truth)
-        if sent % CLOCK_EVERY == 0:
-            pub_clock.publish(Clock(clock=top.header.stamp))
-        sent += 1
-    share = (cpu_seconds() - cpu0) / (time.monotonic() - wall0)
-    commands.destroy()
+    try:
+        deadline = time.monotonic() + 60.0
+        while (pub_top.get_subscription_count() < 1 + readers
+               or pub_truth.get_subscription_count() < readers
+               or commands.get_publisher_count() == 0):
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"the answerer and {readers} readers did not match in 60 s")
+            executor.spin_once(timeout_sec=0.05)
+        cpu0, wall0 = cpu_seconds(), time.monotonic()
+        sent = taken = 0
+        due = wall0
+        while due < wall0 + seconds:
+            due += FRAME
+            while (wait := due - time.monotonic()) > 0.0:
+                executor.spin_once(timeout_sec=wait)
+            taken += sum(1 for _ in commands.take())
+            top, truth = frames(sent * SAMPLES)
+            pub_top.publish(top)
+            pub_truth.publish(truth)
+            if sent % CLOCK_EVERY == 0:
+                pub_clock.publish(Clock(clock=top.header.stamp))
+            sent += 1
+        share = (cpu_seconds() - cpu0) / (time.monotonic() - wall0)
+    finally:
+        commands.destroy()
     return {"cpu": share, "frames": sent, "commands": taken}
 
 
@@ -115,6 +117,7 @@ def reader(node: Node, executor: EventsExecutor, seconds: float) -> None:
 
 
 def spin(executor: EventsExecutor, seconds: float) -> None:
+    """Serve the node's callbacks for ``seconds`` (wall)."""
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         executor.spin_once(timeout_sec=0.1)

@@ -234,37 +234,74 @@ def test_a_per_sample_bag_replays_as_frames_into_a_live_estimator(rig):
     assert again == recorded
 
 
-def test_a_looping_replay_hands_a_late_subscriber_the_current_loop_only(rig, ros, tmp_path):
-    """The truth keeps a history (TRANSIENT_LOCAL, 2000 frames) for late observers; a loop
-    of the replay must not hand one the end of earlier loops before the current one."""
-    bag = tmp_path / "loop_bag"
+def _truth_bag(bag: Path) -> Path:
+    """A bag of 200 one-sample truth frames, 50 ms apart (10 s)."""
     writer = BagWriter(bag)
     name = "/" + topics.TRUTH.name  # as a recorder names it
     writer.add_topic(name, "mpd_interfaces/msg/BottomholeTruthFrame")
-    for step in range(200):  # 10 s of bag: 1 s a loop at --rate 10
+    for step in range(200):
         msg = BottomholeTruthFrame(step=[step], t=[step * 0.05], p_bit=[340.0], q_bit=[0.01])
         msg.header.stamp = to_time_msg(step * 0.05)
         writer.write(name, serialize_message(msg), round(step * 0.05e9))
     writer.close()
+    return bag
+
+
+def _whole_loops(got: list[tuple[float, int]]) -> None:
+    """Every loop that began after the first message came whole."""
+    steps = [step for _, step in got]
+    starts = [i for i, step in enumerate(steps) if step == 0 and i > 0]
+    assert len(starts) >= 3, steps
+    for a, b in zip(starts, starts[1:], strict=False):
+        assert steps[a:b] == list(range(200)), (steps[a:b][:5], b - a)
+
+
+def test_a_looping_replay_hands_a_late_subscriber_the_current_loop_only(rig, ros, tmp_path):
+    """The truth keeps a history (TRANSIENT_LOCAL, 2000 frames) for late observers; a loop
+    of the replay must not hand one the end of earlier loops before the current one, and a
+    subscriber there across a loop's end, with or without history, gets every loop whole."""
+    bag = _truth_bag(tmp_path / "loop_bag")  # 1 s a loop at --rate 10
     r = rig(sub="loop")
     replay = r.start("replay", [executable("mpd-replay"), str(bag), "--rate", "10", "--loop"])
     time.sleep(4.5)  # four loops and a half: without a new publisher per loop, 900 in history
     assert replay.poll() is None, r.log("replay")
     node, executor = ros
-    got = []  # (arrival wall time, step)
-    node.create_subscription(BottomholeTruthFrame, topics.TRUTH.name,
-                             lambda m: got.append((time.monotonic(), m.step[0])),
-                             topics.TRUTH.qos)
+    late, live = [], []  # (arrival wall time, step): with history, without
+    for got, qos in ((late, topics.TRUTH.qos), (live, topics.TRUTH.live_qos)):
+        node.create_subscription(BottomholeTruthFrame, topics.TRUTH.name,
+                                 lambda m, got=got: got.append((time.monotonic(), m.step[0])),
+                                 qos)
     deadline = time.monotonic() + 60.0
-    while not got or time.monotonic() < got[0][0] + 2.0:
+    while not late or time.monotonic() < late[0][0] + 4.5:
         assert time.monotonic() < deadline, "no replayed truth came"
         executor.spin_once(timeout_sec=0.05)
-    steps = [step for _, step in got]
+    steps = [step for _, step in late]
     assert all(b in (a + 1, 0) for a, b in zip(steps, steps[1:], strict=False)), steps
     # a loop takes 1 s: the history handed at once holds no start of a loop after its first
-    # message, and the first wrap is the end of the loop it joined
-    wraps = [at - got[0][0] for (at, step) in got[1:] if step == 0]
-    assert len(wraps) >= 1 and (len(wraps) == 1 or wraps[1] - wraps[0] > 0.5), wraps
+    # message; every loop start comes a loop after the one before
+    wraps = [at for (at, step) in late[1:] if step == 0]
+    assert len(wraps) >= 3 and all(b - a > 0.5 for a, b in zip(wraps, wraps[1:],
+                                                                 strict=False)), wraps
+    _whole_loops(late)
+    _whole_loops(live)
+
+
+def test_a_loop_as_fast_as_possible_waits_for_its_subscribers_to_match(rig, ros, tmp_path):
+    """At --rate 0 a loop goes out in one burst right after its publishers are renewed: a
+    subscriber without history gets it whole only if the loop waits for it to match."""
+    node, executor = ros
+    got = []
+    node.create_subscription(BottomholeTruthFrame, topics.TRUTH.name,
+                             lambda m: got.append((time.monotonic(), m.step[0])),
+                             topics.TRUTH.live_qos)
+    r = rig(sub="loop_fast")
+    replay = r.start("replay", [executable("mpd-replay"), str(_truth_bag(tmp_path / "bag")),
+                                "--rate", "0", "--loop", "--wait-for", node.get_name()])
+    deadline = time.monotonic() + 60.0
+    while sum(1 for _, step in got if step == 0) < 5:
+        assert time.monotonic() < deadline and replay.poll() is None, r.log("replay")
+        executor.spin_once(timeout_sec=0.01)
+    _whole_loops(got)
 
 
 @pytest.mark.parametrize("bad", ["missing", "empty"])

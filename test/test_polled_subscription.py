@@ -54,6 +54,9 @@ def test_a_publisher_with_an_incompatible_qos_is_warned_about(ros, capfd):
             err += capfd.readouterr().err
         assert "mpd/choke_command'" in err and "RELIABILITY" in err, err
         assert sub.get_publisher_count() == 0
+        handlers = list(sub._events)
+        assert handlers and all(h in node.waitables for h in handlers)
     finally:
         sub.destroy()
         node.destroy_publisher(pub)
+    assert not any(h in node.waitables for h in handlers)  # destroyed with it

@@ -119,9 +119,10 @@ def test_topside_outage_holds_the_choke_and_recovers_bumplessly(rig, ros, spin_u
     late = ros_data["t"] >= 55.0
     assert np.max(np.abs(ros_data["p_bit"][late] - 340.0)) < 0.02
     # the loop is back in step after the outage, as offline to the last bit: the plant
-    # waits again for every command and applies it from the sample it answers (a release
+    # waits again for every command and applies it from the sample it answers. A return
     # from the hold that comes after the instant it announces is caught up on the held
-    # opening, which the controller repeats until its estimate is valid again)
+    # opening, which the controller repeats until its estimate is valid again (2 s sim,
+    # 0.4 s wall at x5: a return later than that would apply new openings late)
     offline = simulate(get_scenario("topside_dropout")).data
     for name in ("p_bit", "u_c"):
         assert np.array_equal(ros_data[name], offline[name], equal_nan=True), name

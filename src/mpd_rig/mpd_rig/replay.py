@@ -4,7 +4,8 @@ The recorded CDR bytes are published as they are (no decoding). Options: ``--rat
 ``--clock`` (publish /clock from bag time so sim-time nodes follow the bag; the recorded
 /clock is then not replayed), topic selection and remapping, a start offset, looping (a late
 subscriber to a topic with a history is handed the current loop's messages only, unless it
-joins while the last loop's subscribers are still acknowledging its end), and waiting
+joins while the last loop's subscribers are still acknowledging its end:
+:mod:`mpd_rig.loop_publishers`), and waiting
 for nodes and subscribers before starting (then ``--delay`` more, default 1 s, for the awaited
 nodes' own matches). A bag recorded before the frame messages (one TopsideMeasurement,
 BottomholeTruth, BottomholeEstimate per sample) is replayed as frames (:mod:`mpd_rig.legacy`,
@@ -29,18 +30,17 @@ from pathlib import Path
 from mpd_common.ros import topics
 from mpd_common.ros.main import NodeExit, run, shutdown_requested
 from mpd_common.ros.time import to_time_msg
-from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_parameter_events
+from rclpy.qos import QoSProfile, qos_profile_parameter_events
 from rosgraph_msgs.msg import Clock
 
 from .bagio import read_messages
 from .legacy import as_frames
+from .loop_publishers import LoopPublishers
 from .msgdefs import message_class
 
 _QOS = {"/" + t.name.lstrip("/"): t.qos for t in topics.ALL}
 _QOS["/parameter_events"] = qos_profile_parameter_events
-_RETIRE_AFTER = 5.0  # s wall: the longest an old loop's publisher waits for acknowledgements
 
 
 class Replay(Node):
@@ -62,13 +62,10 @@ class Replay(Node):
             raise ValueError(f"{args.bag}: nothing to replay with this topic selection")
         start = self.messages[0].log_time_ns + round(args.start_offset * 1e9)
         self.messages = [m for m in self.messages if m.log_time_ns >= start]
-        self.publishers_by_topic = {}
-        self._kinds: dict[str, tuple] = {}  # topic -> (type, name, QoS) of its publisher
+        self.outputs = LoopPublishers(self)  # a publisher per topic, renewed at each loop
         for m in self.messages:
-            if m.topic not in self._kinds:
-                self._kinds[m.topic] = (message_class(m.type_name), remap.get(m.topic, m.topic),
-                                        _QOS.get(m.topic, QoSProfile(depth=1000)))
-                self.publishers_by_topic[m.topic] = self.create_publisher(*self._kinds[m.topic])
+            self.outputs.add(m.topic, message_class(m.type_name), remap.get(m.topic, m.topic),
+                             _QOS.get(m.topic, QoSProfile(depth=1000)))
         self.clock = self.create_publisher(Clock, "/clock", topics.CLOCK.qos) if args.clock \
             else None
         self.wait_for = [n for n in args.wait_for.split(",") if n]
@@ -76,20 +73,25 @@ class Replay(Node):
         self.ready_since: float | None = None  # wall time the awaited nodes were first seen
         self.index = 0
         self.loops = 0
-        self._retiring: list[tuple] = []  # (publisher of an earlier loop, wall deadline)
+        self.rematching = False
         self.get_logger().info(f"replaying {len(self.messages)} messages on "
-                               f"{sorted(self.publishers_by_topic)} at x{args.rate:g}")
+                               f"{sorted(self.outputs.by_topic)} at x{args.rate:g}")
 
     def _ready(self) -> bool:
         names = set(self.get_node_names())
         if any(n not in names for n in self.wait_for):
             return False
-        return all(p.get_subscription_count() >= 1 for p in self.publishers_by_topic.values()) \
+        return all(p.get_subscription_count() >= 1 for p in self.outputs.by_topic.values()) \
             if self.wait_for else True
 
     def spin_once(self, executor) -> None:
-        if self._retiring:
-            self._retire()
+        self.outputs.retire()
+        if self.rematching:  # a new loop waits for its publishers' subscribers
+            executor.spin_once(timeout_sec=0.01)
+            if self.outputs.matched():
+                self.rematching = False
+                self.t0_wall = time.monotonic()
+            return
         if not self.started:
             executor.spin_once(timeout_sec=0.05)
             if self._ready() and self.ready_since is None:
@@ -116,7 +118,7 @@ class Replay(Node):
             if self.clock is not None and m.log_time_ns >= self.next_clock:
                 self.clock.publish(Clock(clock=to_time_msg(m.log_time_ns * 1e-9)))
                 self.next_clock = m.log_time_ns + round(self.args.clock_period * 1e9)
-            self.publishers_by_topic[m.topic].publish(m.data)
+            self.outputs.by_topic[m.topic].publish(m.data)
             self.index += 1
             if shutdown_requested():
                 return
@@ -124,41 +126,12 @@ class Replay(Node):
 
     def _end_of_bag(self) -> None:
         self.loops += 1
-        if self.args.loop:
-            self._forget_history()
+        if self.args.loop:  # the topics with a history get new publishers (LoopPublishers)
+            self.outputs.renew()
+            self.rematching = True
             self.index = 0
-            self.t0_wall = time.monotonic()
             return
         raise NodeExit(0, f"replayed {len(self.messages)} messages")
-
-    def _forget_history(self) -> None:
-        """Before a loop starts again: new publishers for the topics that keep a history
-        (TRANSIENT_LOCAL), so a subscriber joining later is handed this loop's messages only,
-        not the end of the last one. An old publisher that no one subscribes to goes at once;
-        one that has subscribers stays until they have acknowledged what it sent (the
-        writer's heartbeat, about 3 s; at most _RETIRE_AFTER s), so none loses the end of a
-        loop, and a subscriber joining meanwhile may still be handed the old history."""
-        now = time.monotonic()
-        for topic, (kind, name, qos) in self._kinds.items():
-            if qos.durability != DurabilityPolicy.TRANSIENT_LOCAL:
-                continue
-            old = self.publishers_by_topic[topic]
-            if old.get_subscription_count() == 0:
-                self.destroy_publisher(old)
-            else:
-                self._retiring.append((old, now + _RETIRE_AFTER))
-            self.publishers_by_topic[topic] = self.create_publisher(kind, name, qos)
-
-    def _retire(self) -> None:
-        """Destroy the old publishers whose messages are acknowledged (or that waited long
-        enough)."""
-        now = time.monotonic()
-        for entry in list(self._retiring):
-            old, deadline = entry
-            if now > deadline or old.wait_for_all_acked(Duration(seconds=0)):
-                self.destroy_publisher(old)
-                self._retiring.remove(entry)
-
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-replay", description=__doc__,

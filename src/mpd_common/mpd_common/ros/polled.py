@@ -43,10 +43,14 @@ class PolledSubscription:
             # the name as given: rcl resolves it and applies the remappings, as for rclpy's
             self._handle = _rclpy.Subscription(node.handle, msg_type, topic,
                                                qos.get_c_qos_profile(), None)
-        with self._handle:
-            resolved = self._handle.get_topic_name()
-        self._events = SubscriptionEventCallbacks().create_event_handlers(
-            node.default_callback_group, self._handle, resolved)
+        try:
+            with self._handle:
+                resolved = self._handle.get_topic_name()
+            self._events = SubscriptionEventCallbacks().create_event_handlers(
+                node.default_callback_group, self._handle, resolved)
+        except Exception:
+            self._handle.destroy_when_not_in_use()
+            raise
         for handler in self._events:
             node.add_waitable(handler)
 
