@@ -22,6 +22,7 @@ import sys
 import time
 
 import rclpy
+from benchlib import cpu_seconds
 from mpd_common.ros import topics
 from mpd_common.ros.polled import PolledSubscription
 from mpd_common.ros.time import to_time_msg
@@ -34,13 +35,6 @@ FRAME = 0.05  # s wall between frames (x1)
 SAMPLES = 5  # samples of 10 ms in a frame
 CLOCK_EVERY = 5  # frames between /clock messages (0.25 s)
 _FIELDS = ("p_pump", "p_choke", "q_pump", "q_choke", "q_back", "z_c", "u_c_held")
-
-
-def cpu_seconds() -> float:
-    """utime + stime of this process (s)."""
-    with open(f"/proc/{os.getpid()}/stat") as f:
-        fields = f.read().rpartition(")")[2].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def frames(k: int) -> tuple[TopsideFrame, BottomholeTruthFrame]:
@@ -74,7 +68,7 @@ def plant(node: Node, executor: EventsExecutor, seconds: float, readers: int) ->
             if time.monotonic() > deadline:
                 raise RuntimeError(f"the answerer and {readers} readers did not match in 60 s")
             executor.spin_once(timeout_sec=0.05)
-        cpu0, wall0 = cpu_seconds(), time.monotonic()
+        cpu0, wall0 = cpu_seconds(os.getpid()), time.monotonic()
         sent = taken = 0
         due = wall0
         while due < wall0 + seconds:
@@ -88,7 +82,7 @@ def plant(node: Node, executor: EventsExecutor, seconds: float, readers: int) ->
             if sent % CLOCK_EVERY == 0:
                 pub_clock.publish(Clock(clock=top.header.stamp))
             sent += 1
-        share = (cpu_seconds() - cpu0) / (time.monotonic() - wall0)
+        share = (cpu_seconds(os.getpid()) - cpu0) / (time.monotonic() - wall0)
     finally:
         commands.destroy()
     return {"cpu": share, "frames": sent, "commands": taken}

@@ -68,7 +68,7 @@ class FramePublisher:
     def control_due(self, t: float) -> bool:
         """True when the sample at t (s) is the control instant pending in this frame."""
         start = self._truth[0][1] if self._truth else t
-        return t + TIME_EPS >= self.next_control > start - self.dt + TIME_EPS
+        return self.overdue(t) and self.next_control > start - self.dt + TIME_EPS
 
     def overdue(self, t: float) -> bool:
         """True when the control instant announced last is at or before the sample at t (s):

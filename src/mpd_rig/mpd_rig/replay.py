@@ -133,6 +133,7 @@ class Replay(Node):
             return
         raise NodeExit(0, f"replayed {len(self.messages)} messages")
 
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="mpd-replay", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

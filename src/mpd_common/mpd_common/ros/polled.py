@@ -10,9 +10,9 @@ node can still act as if it had woken for it.
 
 rclpy's ``Node.create_subscription`` registers every subscription with the node's executor,
 and the EventsExecutor of this build fails (SystemError) on a callback that takes a
-``MessageInfo``. This class
-therefore holds rclpy's subscription handle (``rclpy_implementation.Subscription``, the object
-``create_subscription`` wraps) without the wrapper. The subscription belongs to the node (it
+``MessageInfo``. This class therefore holds rclpy's subscription handle
+(``rclpy_implementation.Subscription``, the object ``create_subscription`` wraps) without the
+wrapper. The subscription belongs to the node (it
 is listed under it by ``ros2 topic info -v``) and is destroyed with :meth:`destroy`, before the
 node. Its middleware events get rclpy's default handlers, so a publisher offering an
 incompatible QoS or type is warned about, as for any subscription (they are the node's
