@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mpd_common.ros.time import from_time_msg
-from mpd_interfaces.msg import Alarm, TopsideFrame
+from mpd_interfaces.msg import Alarm, ChokeCommand, TopsideFrame
 from mpd_rig.bagio import read_messages, read_run
 from mpd_rig.hosts import host_env, profile_xml
 from mpd_rig.scenarios import get_scenario
@@ -180,12 +180,21 @@ def test_cut_controller_and_partitioned_estimator_rejoin(lab, rig, tmp_path):
         changes = zip(states, states[1:], strict=False)
         assert not states[-1] and all(x != y for x, y in changes), (key, states)
 
-    # rejoining is bumpless: no step of the applied opening beyond one rate-limited control
-    # step (rate_limit 1/s x T 0.05 s), the rejoins included (measured: 0.008 and 0.014)
+    # rejoining is bumpless: no step of the controller's command beyond one rate-limited
+    # control step (rate_limit 1/s x T 0.05 s), the rejoins included, and the plant applies
+    # nothing but its initial opening and those commands. The applied opening may step
+    # further where one command was superseded by the next before a sample took it (free-
+    # running on a loaded machine: 0.079 at start-up, two control steps in one)
+    commands = [deserialize_message(m.data, ChokeCommand)
+                for m in read_messages(r.workdir / "bag", ["/mpd/choke_command"])]
+    u_c = np.array([c.u_c for c in commands])
+    assert np.max(np.abs(np.diff(u_c))) <= 1.0 * 0.05 + 1e-12
     t = np.array([x for f in frames for x in f.t])
     u = np.array([x for f in frames for x in f.u_c_held])
+    assert set(u[u != u[0]]) <= set(u_c)
+    # after each rejoin the applied opening moves by at most one such step per sample
+    # (measured: 0.008 and 0.014)
     step = np.abs(np.diff(u))
-    assert np.max(step) <= 1.0 * 0.05 + 1e-12
     for end in (cut_at + length, partition_at + length):
         after = (t[1:] >= end) & (t[1:] < end + 3.0)
         assert np.max(step[after]) <= 0.05

@@ -9,8 +9,11 @@ loop's end :meth:`LoopPublishers.renew` gives those topics new publishers:
   one had (at most ``rematch_wait`` s), so a subscriber without history loses nothing;
 - an old publisher nobody subscribes to goes at once; one with subscribers stays until they
   have acknowledged what it sent (the writer's heartbeat: about 3 s here) or ``retire_after``
-  s, one per topic (a newer one retires the older). A subscriber that joins in that window
-  may still be handed the old history.
+  s, one per topic. A newer one first waits for the older's acknowledgement (at most until
+  the older's ``retire_after`` is over): destroyed earlier, the older would take what it had
+  not yet delivered with it, so loops faster than the acknowledgements (``--rate 0``) slow
+  down to them instead of losing messages. A subscriber that joins in that window may still
+  be handed the old history.
 """
 
 from __future__ import annotations
@@ -45,7 +48,6 @@ class LoopPublishers:
 
     def renew(self) -> None:
         """New publishers for the topics with a history (at a loop's end)."""
-        now = time.monotonic()
         for topic, (kind, name, qos) in self._kinds.items():
             if qos.durability != DurabilityPolicy.TRANSIENT_LOCAL:
                 continue
@@ -55,11 +57,14 @@ class LoopPublishers:
                 self.node.destroy_publisher(old)
             else:
                 if topic in self._retiring:
-                    self.node.destroy_publisher(self._retiring.pop(topic)[0])
-                self._retiring[topic] = (old, now + self.retire_after)
+                    older, deadline = self._retiring.pop(topic)
+                    older.wait_for_all_acked(
+                        Duration(seconds=max(0.0, deadline - time.monotonic())))
+                    self.node.destroy_publisher(older)
+                self._retiring[topic] = (old, time.monotonic() + self.retire_after)
                 self._awaited[topic] = subscribers
             self.by_topic[topic] = self.node.create_publisher(kind, name, qos)
-        self._await_until = now + self.rematch_wait
+        self._await_until = time.monotonic() + self.rematch_wait
 
     def matched(self) -> bool:
         """True once the new publishers have their old ones' subscribers (or the wait is
