@@ -9,14 +9,21 @@ import rclpy
 from mpd_rig.launcher import RigProcesses
 from rclpy.experimental import EventsExecutor
 
-_BASE = int(os.environ.get("ROS_DOMAIN_ID", str(os.getpid() % 100))) % 100
+#: pytest-xdist's worker (gwN) of this process and how many there are: worker N takes every
+#: domain N modulo the count, so concurrent tests of two workers never share one
+_WORKER = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw"))
+_WORKERS = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+#: the run's base domain: ROS_DOMAIN_ID, else from the pid of the run (xdist: its controller's)
+_RUN_PID = os.getppid() if "PYTEST_XDIST_WORKER" in os.environ else os.getpid()
+_BASE = int(os.environ.get("ROS_DOMAIN_ID", str(_RUN_PID % 100))) % 100
 _COUNTER = itertools.count(1)
 
 
 @pytest.fixture
 def domain_id() -> int:
-    """A ROS domain of this test alone (the run's base domain plus a counter, in 101..200)."""
-    return 101 + (_BASE + next(_COUNTER)) % 100
+    """A ROS domain of this test alone, in 101..200: the run's base domain plus this worker's
+    own counter (domains base + N, base + N + workers, ... for worker N)."""
+    return 101 + (_BASE + next(_COUNTER) * _WORKERS + _WORKER) % 100
 
 
 @pytest.fixture
