@@ -71,6 +71,7 @@ class Judge:
 
         self.plants = draw_plants(runs, seed=1)
         self._pi: dict[str, np.ndarray] = {}
+        self.last_ok = np.ones(runs, dtype=bool)  #: which plants the last L1 study passed
 
     def monte_carlo(self, name: str, design: dict) -> tuple[float, float]:
         """(pass rate, L1 IAE win rate) of the design on scenario ``name``, as
@@ -82,6 +83,7 @@ class Judge:
         l1 = metrics(*run_batch(scenario, self.plants, "l1", {"controller": design}), bounds)
         if name not in self._pi:
             self._pi[name] = metrics(*run_batch(scenario, self.plants, "pi"), bounds)
+        self.last_ok = l1["ok"]
         result = study_result(name, 1, bounds,
                               [ChunkResult(self.plants, {"l1": l1, "pi": self._pi[name]})])
         return result["summary"]["l1"]["pass_rate"], result["l1_win_rate_iae"]
@@ -112,7 +114,19 @@ class Judge:
         out["kick_travel"] = out["kick_highest"] - out["kick_lowest"]
         for name in SCENARIOS:
             out[f"pass_{name}"], out[f"win_{name}"] = self.monte_carlo(name, design)
+            out |= self.failed_corner(name)
         return out
+
+    def failed_corner(self, name: str) -> dict[str, float]:
+        """Where the plants the last study failed lie: the lowest β_a (over nominal) and the
+        highest actuator ζ among them (NaN if none failed)."""
+        from mpd_rig import nominal
+
+        failed = ~self.last_ok
+        beta = self.plants["beta_a"][failed] / nominal.plant_params().beta_a
+        zeta = self.plants["actuator_zeta"][failed]
+        return {f"failed_beta_min_{name}": float(beta.min()) if failed.any() else np.nan,
+                f"failed_zeta_max_{name}": float(zeta.max()) if failed.any() else np.nan}
 
 
 UNITS = {"c9": ("", "worst ||G||_L1·L over the plant envelope (target < 1)"),
@@ -132,6 +146,10 @@ UNITS = {"c9": ("", "worst ||G||_L1·L over the plant envelope (target < 1)"),
          "pass_paper_integrated": ("", "Monte Carlo pass rate (target ≥ 0.99)"),
          "win_paper_integrated": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.5)"),
          "pass_paper_pump_drop": ("", "Monte Carlo pass rate (target ≥ 0.95)"),
+         **{f"failed_beta_min_{n}": ("", f"{n}: lowest β_a / nominal among the failed plants")
+            for n in SCENARIOS},
+         **{f"failed_zeta_max_{n}": ("", f"{n}: highest actuator ζ among the failed plants")
+            for n in SCENARIOS},
          "win_paper_pump_drop": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.9)")}
 
 

@@ -34,9 +34,18 @@ done
 echo "[test] ruff check ${lint[*]}"
 ruff check "${lint[@]}"
 
-echo "[test] python -m pytest $*"
+# Two pytest-xdist workers, one per core of the 2-core machines the suite is written for; the
+# tests of a file stay on one worker (--dist loadfile: a module's fixtures, such as the colcon
+# workspace or the network lab, are made once, and its rigs never run beside each other).
+# Domains of concurrent tests differ (test/conftest.py). MPD_TEST_WORKERS=0 runs them in this
+# process; arguments given to this script come after these and win (e.g. -n 4).
+workers="${MPD_TEST_WORKERS:-2}"
+[[ "$workers" =~ ^[0-9]+$ ]] || { echo "[test] MPD_TEST_WORKERS must be a number, got '$workers'" >&2; exit 2; }
+xdist=(-n "$workers")
+[ "$workers" = 0 ] || xdist+=(--dist loadfile)
+echo "[test] python -m pytest ${xdist[*]} $*"
 rc=0
-python -m pytest "$@" || rc=$?
+python -m pytest "${xdist[@]}" "$@" || rc=$?
 if [ "$rc" = 5 ]; then
     echo "[test] FAILED: pytest collected no tests (exit 5)" >&2
     exit 1

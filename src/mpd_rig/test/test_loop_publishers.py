@@ -4,9 +4,9 @@ it sent is acknowledged (or its time is up), however fast the loops come."""
 from __future__ import annotations
 
 import pytest
+from mpd_interfaces.msg import BottomholeTruthFrame
 from mpd_rig.loop_publishers import LoopPublishers
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from std_msgs.msg import Float64
 
 
 class FakePublisher:
@@ -45,9 +45,9 @@ class FakeNode:
 def _outputs(subscribers: int) -> tuple[FakeNode, LoopPublishers]:
     node = FakeNode(subscribers)
     outputs = LoopPublishers(node, retire_after=5.0)
-    outputs.add("/mpd/truth", Float64, "mpd/truth",
+    outputs.add("/mpd/truth", BottomholeTruthFrame, "mpd/truth",
                 QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-    outputs.add("/mpd/topside", Float64, "mpd/topside", QoSProfile(depth=10))
+    outputs.add("/mpd/topside", BottomholeTruthFrame, "mpd/topside", QoSProfile(depth=10))
     return node, outputs
 
 
