@@ -34,12 +34,14 @@ done
 echo "[test] ruff check ${lint[*]}"
 ruff check "${lint[@]}"
 
-# Two pytest-xdist workers, one per core of the 2-core machines the suite is written for; the
-# tests of a file stay on one worker (--dist loadfile: a module's fixtures, such as the colcon
-# workspace or the network lab, are made once, and its rigs never run beside each other).
-# Domains of concurrent tests differ (test/conftest.py). MPD_TEST_WORKERS=0 runs them in this
-# process; arguments given to this script come after these and win (e.g. -n 4).
-workers="${MPD_TEST_WORKERS:-2}"
+# One process by default. MPD_TEST_WORKERS=2 runs the suite on two pytest-xdist workers, one
+# per core of the 2-core machines it is written for (about 30 % faster); the tests of a file
+# stay on one worker (--dist loadfile: a module's fixtures, such as the colcon workspace or the
+# network lab, are made once, and its rigs never run beside each other), and concurrent tests
+# get domains of their own (test/conftest.py). Not the default: the extra load has exposed
+# rare losses (README, "The two commands"). Arguments given to this script come after these
+# and win (e.g. -n 4).
+workers="${MPD_TEST_WORKERS:-0}"
 [[ "$workers" =~ ^[0-9]+$ ]] || { echo "[test] MPD_TEST_WORKERS must be a number, got '$workers'" >&2; exit 2; }
 xdist=(-n "$workers")
 [ "$workers" = 0 ] || xdist+=(--dist loadfile)
