@@ -39,8 +39,8 @@ ruff check "${lint[@]}"
 # stay on one worker (--dist loadfile: a module's fixtures, such as the colcon workspace or the
 # network lab, are made once, and its rigs never run beside each other), and concurrent tests
 # get domains of their own (test/conftest.py). Not the default: the extra load has exposed
-# rare losses (README, "The two commands"). Arguments given to this script come after these
-# and win (e.g. -n 4).
+# rare losses (README, "The two commands"). More workers: MPD_TEST_WORKERS=N (an -n given as
+# an argument would run without --dist loadfile).
 workers="${MPD_TEST_WORKERS:-0}"
 [[ "$workers" =~ ^[0-9]+$ ]] || { echo "[test] MPD_TEST_WORKERS must be a number, got '$workers'" >&2; exit 2; }
 xdist=(-n "$workers")
