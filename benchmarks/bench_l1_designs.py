@@ -146,11 +146,11 @@ UNITS = {"c9": ("", "worst ||G||_L1·L over the plant envelope (target < 1)"),
          "pass_paper_integrated": ("", "Monte Carlo pass rate (target ≥ 0.99)"),
          "win_paper_integrated": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.5)"),
          "pass_paper_pump_drop": ("", "Monte Carlo pass rate (target ≥ 0.95)"),
+         "win_paper_pump_drop": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.9)"),
          **{f"failed_beta_min_{n}": ("", f"{n}: lowest β_a / nominal among the failed plants")
             for n in SCENARIOS},
          **{f"failed_zeta_max_{n}": ("", f"{n}: highest actuator ζ among the failed plants")
-            for n in SCENARIOS},
-         "win_paper_pump_drop": ("", "L1 lower IAE than the SIMC PI (target ≥ 0.9)")}
+            for n in SCENARIOS}}
 
 
 def main() -> int:

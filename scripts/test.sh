@@ -43,8 +43,8 @@ ruff check "${lint[@]}"
 # an argument would run without --dist loadfile).
 workers="${MPD_TEST_WORKERS:-0}"
 [[ "$workers" =~ ^[0-9]+$ ]] || { echo "[test] MPD_TEST_WORKERS must be a number, got '$workers'" >&2; exit 2; }
-xdist=(-n "$workers")
-[ "$workers" = 0 ] || xdist+=(--dist loadfile)
+xdist=()
+[ "$workers" = 0 ] || xdist=(-n "$workers" --dist loadfile)
 echo "[test] python -m pytest ${xdist[*]} $*"
 rc=0
 python -m pytest "${xdist[@]}" "$@" || rc=$?
