@@ -146,6 +146,9 @@ def test_replay_and_re_estimate_reproduces_the_recorded_estimate(rig, ros):
     while not live_estimates or live_estimates[-1].step[-1] < 20000:
         assert time.monotonic() < deadline, live.log("estimator")
         executor.spin_once(timeout_sec=0.05)
+    # the estimator first: at its exit it waits until recorder2 has acknowledged (and been
+    # repaired) every estimate; a recorder stopped first may leave repairs undelivered
+    assert live.stop("estimator") == 0, live.log("estimator")
     live.stop("recorder2")
 
     def by_step(frames):  # a frame re-sent in lock-step is answered twice: keep one

@@ -1,6 +1,8 @@
 """Monte Carlo batches: each run equals the single offline run of its plant; seeds repeat,
 chunk by chunk."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from mpd_rig import montecarlo as mc
@@ -128,8 +130,12 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path):
         with pytest.raises((KeyError, ValueError)):
             with_settings(scenario, bad)
 
+    short = tmp_path / "short.yaml"  # paper_integrated to 36 s (its bounds start at 35 s)
+    short.write_text(Path(scenario.path).read_text(encoding="utf-8")
+                     .replace("duration: 100.0", "duration: 36.0"), encoding="utf-8")
+
     def run(out, *sets):
-        argv = [executable("mpd-montecarlo"), "paper_integrated", "-n", "6", "--no-plot",
+        argv = [executable("mpd-montecarlo"), str(short), "-n", "6", "--no-plot",
                 "--out", str(out)] + [x for s in sets for x in ("--set", s)]
         return subprocess.run(argv, capture_output=True, text=True, timeout=300)
 

@@ -40,7 +40,8 @@ def files(folder):
 
 def test_a_killed_study_resumes_where_it_stopped(tmp_path, scenario_file, capsys):
     killed, fresh = tmp_path / "killed", tmp_path / "fresh"
-    args = [str(scenario_file), "-n", "2100", "--seed", "5", "--no-plot"]
+    # chunks of 3 plants (--chunk): 7 plants make three chunks, the last of one plant
+    args = [str(scenario_file), "-n", "7", "--chunk", "3", "--seed", "5", "--no-plot"]
     # the study is killed (SIGKILL, no clean-up) as its second chunk starts
     script = textwrap.dedent(f"""
         import os, signal
@@ -71,6 +72,7 @@ def test_a_killed_study_resumes_where_it_stopped(tmp_path, scenario_file, capsys
     assert main([*args, "--out", str(fresh)]) == 0
     a, b = (json.loads((d / "results.json").read_text()) for d in (killed, fresh))
     assert a["resumed_chunks"] == 1 and b["resumed_chunks"] == 0
+    assert a["chunk"] == 3 and len(a["plants"]["tau"]) == 7
     for key in ("plants", "per_run", "summary", "l1_win_rate_iae"):
         assert a[key] == b[key], key
 
@@ -117,6 +119,11 @@ def test_the_command_line_refuses_another_study_or_a_corrupt_chunk(tmp_path, sce
         assert f"mpd-montecarlo: error: {out / 'chunks'}" in err and message in err, err
         assert "Traceback" not in err
     assert files(out / "chunks") == before | {chunk.name: before[chunk.name][:100]}
+    # another chunk size is another study (other plants for the seed); no chunk is refused
+    assert main([*args, "--seed", "1", "--chunk", "2"]) == 2
+    assert "chunk: 1000 there, 2 here" in capsys.readouterr().err
+    assert main([*args[:-1], str(tmp_path / "other"), "--chunk", "0"]) == 2
+    assert "need at least one plant per chunk, got 0" in capsys.readouterr().err
 
 
 def test_corrupt_or_foreign_chunk_files_are_refused(tmp_path):

@@ -22,6 +22,8 @@ class InputDelay:
         self._queue: deque[tuple[float, float]] = deque()
         self._current = u0
         self._last_push = -math.inf
+        self._released = None  # batch: per run, how many entries at the queue's head are due
+        self._stacked = None  # batch: (times, values) of the queue as arrays, until it changes
 
     @property
     def tau(self) -> float:
@@ -40,6 +42,7 @@ class InputDelay:
             raise ValueError(f"delay line input at t = {t} s is older than the last one")
         self._last_push = t
         self._queue.append((t, u))
+        self._stacked = None
 
     def value(self, t: float) -> float:
         """The delayed input at time t, u(t − τ)."""
@@ -48,13 +51,38 @@ class InputDelay:
         if not is_batch(horizon):
             while queue and queue[0][0] <= horizon:
                 self._current = queue.popleft()[1]
+                self._released = self._stacked = None
             return self._current
-        while queue and queue[0][0] <= horizon.min():  # due for every run
+        return self._batch_value(horizon)
+
+    def _batch_value(self, horizon: np.ndarray) -> np.ndarray:
+        """u(t − τ) per run: the last entry pushed at or before each run's horizon; an entry once
+        released stays released when τ grows (as in a single run)."""
+        queue = self._queue
+        if not queue:
+            return self._current
+        if self._stacked is None:
+            times = np.fromiter((entry[0] for entry in queue), float, len(queue))
+            rows = [np.asarray(entry[1], float).ravel() for entry in queue]
+            width = max(row.size for row in rows)  # a scalar serves every run
+            self._stacked = times, np.array([row if row.size == width else
+                                             np.broadcast_to(row, (width,)) for row in rows])
+        times, values = self._stacked
+        due = np.searchsorted(times, horizon, side="right")  # times increase along the queue
+        if self._released is not None:
+            due = np.maximum(due, self._released)
+        for_all = int(due.min())
+        if for_all:  # due for every run: leaves the queue
+            for _ in range(for_all - 1):
+                queue.popleft()
             self._current = queue.popleft()[1]
-        current = self._current
-        for t_push, u in queue:  # due for some runs; times increase along the queue
-            due = t_push <= horizon
-            if not due.any():
-                break
-            current = np.where(due, u, current)
-        return current
+            due = due - for_all
+            times, values = self._stacked = times[for_all:], values[for_all:]
+        self._released = due
+        if not due.any():
+            return np.broadcast_to(self._current, horizon.shape).astype(float)
+        runs = np.arange(horizon.size)
+        if values.shape[1] == 1:
+            runs = np.zeros_like(runs)
+        held = values[np.maximum(due - 1, 0), runs]
+        return np.where(due > 0, held, self._current)

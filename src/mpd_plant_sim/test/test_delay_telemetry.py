@@ -81,6 +81,21 @@ def test_batch_value_due_exactly_at_the_tolerance_and_held_when_tau_grows():
         both.tau = np.array([0.5, -0.5])
 
 
+
+def test_batch_value_released_for_some_runs_holds_when_tau_grows_as_in_single_runs():
+    taus = np.array([0.1, 0.9])
+    batch, singles = InputDelay(taus, 0.0), [InputDelay(float(tau), 0.0) for tau in taus]
+    for d in [batch, *singles]:
+        d.push(0.0, 1.0)
+        d.push(0.3, 2.0)
+    np.testing.assert_array_equal(batch.value(0.5), [2.0, 0.0])  # released for run 0 only
+    assert [d.value(0.5) for d in singles] == [2.0, 0.0]
+    for d in [batch, *singles]:
+        d.tau = 2.0 if d is not batch else np.array([2.0, 2.0])
+    for t in (0.6, 1.0, 2.0, 2.4):
+        np.testing.assert_array_equal(batch.value(t), [d.value(t) for d in singles])
+    np.testing.assert_array_equal(batch.value(2.4), [2.0, 2.0])
+
 def test_batch_later_pushes_overtake_earlier_ones_per_run():
     d = InputDelay(np.array([0.1, 0.9]), 0.0)
     d.push(0.0, 1.0)

@@ -20,7 +20,7 @@ from typing import TextIO
 
 from mpd_common.scenario import Scenario, ScenarioError
 
-from ..montecarlo import BOUNDS, format_table, plot
+from ..montecarlo import BOUNDS, CHUNK, format_table, plot
 from ..scenarios import get_scenario
 from ..simulation import Rig
 from ..study_store import StoreError
@@ -96,6 +96,10 @@ def main(argv: list[str] | None = None) -> int:
                              "(default paper_integrated)")
     parser.add_argument("-n", "--runs", type=int, default=1000, help="random plants (1000)")
     parser.add_argument("--seed", type=int, default=1, help="seed of the plant draws (1)")
+    parser.add_argument("--chunk", type=int, default=CHUNK, metavar="PLANTS",
+                        help=f"plants per chunk, one batch per controller ({CHUNK}); smaller "
+                             "chunks spread a study over more workers. Part of the study: the "
+                             "plants a seed draws depend on it")
     parser.add_argument("--out", type=Path, help="output folder (default runs/montecarlo_<name>)")
     parser.add_argument("--no-plot", action="store_true", help="skip the PNG")
     parser.add_argument("--set", type=parse_override, action="append", default=[],
@@ -113,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
         overrides = collect(args.set)
         scenario = with_settings(get_scenario(args.scenario), overrides)
         out = out or Path("runs") / f"montecarlo_{scenario.name}"
-        study = Study(scenario, args.runs, args.seed, out / "chunks")
+        study = Study(scenario, args.runs, args.seed, out / "chunks", args.chunk)
         start = time.perf_counter()
         with open_workers(args.workers, args.scheduler) as workers:
             result = study.run(workers, bar)
