@@ -1,6 +1,7 @@
 """Recording, reading back with independent readers, replay, re-estimation, crash recovery."""
 
 import os
+import re
 import signal
 import time
 from dataclasses import replace
@@ -8,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
 import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -196,6 +198,50 @@ def test_sigkilled_recorder_loses_at_most_a_second_and_recovers(rig, ros):
     assert steps == list(range(len(steps)))  # nothing missing before
     assert len(mcap_read(bag, "/mpd/truth")) == len(truth)
 
+
+
+def test_messages_dds_reports_lost_to_the_recorder_are_counted_and_named(rig, ros):
+    # a writer that keeps only 10 frames, and a recorder suspended (SIGSTOP, its DDS threads
+    # too) while 3000 are published: its transport queue overflows, the writer cannot repair
+    # what it dropped, and DDS reports the rest lost
+    node, executor = ros
+    qos = topics.ESTIMATE.live_qos
+    qos.depth = 10
+    pub = node.create_publisher(BottomholeEstimateFrame, topics.ESTIMATE.name, qos)
+    r = rig()
+    r.start_recorder("bag", topics=["/mpd/estimate"])
+    deadline = time.monotonic() + 60.0
+    while pub.get_subscription_count() < 1:
+        assert time.monotonic() < deadline, r.log("recorder")
+        executor.spin_once(timeout_sec=0.05)
+
+    def publish(k):
+        frame = BottomholeEstimateFrame(step=[k], p_bit_est=[340.0])
+        frame.header.stamp = to_time_msg(0.05 * k)
+        pub.publish(frame)
+
+    for k in range(5):
+        publish(k)
+    assert pub.wait_for_all_acked(rclpy.duration.Duration(seconds=30.0))
+    pid = r.procs["recorder"].pid
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        for k in range(5, 3005):
+            publish(k)
+    finally:
+        os.kill(pid, signal.SIGCONT)
+    publish(3005)
+    pub.wait_for_all_acked(rclpy.duration.Duration(seconds=30.0))
+    time.sleep(1.0)  # the recorder takes what it got
+    assert r.stop("recorder") == 0
+    log = r.log("recorder")
+    recorded = [s for s, in flat(rosbags_read(r.workdir / "bag", "/mpd/estimate"), "step")]
+    lost = re.search(r"; LOST (\d+) messages on /mpd/estimate \(DDS reported them lost\)", log)
+    assert lost, log
+    assert int(lost.group(1)) > 0 and len(recorded) < 3006, (lost.group(1), len(recorded))
+    assert len(recorded) + int(lost.group(1)) == 3006  # every frame is recorded or counted
+    assert recorded == sorted(recorded) and recorded[:5] == list(range(5))
+    assert "lost" in log.split("recording")[1].split("mpd-record:")[0]  # logged as it came
 
 #: a bag recorded by the rig before the frame messages (commit 896a928, one message per
 #: sample): `run_rig.sh --scenario telemetry_bias --duration 12`

@@ -24,6 +24,7 @@ from rclpy.qos import qos_profile_parameter_events
 from rclpy.serialization import deserialize_message
 
 from .bagio import BagWriter, qos_dicts, stamp_ns
+from .lost_messages import LostMessages
 from .msgdefs import message_class
 from .readiness import AS_OFFERED, NO_STATE_OPTION, ProgressReporter, TopsideGate, required
 
@@ -48,6 +49,7 @@ class Recorder(Node):
                 raise ValueError(f"unknown topics {missing}; known: {sorted(known)}")
             wanted = [known[n.lstrip("/")] for n in names]
         self._types: dict[str, str] = {}
+        self.lost = LostMessages(self)
         self._received = 0
         self._latest = 0  # the latest sim time (ns) seen in a sim-stamped message
         self._sim_stamped = {self.resolve_topic_name(t.name) for t in topics.ALL}
@@ -80,6 +82,7 @@ class Recorder(Node):
     def _subscribe(self, topic: str, type_name: str, qos, resolved: str):
         return self.create_subscription(message_class(type_name), topic,
                                         lambda data: self._on_message(resolved, data), qos,
+                                        event_callbacks=self.lost.callbacks(resolved),
                                         raw=True)
 
     def _subscriber(self, topic: str, type_name: str, resolved: str):
@@ -118,8 +121,10 @@ class Recorder(Node):
         """Complete the bag: summary, metadata record, metadata.yaml."""
         self.writer.close()
         counts = {t.name: t.count for t in self.writer.topics.values()}
+        lost = self.lost.summary()
         print(f"mpd-record: {sum(counts.values())} messages on {len(counts)} topics in "
-              f"{self.writer.path}", flush=True)
+              f"{self.writer.path}" + (f"; {lost} (DDS reported them lost)" if lost else ""),
+              flush=True)
 
 
 def _non_negative(kind: type, unit: str):
