@@ -15,6 +15,8 @@
 #                       default design's predictor input; a short run)
 #            scaling    src/mpd_l1_controller/mpd_l1_controller/input_scaling.py alone (the
 #                       opt-in input_scaling: sqrt_dp; a short run)
+#            delay      src/mpd_plant_sim/mpd_plant_sim/delay.py alone (the input delay, its
+#                       vectorised batch branch; a short run)
 #            all        the four above, one after the other
 #     --incremental  keep mutmut's cache of the previous run of the group (mutants of unchanged
 #                    lines are not re-tested while the tests are unchanged); default: fresh run
@@ -62,7 +64,7 @@ die() { printf '[mutation] ERROR: %s\n' "$*" >&2; exit 2; }
 group_tests() {
     case "$1" in
         numerics) echo mpd_common ;;
-        plant) echo mpd_plant_sim ;;
+        plant|delay) echo mpd_plant_sim ;;
         estimator) echo mpd_estimator ;;
         controller|actuator|scaling) echo mpd_l1_controller ;;
     esac
@@ -78,6 +80,7 @@ group_modules() {
             input_scaling ;;
         actuator) echo src/mpd_l1_controller/mpd_l1_controller/actuator_model.py ;;
         scaling) echo src/mpd_l1_controller/mpd_l1_controller/input_scaling.py ;;
+        delay) echo src/mpd_plant_sim/mpd_plant_sim/delay.py ;;
     esac
 }
 
@@ -85,7 +88,7 @@ GROUPS_TO_RUN=()
 INCREMENTAL=0
 for arg in "$@"; do
     case "$arg" in
-        numerics|plant|estimator|controller|actuator|scaling) GROUPS_TO_RUN+=("$arg") ;;
+        numerics|plant|estimator|controller|actuator|scaling|delay) GROUPS_TO_RUN+=("$arg") ;;
         all) GROUPS_TO_RUN+=(numerics plant estimator controller) ;;
         --incremental) INCREMENTAL=1 ;;
         -h|--help) usage; exit 0 ;;

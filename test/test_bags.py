@@ -140,7 +140,11 @@ def test_replay_and_re_estimate_reproduces_the_recorded_estimate(rig, ros):
     live = rig(sub="replay", scenario="telemetry_bias")
     live.start_node("estimator")
     live.start_recorder("estimate_bag", name="recorder2", topics=["/mpd/estimate"])
-    replay = live.start("replay", [executable("mpd-replay"), str(bag), "--rate", "20",
+    # x10, as the recipe in README: the replay does not wait for its readers, and at x20 on a
+    # loaded machine the estimator once fell 75 s of sim time behind, so far that its top-side
+    # queue (2000 frames) overflowed and 295 samples never reached it (two pytest workers,
+    # 2026-12-24; such a loss is now logged: "samples ... never arrived")
+    replay = live.start("replay", [executable("mpd-replay"), str(bag), "--rate", "10",
                                    "--topics", "/mpd/topside", "/mpd/telemetry", "--clock",
                                    "--wait-for", "estimator,recorder2,tester"])
     assert replay.wait(timeout=240.0) == 0, live.log("replay")
@@ -152,6 +156,8 @@ def test_replay_and_re_estimate_reproduces_the_recorded_estimate(rig, ros):
     # repaired) every estimate; a recorder stopped first may leave repairs undelivered
     assert live.stop("estimator") == 0, live.log("estimator")
     live.stop("recorder2")
+    assert "never arrived" not in live.log("estimator"), live.log("estimator")[-3000:]
+    assert "LOST" not in live.log("recorder2"), live.log("recorder2")
 
     def by_step(frames):  # a frame re-sent in lock-step is answered twice: keep one
         samples = flat(frames, "step", "p_bit_est", "p_bit_correction")

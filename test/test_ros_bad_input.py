@@ -5,7 +5,13 @@ import time
 
 from mpd_common.ros import topics
 from mpd_common.ros.frames import make_frame
-from mpd_interfaces.msg import ChokeCommand, ControllerState, RigStatus, TopsideFrame
+from mpd_interfaces.msg import (
+    BottomholeEstimateFrame,
+    ChokeCommand,
+    ControllerState,
+    RigStatus,
+    TopsideFrame,
+)
 from mpd_rig.cli.ros_client import set_parameters
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -57,3 +63,28 @@ def test_nan_command_and_nan_measurement_are_rejected(rig, ros, spin_until):
     late = [s for s in states if s.step > 1000]
     assert late and all(abs(s.p_bit_fb - 340.0) < 5.0 for s in late[-100:])
     assert "2 rejected so far" in r.log("plant") or "1 rejected so far" in r.log("plant")
+
+
+def test_top_side_samples_that_never_arrive_are_counted_and_logged(rig, ros, spin_until):
+    node, executor = ros
+    estimates = []
+    node.create_subscription(BottomholeEstimateFrame, topics.ESTIMATE.name, estimates.append,
+                             topics.ESTIMATE.qos)
+    pub_top = node.create_publisher(TopsideFrame, topics.TOPSIDE.name, topics.TOPSIDE.qos)
+    r = rig(scenario="paper_integrated")
+    r.start_node("estimator")
+    spin_until(lambda: pub_top.get_subscription_count() >= 1, "the estimator")
+
+    def frame(steps):
+        n = len(steps)
+        return make_frame(TopsideFrame, step=steps, t=[0.01 * k for k in steps], dt=0.01,
+                          p_pump=[150.0] * n, p_choke=[20.0] * n, q_pump=[0.01] * n,
+                          q_choke=[0.013] * n, q_back=[0.003] * n, z_c=[0.3] * n,
+                          u_c_held=[0.3] * n, telemetry_count=[0] * n)
+
+    pub_top.publish(frame([0, 1, 2, 3, 4]))
+    pub_top.publish(frame([10, 11, 12, 13, 14]))  # 5..9 never sent
+    spin_until(lambda: sum(len(e.step) for e in estimates) >= 10, "the estimates")
+    spin_until(lambda: "samples 5..9 never arrived on /mpd/topside (5 so far)"
+               in r.log("estimator"), "the warning")
+    assert [s for e in estimates for s in e.step] == [0, 1, 2, 3, 4, 10, 11, 12, 13, 14]

@@ -70,6 +70,7 @@ class SampleGuard:
         self.future_tolerance = future_tolerance
         self.last_step: int | None = None
         self.last_t = -math.inf
+        self.skipped = 0  #: steps that never came between accepted ones, over the stream
 
     def problem(self, t: float, step: int, now: float | None = None) -> str:
         """Why sample ``step`` stamped ``t`` (s) must be refused ("" if not).
@@ -116,8 +117,11 @@ class SampleGuard:
         return Admission(False, problem)
 
     def accept(self, t: float, step: int) -> float:
-        """Take the sample as the newest one; return the gap since the previous one (s)."""
+        """Take the sample as the newest one; return the gap since the previous one (s).
+        Steps jumped over since the previous one are added to :attr:`skipped`."""
         gap = t - self.last_t
+        if self.last_step is not None and step > self.last_step + 1:
+            self.skipped += step - self.last_step - 1
         self.last_step, self.last_t = step, t
         return gap
 

@@ -86,3 +86,19 @@ def test_sample_guard_admits_the_next_sample_and_tells_re_sends_from_second_samp
     assert "goes back" in g.admit(0.4, 40).refusal and g.last_step == 51
     assert "ahead of the clock" in g.admit(9.0, 900, now=1.0).refusal
     assert g.ahead_of_clock(9.0, None) == ""
+
+
+def test_sample_guard_counts_the_steps_that_never_came():
+    g = SampleGuard(0.01)
+    for k in (0, 1, 2):
+        g.admit(0.01 * k, k)
+    assert g.skipped == 0
+    g.admit(0.05, 5)  # 3 and 4 never came
+    assert g.skipped == 2
+    g.admit(0.05, 5)  # a re-send
+    g.admit(0.02, 2)  # refused: goes back
+    g.admit(9.0, 900, now=1.0)  # refused: ahead of the clock
+    assert g.skipped == 2 and g.last_step == 5
+    g.admit(0.06, 6)
+    g.admit(0.1, 10, bad="p = nan")  # unusable but taken: 7..9 never came
+    assert g.skipped == 5

@@ -81,7 +81,8 @@ class EstimatorNode(Node):
                                  self._on_telemetry, topics.TELEMETRY.qos)
         self.guard = SampleGuard(self.runtime.T, float(self.runtime.params["future_tolerance"]))
         self.health = NodeHealth(self, lambda: {"estimate valid": not self.health.alarms.active,
-                                                "last step": self.guard.last_step})
+                                                "last step": self.guard.last_step,
+                                                "samples never arrived": self.guard.skipped})
         self.create_timer(0.25, self._check_stale)  # sim time: the age of the top-side input
         self._last_msg: BottomholeEstimateFrame | None = None  # the newest frame published
         self._last_row: tuple | None = None  # the newest estimate, as in _row

@@ -89,7 +89,8 @@ class ControllerNode(Node):
         self.guard = SampleGuard(float(self.runtime.params["input_period"]),
                                  float(self.runtime.params["future_tolerance"]))
         self.health = NodeHealth(self, lambda: {"mode": self._mode_name(),
-                                                "last step": self.guard.last_step})
+                                                "last step": self.guard.last_step,
+                                                "samples never arrived": self.guard.skipped})
         self.create_timer(_STALE_CHECK, self._check_stale)  # sim time
         self._next_hold = 0.0
         self._last_command: ChokeCommand | None = None

@@ -68,7 +68,8 @@ def admit_frame(frame: object, fields: Sequence[str], guard: SampleGuard, health
     unusable samples are counted and logged on ``health``, named by ``what``: the frame's
     name and a format for a sample's, e.g. ("top-side frame", "top-side sample {}"). An
     unusable sample that is the next one is still taken, so the caller answers it as invalid,
-    in order.
+    in order. Samples that never came (a jump in the step numbers: lost on the way, or
+    dropped by the node's own queue while it fell behind) are logged with their count.
     """
     frame_name, sample_name = what
     whole = frame_problem(frame, fields)
@@ -76,10 +77,13 @@ def admit_frame(frame: object, fields: Sequence[str], guard: SampleGuard, health
         health.reject(topic, frame_name, whole)
         return FrameAdmission([], False)
     now = health.now()
-    taken, resent = [], False
+    taken, resent, never = [], False, []
     for i, (step, t) in enumerate(zip(frame.step, frame.t, strict=True)):
         bad = problem(i)
+        previous, skipped = guard.last_step, guard.skipped
         admission = guard.admit(t, step, now, bad)
+        if guard.skipped > skipped:
+            never.append(f"{previous + 1}..{step - 1}")
         if admission.resent:
             resent = i == len(frame.step) - 1
             continue
@@ -91,4 +95,9 @@ def admit_frame(frame: object, fields: Sequence[str], guard: SampleGuard, health
         else:
             health.accept(topic, t)
         taken.append((i, bad))
+    if never:
+        health.node.get_logger().warning(
+            f"samples {', '.join(never)} never arrived on {health.node.resolve_topic_name(topic)}"
+            f" ({guard.skipped} so far): lost on the way, or dropped by this node's queue while "
+            f"it fell behind", throttle_duration_sec=5.0)
     return FrameAdmission(taken, resent)
