@@ -34,16 +34,15 @@ done
 echo "[test] ruff check ${lint[*]}"
 ruff check "${lint[@]}"
 
-# Two pytest-xdist workers by default on a machine with two or more cores (one per core of
-# the 2-core machines the suite is written for; one process on a single core): about a third
-# faster than one process (README, "The two commands"). The tests of a file stay on one worker
-# (--dist loadfile: a module's fixtures, such as the colcon workspace or the network lab, are
-# made once, and its rigs never run beside each other), and concurrent tests get domains of
-# their own (test/conftest.py). MPD_TEST_WORKERS=0 runs everything in this process (needed for
-# pdb or -x on the first failure in file order), MPD_TEST_WORKERS=N on N workers (an -n given
-# as an argument would run without --dist loadfile).
-cores="$(nproc 2>/dev/null || echo 1)"
-workers="${MPD_TEST_WORKERS:-$(( cores >= 2 ? 2 : 0 ))}"
+# One process by default. MPD_TEST_WORKERS=2 runs the suite on two pytest-xdist workers, one
+# per core of the 2-core machines it is written for (about 40 % faster); the tests of a file
+# stay on one worker (--dist loadfile: a module's fixtures, such as the colcon workspace or the
+# network lab, are made once, and its rigs never run beside each other), and concurrent tests
+# get domains of their own (test/conftest.py). Not the default: beside the other worker's load
+# the free-running tests, which run on the wall clock, can be starved (README, "The two
+# commands"). More workers: MPD_TEST_WORKERS=N (an -n given as an argument would run without
+# --dist loadfile).
+workers="${MPD_TEST_WORKERS:-0}"
 [[ "$workers" =~ ^[0-9]+$ ]] || { echo "[test] MPD_TEST_WORKERS must be a number, got '$workers'" >&2; exit 2; }
 xdist=()
 [ "$workers" = 0 ] || xdist=(-n "$workers" --dist loadfile)
