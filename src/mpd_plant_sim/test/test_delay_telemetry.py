@@ -201,3 +201,30 @@ def test_default_settings_and_words_are_immutable():
     (word,) = MudPulseTelemetry(latency=0.0).update(0.0, 300.0, 0.01, 0.01)
     with pytest.raises(AttributeError):
         word.p_bit = 0.0
+
+
+def test_batch_takes_scalar_and_per_run_pushes_together():
+    d = InputDelay(np.array([0.1, 0.9]), 0.0)
+    d.push(0.0, 0.5)  # one opening for every run
+    d.push(0.2, np.array([0.7, 0.8]))  # one per run
+    np.testing.assert_array_equal(d.value(0.15), [0.5, 0.0])
+    np.testing.assert_array_equal(d.value(0.35), [0.7, 0.0])
+    np.testing.assert_array_equal(d.value(1.15), [0.7, 0.8])
+
+
+def test_tau_made_per_run_after_a_single_delay_keeps_what_was_released():
+    d = InputDelay(0.5, 0.0)
+    d.push(0.0, 1.0)
+    d.push(0.3, 2.0)
+    assert d.value(0.6) == 1.0  # the first push released, the second not yet
+    d.tau = np.array([0.1, 0.9])
+    np.testing.assert_array_equal(d.value(0.65), [2.0, 1.0])
+
+
+def test_batch_queue_keeps_only_what_some_run_still_waits_for():
+    d = InputDelay(np.array([0.0, 0.5]), 0.0)
+    for k in range(2000):  # a command every 50 ms for 100 s
+        d.push(0.05 * k, float(k))
+        d.value(0.05 * k)
+    assert len(d._queue) <= 11  # 0.5 s of commands, not the whole run
+    np.testing.assert_array_equal(d.value(0.05 * 1999), [1999.0, 1989.0])
