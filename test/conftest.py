@@ -3,10 +3,12 @@
 import itertools
 import os
 import time
+from pathlib import Path
 
 import pytest
 import rclpy
 from mpd_rig.launcher import RigProcesses
+from mpd_rig.scenarios import get_scenario
 from rclpy.experimental import EventsExecutor
 
 #: pytest-xdist's worker (gwN) of this process and how many there are: worker N takes every
@@ -67,3 +69,13 @@ def spin_until(ros):
             executor.spin_once(timeout_sec=0.05)
 
     return spin
+
+
+@pytest.fixture
+def scenario_file(tmp_path):
+    """paper_integrated shortened to 36 s (its bounds start at 35 s), as a scenario file."""
+    shipped = Path(get_scenario("paper_integrated").path).read_text(encoding="utf-8")
+    path = tmp_path / "short.yaml"
+    path.write_text(shipped.replace("duration: 100.0", "duration: 36.0"), encoding="utf-8")
+    assert get_scenario(str(path)).duration == 36.0
+    return path

@@ -1,8 +1,6 @@
 """Monte Carlo batches: each run equals the single offline run of its plant; seeds repeat,
 chunk by chunk."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from mpd_rig import montecarlo as mc
@@ -112,7 +110,7 @@ def test_metrics_on_a_known_response():
     assert m["ok"].tolist() == [True, False]
 
 
-def test_settings_change_every_run_and_are_part_of_the_study(tmp_path):
+def test_settings_change_every_run_and_are_part_of_the_study(tmp_path, scenario_file):
     # mpd-montecarlo --set: an L1 design for the whole study, as the scenario's initial values
     import json
     import subprocess
@@ -130,12 +128,8 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path):
         with pytest.raises((KeyError, ValueError)):
             with_settings(scenario, bad)
 
-    short = tmp_path / "short.yaml"  # paper_integrated to 36 s (its bounds start at 35 s)
-    short.write_text(Path(scenario.path).read_text(encoding="utf-8")
-                     .replace("duration: 100.0", "duration: 36.0"), encoding="utf-8")
-
     def run(out, *sets):
-        argv = [executable("mpd-montecarlo"), str(short), "-n", "6", "--no-plot",
+        argv = [executable("mpd-montecarlo"), str(scenario_file), "-n", "6", "--no-plot",
                 "--out", str(out)] + [x for s in sets for x in ("--set", s)]
         return subprocess.run(argv, capture_output=True, text=True, timeout=300)
 

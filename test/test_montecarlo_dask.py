@@ -4,7 +4,6 @@ with other code are refused with a clear message (exit 2, no traceback)."""
 
 import json
 import socket
-from pathlib import Path
 
 import dask.config
 import pytest
@@ -44,11 +43,9 @@ def test_a_seed_gives_the_same_results_in_process_and_on_1_or_2_workers(tmp_path
     assert len(reference["plants"]["tau"]) == 7
 
 
-def test_the_command_line_runs_on_local_workers_and_on_a_scheduler(tmp_path, capsys):
-    shipped = Path(get_scenario("paper_integrated").path).read_text(encoding="utf-8")
-    scenario = tmp_path / "short.yaml"
-    scenario.write_text(shipped.replace("duration: 100.0", "duration: 36.0"), encoding="utf-8")
-    args = [str(scenario), "-n", "3", "--seed", "4", "--no-plot"]
+def test_the_command_line_runs_on_local_workers_and_on_a_scheduler(tmp_path, capsys,
+                                                                   scenario_file):
+    args = [str(scenario_file), "-n", "3", "--seed", "4", "--no-plot"]
     results = {}
     with cluster(1) as running:
         for name, extra in (("in_process", []), ("workers", ["--workers", "2"]),

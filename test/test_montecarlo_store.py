@@ -7,7 +7,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
 import pytest
 from mpd_rig import montecarlo as mc
@@ -24,14 +23,6 @@ def short_scenario(duration=36.0):
     return type(scenario)(**{**scenario.__dict__, "duration": duration})
 
 
-@pytest.fixture
-def scenario_file(tmp_path):
-    """paper_integrated shortened to 36 s (its bounds start at 35 s), as a scenario file."""
-    shipped = Path(get_scenario("paper_integrated").path).read_text(encoding="utf-8")
-    path = tmp_path / "short.yaml"
-    path.write_text(shipped.replace("duration: 100.0", "duration: 36.0"), encoding="utf-8")
-    assert get_scenario(str(path)).duration == 36.0
-    return path
 
 
 def files(folder):

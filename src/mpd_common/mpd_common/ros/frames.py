@@ -69,7 +69,7 @@ def admit_frame(frame: object, fields: Sequence[str], guard: SampleGuard, health
     name and a format for a sample's, e.g. ("top-side frame", "top-side sample {}"). An
     unusable sample that is the next one is still taken, so the caller answers it as invalid,
     in order. Samples that never came (a jump in the step numbers: lost on the way, or
-    dropped by the node's own queue while it fell behind) are logged with their count.
+    dropped by the node's own queue while it fell behind) are logged with their steps.
     """
     frame_name, sample_name = what
     whole = frame_problem(frame, fields)
