@@ -34,23 +34,36 @@ done
 echo "[test] ruff check ${lint[*]}"
 ruff check "${lint[@]}"
 
-# One process by default. MPD_TEST_WORKERS=2 runs the suite on two pytest-xdist workers, one
-# per core of the 2-core machines it is written for (about 40 % faster); the tests of a file
-# stay on one worker (--dist loadfile: a module's fixtures, such as the colcon workspace or the
-# network lab, are made once, and its rigs never run beside each other), and concurrent tests
-# get domains of their own (test/conftest.py). Not the default: beside the other worker's load
-# the free-running tests, which run on the wall clock, can be starved (README, "The two
-# commands"). More workers: MPD_TEST_WORKERS=N (an -n given as an argument would run without
-# --dist loadfile).
-workers="${MPD_TEST_WORKERS:-0}"
+# Two phases. First every test but the wallclock ones (pyproject.toml's marker) on
+# MPD_TEST_WORKERS pytest-xdist workers (default 2, one per core of the 2-core machines it is
+# written for; 0 or 1: one process): the tests of a file stay on one worker (--dist loadfile: a
+# module's fixtures, such as the colcon workspace, are made once, and its rigs never run beside
+# each other), and concurrent tests get domains of their own (test/conftest.py). Then the
+# wallclock tests (free-running rigs, paced replays, wall-time waits) in one process: beside
+# another worker's load they can be starved of the pace they test (README, "The two commands").
+# An -m of your own replaces the phase's marker selection; an -n would run without loadfile.
+workers="${MPD_TEST_WORKERS:-2}"
 [[ "$workers" =~ ^[0-9]+$ ]] || { echo "[test] MPD_TEST_WORKERS must be a number, got '$workers'" >&2; exit 2; }
 xdist=()
-[ "$workers" = 0 ] || xdist=(-n "$workers" --dist loadfile)
-echo "[test] python -m pytest ${xdist[*]} $*"
+[ "$workers" -le 1 ] || xdist=(-n "$workers" --dist loadfile)
+codes=()
+echo "[test] phase 1 of 2: python -m pytest ${xdist[*]} -m 'not wallclock' $*"
 rc=0
-python -m pytest "${xdist[@]}" "$@" || rc=$?
-if [ "$rc" = 5 ]; then
+python -m pytest "${xdist[@]}" -m "not wallclock" "$@" || rc=$?
+codes+=("$rc")
+echo "[test] phase 2 of 2: python -m pytest -m wallclock $*"
+rc=0
+python -m pytest -m wallclock "$@" || rc=$?
+codes+=("$rc")
+# exit 5 is "no test collected": an error only when neither phase collected one
+if [ "${codes[0]}" = 5 ] && [ "${codes[1]}" = 5 ]; then
     echo "[test] FAILED: pytest collected no tests (exit 5)" >&2
     exit 1
 fi
-exit "$rc"
+for rc in "${codes[@]}"; do
+    if [ "$rc" != 0 ] && [ "$rc" != 5 ]; then
+        echo "[test] FAILED: phase exit codes ${codes[*]}" >&2
+        exit "$rc"
+    fi
+done
+echo "[test] passed: phase exit codes ${codes[*]}"

@@ -103,6 +103,7 @@ def test_recorded_run_reads_back_identically_with_two_readers(rig):
     assert np.max(np.abs(data["p_bit"] - offline["p_bit"])) < 0.05
 
 
+@pytest.mark.wallclock
 def test_replay_delivers_the_recorded_sequence(rig, ros, tmp_path):
     r, bag = recorded_run(rig, "paper_integrated", sub="record")
     node, executor = ros
@@ -130,6 +131,7 @@ def test_replay_delivers_the_recorded_sequence(rig, ros, tmp_path):
     assert len(seen) == len(topside) and seen[0].step[-1] == 1000
 
 
+@pytest.mark.wallclock
 def test_replay_and_re_estimate_reproduces_the_recorded_estimate(rig, ros):
     """The recipe: replay the plant's topics, run a live estimator with the same settings."""
     r, bag = recorded_run(rig, "telemetry_bias", sub="record")
@@ -170,6 +172,7 @@ def test_replay_and_re_estimate_reproduces_the_recorded_estimate(rig, ros):
     assert recorded[-1][2] > 1.0  # the telemetry was used
 
 
+@pytest.mark.wallclock
 def test_sigkilled_recorder_loses_at_most_a_second_and_recovers(rig, ros):
     node, executor = ros
     latest = []
@@ -206,6 +209,7 @@ def test_sigkilled_recorder_loses_at_most_a_second_and_recovers(rig, ros):
 
 
 
+@pytest.mark.wallclock
 def test_messages_dds_reports_lost_to_the_recorder_are_counted_and_named(rig, ros):
     # a writer that keeps only 10 frames, and a recorder suspended (SIGSTOP, its DDS threads
     # too) while 3000 are published: its transport queue overflows, the writer cannot repair
@@ -269,6 +273,7 @@ def test_a_per_sample_bag_reads_as_the_same_run(tmp_path):
         assert out.returncode == 0, out.stderr
 
 
+@pytest.mark.wallclock
 def test_a_per_sample_bag_replays_as_frames_into_a_live_estimator(rig):
     """The re-estimate recipe on a bag recorded before the frames: same estimates."""
     live = rig(sub="replay_old", scenario="telemetry_bias")
@@ -311,6 +316,7 @@ def _whole_loops(got: list[tuple[float, int]]) -> None:
         assert steps[a:b] == list(range(200)), (steps[a:b][:5], b - a)
 
 
+@pytest.mark.wallclock
 def test_a_looping_replay_hands_a_late_subscriber_the_current_loop_only(rig, ros, tmp_path):
     """The truth keeps a history (TRANSIENT_LOCAL, 2000 frames) for late observers; a loop
     of the replay must not hand one the end of earlier loops before the current one, and a

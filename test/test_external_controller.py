@@ -111,6 +111,7 @@ def test_a_controller_that_dies_leaves_the_last_opening_and_an_alarm(rig, tmp_pa
     assert len(data["t"]) == 2001  # the run went on to its end
 
 
+@pytest.mark.wallclock
 @pytest.mark.parametrize("scale", [2.0])
 def test_the_example_controller_runs_free_running(rig, tmp_path, scale):
     scenario = tmp_path / "free.yaml"

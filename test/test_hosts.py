@@ -30,6 +30,9 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE / "hosts"))
 import netlab  # noqa: E402
 
+# free-running across hosts, where a late sample costs accuracy
+pytestmark = pytest.mark.wallclock
+
 AGENT = HERE / "hosts" / "fault_agent.py"
 SCENARIO = "paper_pump_drop"
 RUN_TIMEOUT = 300.0  # wall s for one run on a loaded 2-core machine

@@ -45,6 +45,7 @@ def test_lockstep_run_reproduces_paper_and_matches_offline(rig, name):
     assert all(c.holds for c in claims), "\n".join(map(str, claims))
 
 
+@pytest.mark.wallclock
 def test_free_running_at_10x_tracks_offline(rig):
     # x10 (one frame per control period) leaves room on a loaded 2-core machine; the highest
     # passing scale is a benchmark figure (bench_free_scale.py)

@@ -3,11 +3,15 @@
 import re
 import time
 
+import pytest
 from mpd_common.ros import topics
 from mpd_interfaces.msg import ObserverProgress, RigStatus
 from mpd_rig.cli.ros_client import set_parameters
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+
+# an observer is forgotten after a wall-time silence
+pytestmark = pytest.mark.wallclock
 
 TIMEOUT = 90.0
 

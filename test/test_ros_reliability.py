@@ -9,6 +9,7 @@ import signal
 import time
 
 import numpy as np
+import pytest
 from mpd_common.ros import topics
 from mpd_common.ros.time import from_time_msg
 from mpd_interfaces.msg import (
@@ -26,6 +27,9 @@ from mpd_rig.timeseries import read_csv
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.serialization import deserialize_message
+
+# outages and restarts are timed on the wall clock (time_scale while a node is gone)
+pytestmark = pytest.mark.wallclock
 
 RUN_TIMEOUT = 300.0  # wall s for one run on a loaded 2-core machine
 HOLD = ChokeCommand.MODE_HOLD
