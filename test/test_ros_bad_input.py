@@ -5,7 +5,9 @@ import time
 
 from mpd_common.ros import topics
 from mpd_common.ros.frames import make_frame
+from mpd_common.ros.time import from_time_msg
 from mpd_interfaces.msg import (
+    Alarm,
     BottomholeEstimateFrame,
     ChokeCommand,
     ControllerState,
@@ -88,3 +90,31 @@ def test_top_side_samples_that_never_arrive_are_counted_and_logged(rig, ros, spi
     spin_until(lambda: "samples 5..9 never arrived on /mpd/topside (5 so far)"
                in r.log("estimator"), "the warning")
     assert [s for e in estimates for s in e.step] == [0, 1, 2, 3, 4, 10, 11, 12, 13, 14]
+
+
+def test_a_set_point_outside_the_window_is_clamped_with_an_alarm_that_clears(rig, ros,
+                                                                             spin_until,
+                                                                             tmp_path):
+    node, _ = ros
+    alarms: list[Alarm] = []
+    node.create_subscription(Alarm, topics.ALARMS.name, alarms.append, topics.ALARMS.qos)
+    scenario = tmp_path / "clamped.yaml"
+    scenario.write_text("name: clamped\nduration: 12.0\ninitial:\n  controller: {r: 320.0}\n"
+                        "events:\n"
+                        "  - {t: 4.0, node: controller, parameter: r, value: 500.0}\n"
+                        "  - {t: 8.0, node: controller, parameter: r, value: 340.0}\n")
+    # the alarms keep a history (transient local): the test node need not be waited for
+    r = rig(scenario=str(scenario), params={"plant": {"duration": 12.0}})
+    r.start_rig()
+    spin_until(lambda: not r.alive("plant"), "the end of the run")
+    assert r.wait("plant", 1.0) == 0, r.log("plant")[-2000:]
+    spin_until(lambda: len([a for a in alarms if a.code == "setpoint_clamped"]) >= 2,
+               "the raise and the clear")
+    raised, cleared = [a for a in alarms if a.code == "setpoint_clamped"]
+    assert raised.active and not cleared.active
+    # clamped into the window below p_frac = 420 bar (by the controller's margin)
+    assert raised.value == 500.0 and 400.0 < raised.limit < 420.0
+    assert raised.message == f"r = 500 bar is outside the window; using {raised.limit:g} bar"
+    assert cleared.message == "r = 340 bar is inside the window again"
+    assert 4.0 <= from_time_msg(raised.header.stamp) < 4.1
+    assert 8.0 <= from_time_msg(cleared.header.stamp) < 8.1

@@ -5,7 +5,9 @@ import subprocess
 import time
 
 import pytest
+from mpd_common.ros import topics
 from mpd_estimator.specs import SPECS as ESTIMATOR_SPECS
+from mpd_interfaces.msg import AppliedChange as AppliedChangeMsg
 from mpd_l1_controller.specs import SPECS as CONTROLLER_SPECS
 from mpd_plant_sim.specs import SPECS as PLANT_SPECS
 from mpd_rig.cli.ros_client import ask, set_parameters
@@ -63,6 +65,9 @@ def test_parameters_are_declared_with_descriptors(ros, idle_rig):
 
 def test_sets_are_validated_with_reasons(ros, idle_rig):
     node, executor = ros
+    refused: list[AppliedChangeMsg] = []
+    node.create_subscription(AppliedChangeMsg, topics.REFUSED.name, refused.append,
+                             topics.REFUSED.qos)
     cs = clients(ros, ("plant", "estimator", "controller"))
 
     def set_one(name, param, value):
@@ -79,7 +84,28 @@ def test_sets_are_validated_with_reasons(ros, idle_rig):
     res = set_one("controller", "omega_max", -10.0)  # below omega_min: inconsistent bounds
     assert not res.successful and "omega bounds" in res.reason
     res = set_one("controller", "law", "euler")
-    assert not res.successful and "must be one of" in res.reason
+    assert not res.successful and res.reason.endswith("got 'euler'")
+    res = set_one("plant", "q_pump", 0)  # an integer for a double
+    assert not res.successful and "Wrong parameter type" in res.reason
+    res = set_one("plant", "time_mode", "free")  # read-only, of the node's own parameters
+    assert not res.successful and "read-only" in res.reason
+    assert not set_one("plant", "no_such", 1.0).successful
+    # every refusal, rclpy's own (range, type, read-only) and the cores', is published once
+    # on /mpd/refused_changes, with the reason the caller got
+    expected = [("plant", "q_pump", "out of range"), ("plant", "dt", "read-only"),
+                ("estimator", "gamma_1", "unstable"), ("controller", "omega_max", "omega bounds"),
+                ("controller", "law", "got 'euler'"), ("plant", "q_pump", "Wrong parameter type"),
+                ("plant", "time_mode", "read-only"), ("plant", "no_such", "not declared")]
+    spin = time.monotonic() + TIMEOUT
+    while len(refused) < len(expected) and time.monotonic() < spin:
+        executor.spin_once(timeout_sec=0.1)
+    executor.spin_once(timeout_sec=0.5)  # and no second report of any of them
+    got = [(m.node, m.parameter, m.reason) for m in refused]
+    assert len(got) == len(expected) and not any(m.accepted for m in refused), got
+    for want in expected:
+        assert len([g for g in got if g[:2] == want[:2] and want[2] in g[2]]) == 1, (want, got)
+    assert "refused plant.q_pump at t=0.000s: Parameter q_pump out of range" \
+        in idle_rig.log("plant")
     for name, param, value in (("plant", "q_pump", 0.004), ("controller", "r", 350.0),
                                ("estimator", "telemetry_correction", False)):
         assert set_one(name, param, value).successful

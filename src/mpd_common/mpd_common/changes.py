@@ -8,8 +8,9 @@ from .parameters import Value
 
 
 def exception_reason(exc: Exception) -> str:
-    """The reason text of a refusal (a KeyError's message without its quotes)."""
-    return str(exc).strip("'\"")
+    """The reason text of a refusal: a KeyError's message without the quotes its str() adds,
+    any other message as it is."""
+    return str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc)
 
 
 @dataclass(frozen=True)

@@ -31,9 +31,11 @@ class InputHealth:
         return self.rejected[name]
 
     def age(self, name: str, now: float) -> float:
-        """Sim time since the newest accepted sample of ``name`` (s); inf if none yet."""
+        """Sim time since the newest accepted sample of ``name`` (s); inf if none yet. 0 for a
+        sample stamped after ``now``: a node's /clock lags the streams it reads by up to the
+        plant's ``clock_period``."""
         t = self.last_time.get(name)
-        return math.inf if t is None else now - t
+        return math.inf if t is None else max(now - t, 0.0)
 
 
 @dataclass(frozen=True)

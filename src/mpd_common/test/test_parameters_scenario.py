@@ -1,6 +1,7 @@
 """Parameter specs, schedules and scenario parsing errors."""
 
 import pytest
+from mpd_common.changes import exception_reason
 from mpd_common.parameters import ParamSpec, ParamTable
 from mpd_common.scenario import ScenarioError, parse_scenario
 from mpd_common.schedule import EventSchedule
@@ -23,6 +24,14 @@ def test_spec_validation_reasons():
     law = ParamSpec("law", "gradient", "law", choices=("gradient", "piecewise_constant"))
     with pytest.raises(ValueError, match="must be one of"):
         law.validate("euler")
+
+
+def test_a_refusal_reason_keeps_the_quotes_of_the_value_it_names():
+    law = ParamSpec("law", "gradient", "law", choices=("gradient", "piecewise_constant"))
+    with pytest.raises(ValueError) as refused:
+        law.validate("euler")
+    assert exception_reason(refused.value).endswith("got 'euler'")
+    assert exception_reason(KeyError("unknown parameter 'x'")) == "unknown parameter 'x'"
 
 
 def test_table_read_only_and_unknown():

@@ -66,6 +66,7 @@ def test_input_health_counts_and_ages():
     h.accept("topside", 1.0)
     assert h.reject("topside", "nan") == 1 and h.reject("topside", "nan") == 2
     assert h.age("topside", 1.5) == pytest.approx(0.5) and h.last_reason["topside"] == "nan"
+    assert h.age("topside", 0.9) == 0.0  # the node's clock behind the stream's stamps
 
 
 def test_operating_window_clamps_and_classifies():

@@ -250,9 +250,11 @@ class ControllerNode(Node):
                                   Alarms.ERROR, p_fb, limit, t)
         r_set = float(self.runtime.params["r"])
         clamped = w.clamp(r_set)
-        if (clamped != r_set) != ("setpoint_clamped" in active):
-            self.health.alarm("setpoint_clamped", clamped != r_set,
-                              f"r = {r_set:g} bar is outside the window; using {clamped:g} bar",
+        outside = clamped != r_set
+        if outside != ("setpoint_clamped" in active):
+            self.health.alarm("setpoint_clamped", outside,
+                              f"r = {r_set:g} bar is outside the window; using {clamped:g} bar"
+                              if outside else f"r = {r_set:g} bar is inside the window again",
                               Alarms.WARN, r_set, clamped, t)
 
     def _check_stale(self) -> None:

@@ -6,7 +6,9 @@ For users on a full ROS 2 install (launch and launch_ros); ``scripts/run_rig.sh`
 primary start. Both start what :mod:`mpd_rig.rig_plan` lists, in its order and with its
 arguments (one table of nodes, parameter files and start order), so the two cannot drift.
 Each node is a launch_ros ``Node`` of its package (``lib/<package>/<executable>``); the
-arguments carry the parameter files, the scenario and the namespace remappings.
+arguments carry the parameter files, the scenario and the namespace remappings. As with
+``run_rig.sh``, the launch ends with the run: once the monitor has written the end of the run
+(or, without one, the plant has exited) every other process is stopped.
 """
 
 from __future__ import annotations
@@ -14,7 +16,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
+from launch.actions import (
+    DeclareLaunchArgument,
+    EmitEvent,
+    ExecuteProcess,
+    OpaqueFunction,
+    RegisterEventHandler,
+)
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from mpd_rig.rig_plan import launch_run
@@ -36,10 +46,15 @@ ARGUMENTS = {
 def _nodes(context):
     values = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
     Path(values["out"]).mkdir(parents=True, exist_ok=True)
-    return [Node(package=node.package, executable=node.executable, name=node.name,
-                 arguments=arguments, output="screen") if node.package else
-            ExecuteProcess(cmd=[node.executable, *arguments], name=node.name, output="screen")
-            for node, arguments in launch_run(values).plan()]
+    actions = {node.name: Node(package=node.package, executable=node.executable,
+                               name=node.name, arguments=arguments, output="screen")
+               if node.package else
+               ExecuteProcess(cmd=[node.executable, *arguments], name=node.name, output="screen")
+               for node, arguments in launch_run(values).plan()}
+    last = "monitor" if "monitor" in actions else "plant"  # the monitor exits after the plant
+    end = RegisterEventHandler(OnProcessExit(target_action=actions[last], on_exit=[
+        EmitEvent(event=Shutdown(reason=f"the run ended (the {last} exited)"))]))
+    return [*actions.values(), end]
 
 
 def generate_launch_description() -> LaunchDescription:

@@ -77,8 +77,29 @@ class RuntimeBridge:
         self.report = report
         self._pending: dict[str, object] = {}
         self._syncing = False
+        node.add_pre_set_parameters_callback(self._descriptor_refusals)
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._applied)
+
+    def _descriptor_refusals(self, params: list[Parameter]) -> list[Parameter]:
+        """Report the sets rclpy itself refuses before any on-set callback runs (a name never
+        declared, read-only, wrong type, out of the descriptor's range), with rclpy's own
+        reason, the one the caller gets; the list goes on unchanged."""
+        if self._syncing:
+            return params
+        for p in params:
+            if not self.node.has_parameter(p.name):
+                old, reason = None, f"parameter {p.name} is not declared"
+            else:
+                old = self.node.get_parameter(p.name).value
+                # what rclpy checks next (rclpy.node.Node._apply_descriptor, rclpy 9.1.2)
+                result = self.node._apply_descriptor(p, copy.copy(
+                    self.node.describe_parameter(p.name)))
+                reason = "" if result.successful else result.reason
+            if reason:
+                self.report(AppliedChange.refused(self.runtime.t, self.runtime.node, p.name,
+                                                  old, reason, source="parameter"))
+        return params
 
     def _mine(self, params: list[Parameter]) -> list[Parameter]:
         return [p for p in params if p.name in self.runtime.params.specs]
