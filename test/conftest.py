@@ -21,11 +21,28 @@ _BASE = int(os.environ.get("ROS_DOMAIN_ID", str(_RUN_PID % 100))) % 100
 _COUNTER = itertools.count(1)
 
 
+def _test_domains() -> range:
+    """The domains the tests of this run take: MPD_TEST_DOMAINS ("FIRST-LAST", within 101-200;
+    scripts/test.sh gives its two concurrent phases disjoint ranges), else 101-200."""
+    text = os.environ.get("MPD_TEST_DOMAINS", "101-200")
+    first, _, last = text.partition("-")
+    domains = range(int(first), int(last or first) + 1)
+    if not domains or domains[0] < 101 or domains[-1] > 200:
+        raise pytest.UsageError(f"MPD_TEST_DOMAINS must be FIRST-LAST within 101-200, got {text!r}")
+    if len(domains) % _WORKERS:  # else two workers' counters would meet on one domain
+        raise pytest.UsageError(f"MPD_TEST_DOMAINS {text!r}: {len(domains)} domains do not "
+                                f"divide among {_WORKERS} workers")
+    return domains
+
+
+_DOMAINS = _test_domains()
+
+
 @pytest.fixture
 def domain_id() -> int:
-    """A ROS domain of this test alone, in 101..200: the run's base domain plus this worker's
-    own counter (domains base + N, base + N + workers, ... for worker N)."""
-    return 101 + (_BASE + next(_COUNTER) * _WORKERS + _WORKER) % 100
+    """A ROS domain of this test alone, in the run's range (101..200): the run's base domain
+    plus this worker's own counter (offsets base + N, base + N + workers, ... for worker N)."""
+    return _DOMAINS[(_BASE + next(_COUNTER) * _WORKERS + _WORKER) % len(_DOMAINS)]
 
 
 @pytest.fixture
