@@ -69,7 +69,7 @@ def test_omega_learns_a_choke_plugging_only_with_the_actuator_model_in_the_predi
 @pytest.mark.parametrize("name", ["kick", "loss"])
 def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name):
     # eq. (7) at the two steady states; the default: kick 1.07, loss 0.96 (measured); the
-    # paper's command-fed predictor: kick 1.39, loss 1.02
+    # paper's command-fed predictor: kick 1.40, loss 1.03
     assert abs(lumped_ratio(name, {}) - 1.0) <= 0.2
     # the default never reaches a command limit here: holding ω̂ at a limit changes nothing
     assert lumped_ratio(name, {"hold_omega_limited": True}) == lumped_ratio(name, {})

@@ -26,7 +26,7 @@ def test_unstable_pole_is_the_simulated_limit_cycle():
     x = p[late] - np.mean(p[late])
     ups = t[late][1:][(x[:-1] < 0.0) & (x[1:] >= 0.0)]
     omega = 2.0 * np.pi / np.mean(np.diff(ups))
-    assert poles.frequency == pytest.approx(omega, rel=0.05)
+    assert poles.frequency == pytest.approx(omega, rel=0.02)
 
 
 def test_estimator_in_the_loop_lowers_the_delay_margin():

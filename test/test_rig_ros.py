@@ -34,11 +34,22 @@ def compare(ros, offline):
     return float(np.max(np.abs(ros["p_bit"] - offline["p_bit"])))
 
 
+def assert_identical(ros, offline):
+    """Every column of the ROS run's time series (measurements, estimates, the command, the
+    controller's adaptive states, mode) equals the offline run's to the last bit (offline
+    runs may have more: the excitation u_exc is not in the monitor's CSV)."""
+    assert len(ros) >= 20 and set(ros) <= set(offline), sorted(set(ros) - set(offline))
+    different = [k for k in ros if not np.array_equal(np.asarray(ros[k], float),
+                                                      np.asarray(offline[k], float),
+                                                      equal_nan=True)]
+    assert not different, f"columns not bit-identical to offline: {different}"
+
+
 @pytest.mark.parametrize("name", sorted(CHECKS))
 def test_lockstep_run_reproduces_paper_and_matches_offline(rig, name):
     ros, _ = ros_run(rig, name)
     offline = simulate(get_scenario(name)).data
-    assert compare(ros, offline) == 0.0  # bit-identical: float64 survives CDR and the CSV
+    assert_identical(ros, offline)  # float64 survives CDR and the CSV
     for column in ("p_bit_est", "u_c", "q_bit"):
         assert not np.isnan(ros[column]).any(), f"{column} has gaps: samples were lost"
     claims = check(name, ros)
@@ -62,7 +73,7 @@ def test_lockstep_controller_period_not_a_multiple_of_dt_matches_offline(rig):
     controller = {"control_period": 0.045}
     ros, _ = ros_run(rig, "paper_integrated", params={"controller": controller})
     offline = simulate(get_scenario("paper_integrated"), {"controller": controller}).data
-    assert compare(ros, offline) == 0.0
+    assert_identical(ros, offline)
     default = simulate(get_scenario("paper_integrated")).data
     assert compare(ros, default) > 1e-3  # the period does change the run
 
@@ -77,7 +88,7 @@ def test_telemetry_correction_removes_bias_end_to_end(rig):
     last = corrected["t"] >= 180.0
     assert np.max(np.abs(corrected["p_bit"][last] - 340.0)) < 0.3
     offline = simulate(get_scenario("telemetry_bias")).data
-    assert compare(corrected, offline) == 0.0
+    assert_identical(corrected, offline)
 
 
 def test_lockstep_with_the_paper_structure_matches_offline(rig):
@@ -86,7 +97,7 @@ def test_lockstep_with_the_paper_structure_matches_offline(rig):
     design = dict(PAPER_DESIGN)
     ros, _ = ros_run(rig, "paper_pump_drop", params={"controller": design})
     offline = simulate(get_scenario("paper_pump_drop"), {"controller": design}).data
-    assert compare(ros, offline) == 0.0
+    assert_identical(ros, offline)
     default = simulate(get_scenario("paper_pump_drop")).data
     assert compare(ros, default) > 0.01  # the design does change the run
 
@@ -97,14 +108,14 @@ def test_lockstep_with_the_scaled_input_matches_offline(rig):
     design = {"input_scaling": "sqrt_dp"}
     ros, _ = ros_run(rig, "paper_pump_drop", params={"controller": design})
     offline = simulate(get_scenario("paper_pump_drop"), {"controller": design}).data
-    assert compare(ros, offline) == 0.0
+    assert_identical(ros, offline)
     assert compare(ros, simulate(get_scenario("paper_pump_drop")).data) > 0.1
 
 
 def test_lockstep_pi_baseline_matches_offline(rig):
     ros, _ = ros_run(rig, "pi_integrated")
     offline = simulate(get_scenario("pi_integrated")).data
-    assert compare(ros, offline) == 0.0
+    assert_identical(ros, offline)
     assert np.all(ros["mode"][~np.isnan(ros["mode"])] == 3.0)  # ChokeCommand.MODE_PI
     assert np.isnan(ros["omega_hat"]).all()  # the L1 fields of ControllerState carry NaN
     assert np.max(np.abs(ros["p_bit"][ros["t"] >= 60.0] - 340.0)) < 0.1
@@ -120,7 +131,7 @@ def test_lockstep_run_with_an_excitation_matches_offline(rig, tmp_path):
                         "f_max: 1.0, start: 5.0}\n", encoding="utf-8")
     ros, _ = ros_run(rig, str(scenario))
     offline = simulate(get_scenario(str(scenario)))
-    assert compare(ros, offline.data) == 0.0
+    assert_identical(ros, offline.data)
     excitation = offline.scenario.excitation
     assert margins(identify_run(ros, excitation)) == margins(identify_run(offline, excitation))
 
@@ -144,4 +155,4 @@ def test_two_namespaced_rigs_in_one_domain_run_without_crosstalk(rig):
     assert compare(runs["rig1"], runs["rig2"]) > 0.01  # the two designs do differ
     for ns, controller in designs.items():
         offline = simulate(get_scenario("paper_integrated"), {"controller": controller}).data
-        assert compare(runs[ns], offline) == 0.0, ns  # bit-identical: nothing of the other rig
+        assert_identical(runs[ns], offline)  # nothing of the other rig

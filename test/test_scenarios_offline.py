@@ -49,3 +49,11 @@ def test_mud_density_change_is_absorbed_with_telemetry():
     assert np.max(np.abs(d["p_bit"][late] - 330.0)) < 0.1
     # the estimator trusts the old rho_d: the telemetry correction carries the +9.8 bar
     assert d["p_bit_correction"][-1] == pytest.approx(9.8, abs=0.1)
+
+
+def test_halving_the_plant_step_changes_the_closed_loop_by_less_than_a_microbar():
+    # RK4 at 10 ms is converged for the closed loop too (measured: 2.5e-7 bar); substeps does
+    # take effect (a change above zero)
+    base = simulate(get_scenario("paper_integrated")).data["p_bit"]
+    halved = simulate(get_scenario("paper_integrated"), {"plant": {"substeps": 2}}).data["p_bit"]
+    assert 0.0 < np.max(np.abs(halved - base)) < 1e-6

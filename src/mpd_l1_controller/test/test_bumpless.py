@@ -49,6 +49,23 @@ def test_switching_the_controller_type_at_a_standing_error_is_bumpless(before, a
     assert cmds[-1].u_c < cmds[0].u_c - BUMP  # p̄_bit < r: it keeps closing
 
 
+@pytest.mark.parametrize("controller_type, name, factor", [("pi", "pi_kp", 2.0),
+                                                           ("pi", "pi_ti", 0.5),
+                                                           ("l1", "k", 1.5),
+                                                           ("l1", "gamma_sigma", 2.0)])
+def test_retuning_at_a_standing_error_is_bumpless(controller_type, name, factor):
+    rt = ControllerRuntime({"controller_type": controller_type, "r": R})
+    last = _feed(rt, 0, 50)[-1]
+    assert 0.05 < last.u_c < 0.95
+    old = float(rt.params[name])
+    if name == "pi_kp":  # kept with the old integral, the new k_p would jump by Δk_p·e
+        assert abs((factor - 1.0) * old * (R - P_FB)) > 5 * BUMP
+    rt.set_parameter(name, factor * old)
+    cmds = _feed(rt, 50, 250)
+    assert abs(cmds[0].u_c - last.u_c) < BUMP
+    assert cmds[-1].u_c < cmds[0].u_c - BUMP  # the retuned loop keeps closing on the error
+
+
 @pytest.mark.parametrize("controller_type, mode", [("l1", MODE_L1), ("pi", MODE_PI)])
 def test_manual_to_automatic_at_a_standing_error_is_bumpless(controller_type, mode):
     rt = ControllerRuntime({"controller_type": controller_type, "r": R, "enabled": False,

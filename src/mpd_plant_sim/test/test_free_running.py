@@ -229,3 +229,12 @@ def test_a_silent_controller_is_not_predicted_for_long(wall_clock):
     _run(wall_clock, 1.0, latency=0.2 * DT, cost=0.0, period=0.02, silent_from=500)
     waits = [k for k in _run.wait_steps if k > 510]
     assert len(waits) <= 1.05 * (2000 - 510) / 5
+
+
+def test_a_controller_behind_its_own_period_gets_no_late_frames(wall_clock):
+    # a 20 ms controller whose every command comes 25 ms after its frame, after the next
+    # instant: the plant waits at that instant for it (as the prediction from the answered
+    # sample says) and sends no frame late; it pays with more wake-ups per frame
+    delays, late = _run(wall_clock, 1.0, latency=0.025, cost=0.0, period=0.02)
+    assert max(late) < 1e-9
+    assert _run.wakeups_per_frame <= 3.0  # measured: 2.5
