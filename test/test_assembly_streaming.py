@@ -282,3 +282,33 @@ def test_a_streamed_run_writes_the_csv_of_the_whole_run(streams, tmp_path):
                 w.append(run.pop_final())
         w.append(run.pop_all())
     assert (tmp_path / "streamed.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
+
+
+def _forged(cls, steps, **columns):
+    return make_frame(cls, step=steps, t=[0.01 * k for k in steps], **columns)
+
+
+def test_malformed_and_far_ahead_messages_are_refused_and_the_run_is_unchanged(streams):
+    # what the nodes refuse must not end the monitor or gap the time series: a ragged frame
+    # (it used to raise in zip), a frame spanning 40 s, an estimate and a command 1000 s
+    # ahead of the top side (it used to make every later row "old" at once)
+    messages = natural_order(streams)
+    reference, _, _ = streamed(messages, 50)
+    ragged = _forged(TopsideFrame, [3000, 3001], p_pump=[300.0], p_choke=[20.0, 20.0],
+                     q_pump=[0.01] * 2, q_choke=[0.013] * 2, q_back=[0.0] * 2, z_c=[0.3] * 2)
+    long = _forged(BottomholeTruthFrame, list(range(3000, 7000)), p_bit=[358.0] * 4000,
+                   q_bit=[0.01] * 4000)
+    ahead = _forged(BottomholeEstimateFrame, [121822], p_bit_est=[555.0], q_bit_est=[0.01],
+                    zeta_est=[0.0], p_bit_correction=[0.0])
+    command = ChokeCommand(step=121822, u_c=0.9)
+    at = len(messages) // 3
+    forged = messages[:at] + [ragged, long, ahead, command] + messages[at:]
+    got, run, _ = streamed(forged, 50)
+    assert_same(got, reference)
+    assert run.refused == 4 and run.late == 0
+    assert "ChokeCommand for step 121822: more than 12000 steps ahead" in run.last_refusal
+    whole_run = RunAssembler()
+    for m in forged[:at + 2]:
+        whole_run.add(m)
+    assert whole_run.refused == 2
+    assert "spans 39.990 s of sim time" in whole_run.last_refusal

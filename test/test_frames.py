@@ -52,6 +52,15 @@ def test_frame_problem_refuses_empty_oversized_and_ragged_frames():
     assert "valid (0)" in frame_problem(est, ("t", "p_bit_est", "valid"))
 
 
+def test_a_frame_spanning_more_than_the_longest_plant_frame_is_refused():
+    # the plant's frame_period is at most MAX_FRAME_SPAN = 1 s: 101 samples at 10 ms span it
+    assert frame_problem(topside(list(range(4000, 4101))), FIELDS) == ""
+    long = frame_problem(topside(list(range(4000, 4102))), FIELDS)
+    assert "spans 1.010 s of sim time; a plant frame spans at most 1 s" in long
+    # a forged stream ahead in one frame (4000 samples, 40 s) is refused whole
+    assert "spans 39.990 s" in frame_problem(topside(list(range(4334, 8334))), FIELDS)
+
+
 def per_sample(step, p_pump=None):
     m = TopsideMeasurement(step=step, p_pump=p_pump if p_pump is not None else 90.0 + step,
                            p_choke=20.0, q_pump=0.01, q_choke=0.013, q_back=0.003, z_c=0.3,

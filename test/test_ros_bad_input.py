@@ -90,6 +90,14 @@ def test_top_side_samples_that_never_arrive_are_counted_and_logged(rig, ros, spi
     spin_until(lambda: "samples 5..9 never arrived on /mpd/topside (5 so far)"
                in r.log("estimator"), "the warning")
     assert [s for e in estimates for s in e.step] == [0, 1, 2, 3, 4, 10, 11, 12, 13, 14]
+    wrong_dt = frame([15, 16, 17, 18, 19])
+    wrong_dt.dt = 0.0
+    pub_top.publish(wrong_dt)
+    spin_until(lambda: "its dt = 0.0 s, but this node takes samples every 0.01 s"
+               in r.log("estimator"), "the refusal of a frame with another dt")
+    pub_top.publish(frame([15, 16, 17, 18, 19]))  # the same samples, right: taken
+    spin_until(lambda: sum(len(e.step) for e in estimates) >= 15, "the estimates of 15..19")
+    assert [s for e in estimates for s in e.step][10:] == [15, 16, 17, 18, 19]
 
 
 def test_a_set_point_outside_the_window_is_clamped_with_an_alarm_that_clears(rig, ros,

@@ -159,9 +159,21 @@ def test_bad_events_are_refused_with_reasons_and_good_ones_applied(rig, ros):
         tester.publish(node, param, value, at=at, ramp=2.0 if source == "ramp-r" else 0.0,
                        source=source)
     tester.publish("controller", "r", "345", at=6.0, source="good")
+    # as mpd-event publishes (transient local): both subscriptions of a node get the event,
+    # and the second copy is dropped, also for a NaN ramp (NaN != NaN)
+    latched = tester.node.create_publisher(ScenarioEvent, topics.EVENTS.name,
+                                           topics.EVENTS.latched_qos)
+    tester.spin_until(lambda: latched.get_subscription_count() >= 6, "both event subscriptions")
+    latched.publish(ScenarioEvent(node="plant", parameter="q_pump", value="0.01",
+                                  ramp_time=math.nan, source="nan-ramp"))
     for source, (*_, reason) in cases.items():
         change = tester.change(source)
         assert not change.accepted and reason in change.reason, (source, change.reason)
+    assert "ramp_time must be finite" in tester.change("nan-ramp").reason
+    deadline = time.monotonic() + 1.0  # a second copy would come within this
+    while time.monotonic() < deadline:
+        tester.executor.spin_once(timeout_sec=0.05)
+    assert [c.source for c in tester.changes].count("nan-ramp") == 1
     # nothing refused changed anything
     assert tester.get("plant", "q_pump").double_value == 0.01
     assert tester.get("estimator", "gamma_1").double_value == 0.8086

@@ -26,6 +26,7 @@ from mpd_interfaces.msg import (
     TopsideFrame,
 )
 from mpd_rig.cli.ros_client import set_parameters
+from mpd_rig.timeseries import read_csv
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
@@ -132,6 +133,8 @@ def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros, sp
         executor.spin_once(timeout_sec=0.0)
 
     publish()
+    pubs[topics.TOPSIDE.name].publish(_topside("shape", 0.0, None))  # one ragged frame for sure
+    sent[("estimator", topics.TOPSIDE.name)] += 1
 
     def counted():
         return all(diag.get(f"mpd/{who}", {}).get(f"{topic} rejected") == str(n)
@@ -141,7 +144,7 @@ def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros, sp
     while not counted():
         assert time.monotonic() < deadline, f"rejections {dict(sent)}, /diagnostics: {diag}"
         executor.spin_once(timeout_sec=0.05)
-    for name in ("plant", "estimator", "controller"):
+    for name in ("plant", "estimator", "controller", "monitor"):
         assert r.alive(name), r.log(name)[-2000:]
     # from here on, only the rig's own output: the fuzzing publishers go (with their history)
     for pub in pubs.values():
@@ -157,6 +160,11 @@ def test_fuzzed_messages_into_running_nodes_are_refused_and_counted(rig, ros, sp
     spin_until(lambda: not r.alive("plant"), "the end of the run")
     assert r.wait("plant", 1.0) == 0, r.log("plant")[-2000:]
     assert r.alive("estimator") and r.alive("controller")
+    # the monitor refused the malformed frames (a ragged one used to end it, and with it a
+    # run_rig.sh rig) and wrote every sample of the run
+    assert r.wait("monitor", 60.0) == 0, r.log("monitor")[-2000:]
+    assert len(read_csv(r.workdir / "timeseries.csv")["t"]) == 3001
+    assert "messages refused, not in the time series" in r.log("monitor")
     estimates = [e for status, e in estimates if status != MARK]
     commands = [c for c in commands if c.law != MARK]
     assert estimates and commands

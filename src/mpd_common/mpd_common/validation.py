@@ -30,17 +30,27 @@ def field_problem(values: Mapping[str, float], limits: Limits) -> str:
 
 #: the most samples a frame (TopsideFrame, BottomholeEstimateFrame, ...) may hold
 MAX_FRAME = 10000
+#: the most sim time (s) between a frame's first and last sample: the plant's longest
+#: ``frame_period``
+MAX_FRAME_SPAN = 1.0
 
 
 def frame_problem(frame: object, fields: Sequence[str]) -> str:
     """Why a frame message cannot be read at all ("" if its samples can be checked one by
-    one): 1..MAX_FRAME samples (``frame.step``), and every array in ``fields`` as long."""
+    one): 1..MAX_FRAME samples (``frame.step``), every array in ``fields`` as long, and its
+    samples' times ``frame.t`` within MAX_FRAME_SPAN of each other (a plant frame spans at
+    most its ``frame_period``, at most 1 s: so a forged frame cannot carry a stream far
+    ahead of the receiver's clock under the next-sample rule of :class:`SampleGuard`)."""
     n = len(frame.step)
     if not 1 <= n <= MAX_FRAME:
         return f"a frame must hold 1..{MAX_FRAME} samples, got {n}"
     wrong = [f"{f} ({len(getattr(frame, f))})" for f in fields if len(getattr(frame, f)) != n]
     if wrong:
         return f"the frame has {n} steps, but {', '.join(wrong)} values"
+    t = getattr(frame, "t", ())
+    if len(t) == n and math.isfinite(span := t[-1] - t[0]) and span > MAX_FRAME_SPAN + 1e-9:
+        return (f"the frame spans {span:.3f} s of sim time; a plant frame spans at most "
+                f"{MAX_FRAME_SPAN:g} s")
     return ""
 
 

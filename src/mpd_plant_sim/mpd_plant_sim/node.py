@@ -26,7 +26,7 @@ from mpd_common.ros.runtime_node import attach_runtime
 from mpd_common.ros.time import from_time_msg
 from mpd_common.scenario import load_scenario
 from mpd_common.schedule import TIME_EPS
-from mpd_common.validation import SampleGuard
+from mpd_common.validation import MAX_FRAME_SPAN, SampleGuard
 from mpd_interfaces.msg import ChokeCommand
 from rclpy.node import Node
 from rclpy.subscription import Subscription
@@ -65,7 +65,7 @@ NODE_SPECS = {s.name: s for s in (
               read_only=True),
     ParamSpec("frame_period", 0.05, "longest sim time a frame of samples spans when no control "
               "instant ends it sooner (before the first command, while a command is held)",
-              "s", 0.001, 1.0, read_only=True),
+              "s", 0.001, MAX_FRAME_SPAN, read_only=True),
     ParamSpec("scenario_file", "", "scenario YAML whose plant section, events and excitation "
               "this node applies", read_only=True),
     ParamSpec("observer_max_lag", 2000, "lock-step: hold time while the monitor or recorder "

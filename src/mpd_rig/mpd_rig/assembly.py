@@ -13,6 +13,12 @@ at once; streaming (the live monitor) takes the rows that can no longer change w
 :meth:`RunAssembler.pop_all` at the end, so memory stays bounded however long the run. Both
 give the same rows and values, unless a message comes for a row that was already popped: its
 values are then counted in ``late`` instead.
+
+What cannot be a sample of the run is refused and counted in ``refused`` (the reason of the
+last one in ``last_refusal``), as the rig's nodes refuse it: a frame whose arrays do not agree
+or that spans more than a plant frame (:func:`mpd_common.validation.frame_problem`), and a
+sample, command or state more than ``bound`` steps ahead of the newest top-side step (one
+such message would otherwise make every row "old" at once and end the time series in gaps).
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ from itertools import islice
 
 import numpy as np
 from mpd_common.ros.time import from_time_msg
+from mpd_common.validation import frame_problem
 from mpd_interfaces.msg import (
     BottomholeEstimate,
     BottomholeEstimateFrame,
@@ -64,6 +71,8 @@ class RunAssembler:
         self.states: dict[int, dict[str, float]] = {}
         self.received = 0
         self.late = 0  #: samples, commands and states that came for rows already popped
+        self.refused = 0  #: frames, samples, commands and states that cannot be of the run
+        self.last_refusal = ""  #: why the last of them was refused
         self.bound = bound
         self.keep = keep
         self._newest = dict.fromkeys(_STREAMS, -1)  # the newest step of each sample stream
@@ -91,8 +100,25 @@ class RunAssembler:
         handler(msg)
         return True
 
+    def _refuse(self, reason: str) -> None:
+        self.refused += 1
+        self.last_refusal = reason
+
+    def _ahead(self, what: str, step: int) -> bool:
+        """Refuse (and return True) a message of ``step`` more than ``bound`` steps ahead of
+        the newest top-side step (none before the first top-side sample: an observer may join
+        a running rig)."""
+        top = self._newest[_TOPSIDE]
+        if top < 0 or step <= top + self.bound:
+            return False
+        self._refuse(f"{what} for step {step}: more than {self.bound} steps ahead of the "
+                     f"newest top-side step {top}")
+        return True
+
     def _put(self, stream: tuple[str, ...], step: int, t: float, values) -> None:
         """One sample's values (of ``stream``'s fields) into the row of its step."""
+        if self._ahead(f"a {stream[0]} sample", step):
+            return
         self._newest[stream] = max(self._newest[stream], step)
         self._newest_step = max(self._newest_step, step)
         if step <= self._done:
@@ -106,6 +132,10 @@ class RunAssembler:
     def _frame(self, stream: tuple[str, ...]):
         """A handler taking a frame's samples into their rows."""
         def take(m) -> None:
+            problem = frame_problem(m, ("t", *stream))
+            if problem:
+                self._refuse(f"a {type(m).__name__}: {problem}")
+                return
             columns = [getattr(m, f) for f in stream]
             for step, t, *values in zip(m.step, m.t, *columns, strict=True):
                 self._put(stream, step, t, values)
@@ -120,6 +150,8 @@ class RunAssembler:
 
     def _control(self, kind: type, store: dict, step: int, values: dict[str, float]) -> bool:
         """A command's or state's values into ``store``; True if it is the newest of its kind."""
+        if self._ahead(f"a {kind.__name__}", step):
+            return False
         self._newest_step = max(self._newest_step, step)
         if step <= self._done:
             self.late += 1

@@ -22,6 +22,7 @@ import os
 import re
 import struct
 import time
+import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -444,4 +445,7 @@ def read_run(bag: str | Path) -> tuple[dict, list[float]]:
             run.add(msg)
     if not run.rows:
         raise ValueError(f"{bag}: no rig samples (mpd/topside, mpd/truth, ...) in the bag")
+    if run.refused:
+        warnings.warn(f"{bag}: {run.refused} messages refused, not in the time series (the "
+                      f"last: {run.last_refusal})", stacklevel=2)
     return run.columns(), sorted(set(event_times))

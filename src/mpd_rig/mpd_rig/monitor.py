@@ -76,10 +76,19 @@ class Monitor(Node):
 
     def _subscriber(self, msg_type: type, topic: topics.Topic):
         """A function subscribing this monitor's assembler to ``topic`` with a given profile."""
-        return lambda qos: self.create_subscription(msg_type, topic.name, self.run.add, qos)
+        return lambda qos: self.create_subscription(msg_type, topic.name, self._take, qos)
+
+    def _take(self, m) -> None:
+        """Into the time series; what the assembler refuses is logged (throttled)."""
+        refused = self.run.refused
+        self.run.add(m)
+        if self.run.refused > refused:
+            self.get_logger().warning(
+                f"refused {self.run.last_refusal} ({self.run.refused} refused so far)",
+                throttle_duration_sec=5.0)
 
     def _on_topside(self, m: TopsideFrame) -> None:
-        self.run.add(m)
+        self._take(m)
         if m.step:
             self.progress_reporter.saw(m.step[-1], m.header.stamp, self.run.received)
 
@@ -173,6 +182,9 @@ class Monitor(Node):
             print(f"mpd-monitor: wrote {self.writer.rows} samples to {self.csv}", flush=True)
         print(f"mpd-monitor: {self.run.late} late values (samples, commands or states that "
               f"came after their row was written: not in the time series)", flush=True)
+        if self.run.refused:
+            print(f"mpd-monitor: {self.run.refused} messages refused, not in the time series "
+                  f"(the last: {self.run.last_refusal})", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,9 +24,10 @@ from .time import from_time_msg
 
 
 def _key(msg: ScenarioEvent) -> tuple:
-    """What makes two deliveries the same event."""
+    """What makes two deliveries the same event (the ramp time by its text: two copies of a
+    NaN are the same event, though NaN != NaN)."""
     return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.stamp_apply.sec,
-            msg.stamp_apply.nanosec, msg.node, msg.parameter, msg.value, msg.ramp_time,
+            msg.stamp_apply.nanosec, msg.node, msg.parameter, msg.value, repr(msg.ramp_time),
             msg.source, msg.note)
 
 

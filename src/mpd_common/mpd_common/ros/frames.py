@@ -10,6 +10,7 @@ the newest top-side sample of a frame as a controller would take it::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator, Sequence
 from typing import NamedTuple
 
@@ -62,17 +63,21 @@ def admit_frame(frame: object, fields: Sequence[str], guard: SampleGuard, health
                 ) -> FrameAdmission:
     """Check a frame and each of its samples as a rig node receives them.
 
-    A frame whose arrays do not agree (``fields``, see :func:`frame_problem`) is refused
-    whole. Each sample then goes through ``guard`` (step against stamp, order, time);
-    ``problem(i)`` says why sample i's values are unusable ("" if usable). Refusals and
-    unusable samples are counted and logged on ``health``, named by ``what``: the frame's
-    name and a format for a sample's, e.g. ("top-side frame", "top-side sample {}"). An
-    unusable sample that is the next one is still taken, so the caller answers it as invalid,
-    in order. Samples that never came (a jump in the step numbers: lost on the way, or
-    dropped by the node's own queue while it fell behind) are logged with their steps.
+    A frame whose arrays do not agree (``fields``, see :func:`frame_problem`), or whose
+    ``dt`` (a top-side frame's) is not the guard's sample period, is refused whole. Each
+    sample then goes through ``guard`` (step against stamp, order, time); ``problem(i)``
+    says why sample i's values are unusable ("" if usable). Refusals and unusable samples
+    are counted and logged on ``health``, named by ``what``: the frame's name and a format
+    for a sample's, e.g. ("top-side frame", "top-side sample {}"). An unusable sample that
+    is the next one is still taken, so the caller answers it as invalid, in order. Samples
+    that never came (a jump in the step numbers: lost on the way, or dropped by the node's
+    own queue while it fell behind) are logged with their steps.
     """
     frame_name, sample_name = what
     whole = frame_problem(frame, fields)
+    dt = getattr(frame, "dt", None)  # a top-side frame's sample period
+    if not whole and dt is not None and not math.isclose(dt, guard.period, rel_tol=1e-9):
+        whole = f"its dt = {dt!r} s, but this node takes samples every {guard.period:g} s"
     if whole:
         health.reject(topic, frame_name, whole)
         return FrameAdmission([], False)
