@@ -3,9 +3,10 @@
 import math
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 from mpd_common.ros import topics
 from mpd_common.ros.frames import make_frame
-from mpd_common.ros.time import from_time_msg
+from mpd_common.ros.time import from_time_msg, to_time_msg
 from mpd_interfaces.msg import (
     Alarm,
     BottomholeEstimateFrame,
@@ -17,6 +18,7 @@ from mpd_interfaces.msg import (
 from mpd_rig.cli.ros_client import set_parameters
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rosgraph_msgs.msg import Clock
 
 TIMEOUT = 60.0
 
@@ -126,3 +128,32 @@ def test_a_set_point_outside_the_window_is_clamped_with_an_alarm_that_clears(rig
     assert cleared.message == "r = 340 bar is inside the window again"
     assert 4.0 <= from_time_msg(raised.header.stamp) < 4.1
     assert 8.0 <= from_time_msg(cleared.header.stamp) < 8.1
+
+
+def test_a_clock_that_goes_back_or_far_ahead_is_logged(rig, ros, spin_until):
+    node, executor = ros
+    pub = node.create_publisher(Clock, topics.CLOCK.name, topics.CLOCK.qos)
+    diag = {}
+    node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, lambda m: diag.update(
+        {s.name: {kv.key: kv.value for kv in s.values} for s in m.status}),
+        topics.DIAGNOSTICS.qos)
+    r = rig(scenario="paper_integrated")
+    r.start_node("estimator")
+    spin_until(lambda: pub.get_subscription_count() >= 1, "the estimator's /clock")
+
+    def tick(t):  # one /clock message, given time to arrive (the reader keeps only the last)
+        pub.publish(Clock(clock=to_time_msg(t)))
+        settle = time.monotonic() + 0.5
+        spin_until(lambda: time.monotonic() > settle, "the clock to arrive")
+
+    for t in (5.0, 5.25, 2.0, 100.0):
+        tick(t)
+    spin_until(lambda: "/clock jumped ahead by 98.000 s" in r.log("estimator"), "the jump ahead")
+    log = r.log("estimator")
+    assert "/clock jumped back by 3.250 s, from t = 5.250 s to 2.000 s: is another node " \
+           "publishing /clock? (1 so far)" in log
+    assert "jumped ahead by 5.000" not in log  # the first /clock message sets the time
+    assert log.count("/clock jumped") == 2  # 5.0 -> 5.25 is the clock going on
+    spin_until(lambda: diag.get("mpd/estimator", {}).get("/clock jumps ahead") == "1",
+               "the jumps on /diagnostics")
+    assert diag["mpd/estimator"]["/clock jumps back"] == "1"

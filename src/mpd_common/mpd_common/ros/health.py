@@ -14,7 +14,8 @@ from collections.abc import Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from mpd_interfaces.msg import Alarm
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock, ClockType, JumpThreshold, TimeJump
+from rclpy.duration import Duration
 from rclpy.node import Node
 
 from ..health import Alarms, InputHealth
@@ -23,6 +24,9 @@ from .time import to_time_msg
 
 _LEVEL = {0: DiagnosticStatus.OK, Alarms.WARN: DiagnosticStatus.WARN,
           Alarms.ERROR: DiagnosticStatus.ERROR}
+#: a /clock step ahead larger than this (s of sim time) is logged; /clock goes out every
+#: clock_period (0.25 s), so only a healed partition or a second /clock source makes one
+CLOCK_JUMP_AHEAD = 10.0
 
 
 class NodeHealth:
@@ -40,6 +44,29 @@ class NodeHealth:
                                               topics.DIAGNOSTICS.qos)
         node.create_timer(period, self.publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.clock_jumps = {"back": 0, "ahead": 0}
+        self._jumps = node.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=Duration(seconds=CLOCK_JUMP_AHEAD),
+                          min_backward=Duration(nanoseconds=-1), on_clock_change=False),
+            post_callback=self._clock_jumped)
+
+    def _clock_jumped(self, jump: TimeJump) -> None:
+        """Log a /clock that went back, or far ahead (not its first message)."""
+        now = self.now() or 0.0
+        delta = jump.delta.nanoseconds * 1e-9
+        if now - delta <= 0.0:  # the first /clock message sets the time
+            return
+        kind = "back" if delta < 0.0 else "ahead"
+        self.clock_jumps[kind] += 1
+        text = (f"/clock jumped {kind} by {abs(delta):.3f} s, from t = {now - delta:.3f} s to "
+                f"{now:.3f} s: ")
+        log = self.node.get_logger()
+        if delta < 0.0:  # one call site per kind: rclpy throttles per call site
+            log.warning(text + f"is another node publishing /clock? ({self.clock_jumps[kind]} "
+                        "so far)", throttle_duration_sec=1.0)
+        else:
+            log.warning(text + "a partition that healed, or another node publishing /clock "
+                        f"({self.clock_jumps[kind]} so far)", throttle_duration_sec=1.0)
 
     def now(self) -> float | None:
         """The node's sim time (s); None before the first /clock message."""
@@ -107,6 +134,9 @@ class NodeHealth:
                 values[f"{name} age [s]"] = f"{self.inputs.age(name, now):.3f}"
             if name in self.inputs.last_reason:
                 values[f"{name} last rejection"] = self.inputs.last_reason[name]
+        for kind, n in self.clock_jumps.items():
+            if n:
+                values[f"/clock jumps {kind}"] = n
         if self.extra is not None:
             values.update(self.extra())
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
