@@ -23,30 +23,35 @@ import itertools
 
 import numpy as np
 from benchlib import emit, figure, log, parser
-from mpd_l1_controller.params import PAPER_DESIGN
+from mpd_l1_controller.params import GENTLE_DESIGN, PAPER_DESIGN
 from mpd_rig.design import SCALED_9, SEARCH_9
 
-#: named designs: the default, the paper's structure, and the closest ones that meet (9)
+#: named designs: the default, the one before it, the paper's structure, and the closest ones
+#: that meet (9); each complete over GENTLE_DESIGN (the default until 2026-12-24), so that the
+#: rows do not move with the defaults
+G = GENTLE_DESIGN
 DESIGNS: dict[str, dict[str, object]] = {
     "default": {},
+    "gentle": G,
     "paper": PAPER_DESIGN,
-    "no_lead": {"lead_tau": 0.0, "k": -0.0775, "a_r": -0.2},  # session 6's opt-in design
+    "no_lead": G | {"lead_tau": 0.0, "k": -0.0775, "a_r": -0.2},  # session 6's opt-in design
     "paper_lead_9": PAPER_DESIGN | {"lead_tau": 0.3, "k": -0.163},
-    "lead_0.3_k_-0.18": {"lead_tau": 0.3, "k": -0.18},
-    "lead_0.4_k_-0.18": {"lead_tau": 0.4, "k": -0.18},
-    "lead_0.5_k_-0.2": {"lead_tau": 0.5, "k": -0.2},
+    "lead_0.3_k_-0.18": G | {"lead_tau": 0.3, "k": -0.18},
+    "lead_0.4_k_-0.18": G | {"lead_tau": 0.4, "k": -0.18},
+    "lead_0.5_k_-0.2": G | {"lead_tau": 0.5, "k": -0.2},
     # the best of search_l1_designs.py (docs/model.md, 'Condition (9)'), without and with the
     # hold of ω̂ after a limited command
     "search_9": SEARCH_9,
     "search_9_hold": SEARCH_9 | {"hold_omega_limited": True},
     # the scaled input v = z_c sqrt(dp/dp_ref) (docs/model.md, 'The scaled input'): with the
-    # default gains, with the gain (9) asks for, and that with the hold and a faster σ̂
-    "sqrt_dp": {"input_scaling": "sqrt_dp"},
-    "sqrt_dp_lead_0.4_k_-0.15": {"input_scaling": "sqrt_dp", "lead_tau": 0.4, "k": -0.15},
-    "sqrt_dp_lead_0.4_k_-0.15_hold": {"input_scaling": "sqrt_dp", "lead_tau": 0.4, "k": -0.15,
-                                      "gamma_omega": 2.0, "gamma_sigma": 3.0,
-                                      "hold_omega_limited": True},
-    "scaled_9": SCALED_9,  # the best of search_l1_designs.py --scaled --damping --hold
+    # gentle gains, with the gain (9) asks for, and that with the hold and a faster σ̂
+    "sqrt_dp": G | {"input_scaling": "sqrt_dp"},
+    "sqrt_dp_lead_0.4_k_-0.15": G | {"input_scaling": "sqrt_dp", "lead_tau": 0.4, "k": -0.15},
+    "sqrt_dp_lead_0.4_k_-0.15_hold": G | {"input_scaling": "sqrt_dp", "lead_tau": 0.4,
+                                          "k": -0.15, "gamma_omega": 2.0, "gamma_sigma": 3.0,
+                                          "hold_omega_limited": True},
+    # the best of search_l1_designs.py --scaled --damping --hold; the default is it with Γ_ω 13
+    "scaled_9": SCALED_9,
 }
 SCENARIOS = ("paper_integrated", "paper_pump_drop")
 
@@ -165,9 +170,9 @@ def main() -> int:
     designs = dict(DESIGNS)
     if args.grid:
         for lead, k in itertools.product(args.lead, args.k):
-            scaled = {"input_scaling": "sqrt_dp"} if args.scaled else {}
-            designs[f"{'sqrt_dp_' if args.scaled else ''}lead_{lead:g}_k_{k:g}"] = {
-                "lead_tau": lead, "k": k, **scaled}
+            scaling = "sqrt_dp" if args.scaled else "opening"
+            designs[f"{'sqrt_dp_' if args.scaled else ''}lead_{lead:g}_k_{k:g}"] = G | {
+                "lead_tau": lead, "k": k, "input_scaling": scaling}
     judge = Judge(args.runs)
     figs: dict = {}
     for name, design in designs.items():

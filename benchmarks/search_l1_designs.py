@@ -125,13 +125,17 @@ def main() -> int:
     p.add_argument("--polish", type=int, metavar="N",
                    help="instead of the global search, N Nelder-Mead evaluations from --start")
     p.add_argument("--start", default="{}", help="JSON design the search (one member of its "
-                   "first generation) or the polish starts from; missing parameters as shipped")
+                   "first generation) or the polish starts from; missing parameters as in GENTLE_DESIGN")
     p.add_argument("--log", help="append every design scored to this JSON-lines file")
     args = p.parse_args()
-    extra = ({"hold_omega_limited": True} if args.hold else {}) | (
-        {"input_scaling": "sqrt_dp"} if args.scaled else {})
+    from mpd_l1_controller.params import GENTLE_DESIGN
+
+    # the searched designs are complete over GENTLE_DESIGN (the opening, no hold), whatever
+    # the defaults
+    extra = GENTLE_DESIGN | {"hold_omega_limited": args.hold,
+                             "input_scaling": "sqrt_dp" if args.scaled else "opening"}
     search = Search(args.runs, extra, args.log, (None, 0.5, 1.0) if args.damping else (None,))
-    shipped = dict(zip(SPACE, [0.7, -0.1, -0.15, -0.25, 0.1, 0.7, 4.63, 1.5], strict=True))
+    shipped = {name: GENTLE_DESIGN[name] for name in SPACE}
     start = shipped | {k: v for k, v in json.loads(args.start).items() if k in SPACE}
     x0 = list(start.values())
     if args.polish:

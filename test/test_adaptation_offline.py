@@ -5,7 +5,7 @@ import functools
 
 import numpy as np
 import pytest
-from mpd_l1_controller.params import PAPER_DESIGN, L1Params
+from mpd_l1_controller.params import GENTLE_DESIGN, PAPER_DESIGN, L1Params
 from mpd_rig.adaptation import lumped_ratio, plugging_fraction
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
@@ -27,7 +27,7 @@ def _iae(name: str, frozen: str = "", plant: str = "nominal") -> float:
 def test_frozen_omega_compensates_the_delay_worse_where_the_input_gain_is_off():
     # ω̂ carries the Smith-predictor correction ω̂ (u(t) − u(t − τ_0)) of Remark 2: where the
     # plant's input gain is far off ω_0 (1.69 x) a frozen ω̂ leaves it wrong and the 1 s
-    # delay is no longer compensated (measured: 5.7 times the IAE; stiff annulus alone +5 %)
+    # delay is no longer compensated (measured: 5.7 times the IAE; stiff annulus alone +1 %)
     frozen = _iae("paper_delay_compensated", "gamma_omega", plant="strong")
     assert frozen > 1.5 * _iae("paper_delay_compensated", plant="strong")
 
@@ -35,17 +35,21 @@ def test_frozen_omega_compensates_the_delay_worse_where_the_input_gain_is_off():
 @pytest.mark.parametrize("frozen", ["gamma_theta", "gamma_sigma"])
 @pytest.mark.parametrize("name", ["kick", "loss"])
 def test_frozen_theta_or_sigma_rejects_a_reservoir_flow_worse(name, frozen):
-    # on the stiff annulus either channel carries the rejection (measured: kick +11 % / +13 %,
-    # loss +16 % / +21 % IAE)
-    assert _iae(name, frozen, plant="stiff") > 1.05 * _iae(name, plant="stiff")
+    # where the input gain is 1.69 times ω_0 both channels carry the rejection (measured: kick
+    # 10.0 / 2.3 times the IAE with θ̂ / σ̂ frozen, loss 1.36 / 1.25). On the stiff annulus
+    # alone either one suffices (within 5 %), and on the nominal plant a frozen σ̂ rejects a
+    # kick or a loss with 20 % less IAE: θ̂ p̄ alone is then the slower, smoother estimate
+    assert _iae(name, frozen, plant="strong") > 1.2 * _iae(name, plant="strong")
 
 
 @pytest.mark.parametrize(("a_r", "largest"), [(-0.25, 0.85), (-0.4, None)])
 def test_reference_trajectory_pole_trades_speed_for_overshoot_on_downward_steps(a_r, largest):
+    # GENTLE_DESIGN (the default before 2026-12-24; the default design overshoots 0.09 bar at
+    # its a_r = -0.396, test below)
     from mpd_rig.kpi import compute_kpis
 
     scenario = get_scenario("setpoint_steps")
-    data = simulate(scenario, {"controller": {"a_r": a_r}}).data
+    data = simulate(scenario, {"controller": GENTLE_DESIGN | {"a_r": a_r}}).data
     steps = compute_kpis(data, [e.t for e in scenario.events]).steps
     worst = max(s.overshoot for s in steps if s.step < 0)
     if largest is None:
@@ -60,19 +64,25 @@ PAPER = PAPER_DESIGN
 
 
 def test_omega_learns_a_choke_plugging_only_with_the_actuator_model_in_the_predictor():
-    # the default (F̂ u_c in the predictor, Γ_ω = 4.63): 16.1 % in 120 s (measured); the
-    # paper's command-fed predictor learns the actuator lag instead: 3.1 %
-    assert plugging_fraction({}) >= 0.1
+    # the default (F̂ u_c in the predictor, Γ_ω = 13): 26.5 % in 120 s (measured; GENTLE_DESIGN
+    # 16.1 %); the paper's command-fed predictor learns the actuator lag instead: 3.1 %
+    assert plugging_fraction({}) >= 0.2
+    assert plugging_fraction(GENTLE_DESIGN) >= 0.1
     assert plugging_fraction(PAPER) < 0.05
 
 
 @pytest.mark.parametrize("name", ["kick", "loss"])
 def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name):
-    # eq. (7) at the two steady states; the default: kick 1.07, loss 0.96 (measured); the
+    # eq. (7) at the two steady states; the default: kick 0.94, loss 0.97 (measured); the
     # paper's command-fed predictor: kick 1.40, loss 1.03
-    assert abs(lumped_ratio(name, {}) - 1.0) <= 0.2
-    # the default never reaches a command limit here: holding ω̂ at a limit changes nothing
-    assert lumped_ratio(name, {"hold_omega_limited": True}) == lumped_ratio(name, {})
+    assert abs(lumped_ratio(name, {}) - 1.0) <= 0.1
+    # the default strokes the choke on them: without the hold of ω̂ at a limit, ω̂ learns the
+    # limit and the lumped estimate misses (measured: kick 1.45, loss 0.03)
+    assert abs(lumped_ratio(name, {"hold_omega_limited": False}) - 1.0) > 0.4
+    # GENTLE_DESIGN never reaches a command limit here: holding ω̂ changes nothing
+    gentle = lumped_ratio(name, GENTLE_DESIGN)
+    assert abs(gentle - 1.0) <= 0.2
+    assert lumped_ratio(name, GENTLE_DESIGN | {"hold_omega_limited": True}) == gentle
     if name == "kick":
         assert lumped_ratio(name, PAPER) > 1.3
 
@@ -82,22 +92,22 @@ def test_the_default_design_keeps_the_step_and_the_delay_claims():
     from mpd_rig.paper_claims import check, settle_time
 
     res = simulate(get_scenario("paper_integrated"))
-    assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.0  # measured 14.69 s
-    assert res["p_bit"].max() - 340.0 <= 0.5  # measured 0.17 bar
+    assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.0  # measured 14.84 s
+    assert res["p_bit"].max() - 340.0 <= 0.5  # measured 0.055 bar
     for name in ("paper_delay_unmodified", "paper_delay_compensated"):
         data = simulate(get_scenario(name)).data
         assert all(c.holds for c in check(name, data)), name
     scenario = get_scenario("setpoint_steps")
     data = simulate(scenario).data
     assert max(s.overshoot for s in compute_kpis(data, [e.t for e in scenario.events]).steps) \
-        <= 0.85  # measured 0.79 bar (330 -> 320 bar)
+        <= 0.2  # measured 0.088 bar (GENTLE_DESIGN: 0.79 bar, 330 -> 320 bar)
 
 
 def test_the_default_design_keeps_the_sampled_loop_poles():
     from mpd_rig.linear_loop import loop_poles
 
     design = L1Params()
-    # measured: 0.99157 (0.59 rad/s), 1.00117 (0.51 rad/s, unstable), 0.99636 (1.92 rad/s)
+    # measured: 0.98903 (0.09 rad/s), 1.00649 (0.74 rad/s, unstable), 0.99669 (2.63 rad/s)
     assert loop_poles(design, 0.0).radius < 0.993
     assert loop_poles(design, 1.0).radius > 1.001  # the paper's claim is still exercised
     assert loop_poles(design.replace(tau_0=0.9), 1.0).radius < 0.997

@@ -100,8 +100,12 @@ def test_mpd_l1_check_reports_condition_9_and_the_loop_poles():
     out = cli("mpd-l1-check")
     assert out.returncode == 0, out.stderr
     assert "L1-norm condition (9)" in out.stdout and "Plant envelope" in out.stdout
-    assert "input delay 1.0 s, tau_0 = 0.0 s: |z| = 1.0011" in out.stdout
-    assert "unstable" in out.stdout.split("tau_0 = 0.0 s: |z| = 1.0011")[1].splitlines()[0]
+    assert "input delay 1.0 s, tau_0 = 0.0 s: |z| = 1.0064" in out.stdout
+    assert "unstable" in out.stdout.split("tau_0 = 0.0 s: |z| = 1.0064")[1].splitlines()[0]
+    # the default meets (9) over the plant envelope, not with L = Θ of θ̂'s projection set
+    assert "Condition (9) holds over the plant envelope with L = max |theta| of the plant " \
+           "(0.396)" in out.stdout
+    assert "it does not (first table)" in out.stdout and "stability rests" not in out.stdout
 
 
 def test_mpd_l1_check_judges_condition_9_also_at_the_monte_carlo_actuator_damping(tmp_path):

@@ -1,10 +1,10 @@
-"""Condition (9) of the default design, of the paper's structure, and of designs that meet it
-(docs/model.md, 'Condition (9)')."""
+"""Condition (9) of the default design, of the one before it, of the paper's structure, and of
+other designs that meet it (docs/model.md, 'Condition (9)')."""
 
 import numpy as np
 import pytest
 from mpd_l1_controller.design_check import condition_9
-from mpd_l1_controller.params import PAPER_DESIGN, L1Params
+from mpd_l1_controller.params import GENTLE_DESIGN, PAPER_DESIGN, L1Params
 from mpd_rig.adaptation import plugging_fraction, reservoir_step
 from mpd_rig.design import SCALED_9, SEARCH_9, envelope, envelope_condition_9
 from mpd_rig.montecarlo import bounds_for, draw_plants, metrics, run_batch
@@ -14,10 +14,10 @@ from mpd_rig.simulation import simulate
 
 #: the paper's structure with a lead that meets (9) over the plant envelope
 PAPER_LEAD = PAPER_DESIGN | {"lead_tau": 0.3, "k": -0.163}
-#: the default design with a smaller lead and more gain: meets (9) over the plant envelope
-DEFAULT_LEAD = {"lead_tau": 0.3, "k": -0.18}
-#: the scaled input (input_scaling: sqrt_dp) with a smaller lead and more gain
-SCALED = {"input_scaling": "sqrt_dp", "lead_tau": 0.4, "k": -0.15}
+#: the design before the default (GENTLE_DESIGN) with a smaller lead and more gain: meets (9)
+GENTLE_LEAD = GENTLE_DESIGN | {"lead_tau": 0.3, "k": -0.18}
+#: the scaled input (input_scaling: sqrt_dp) with GENTLE_DESIGN's, a smaller lead and more gain
+SCALED = GENTLE_DESIGN | {"input_scaling": "sqrt_dp", "lead_tau": 0.4, "k": -0.15}
 
 
 def _products(params):
@@ -25,13 +25,19 @@ def _products(params):
     return [p.product for p in points], all(p.satisfied for p in points)
 
 
-def test_the_default_design_does_not_meet_condition_9_but_comes_closer_than_the_paper_gains():
-    products, holds = _products(L1Params())
+def test_the_default_design_meets_condition_9_where_the_design_before_it_and_the_paper_did_not():
+    # (9) with L = max |θ| of the plant over the envelope, at the well's actuator ζ 0.7 and at
+    # the Monte Carlo's extremes 0.5 and 1.0: measured 0.908, and 0.996 at worst
+    for zeta in (0.5, None, 1.0):
+        points = envelope_condition_9(L1Params(), actuator_zeta=zeta)[1]
+        assert all(p.satisfied for p in points) and max(p.product for p in points) < 0.997
+    gentle, holds = _products(L1Params(**GENTLE_DESIGN))
     # measured 0.92 / 1.05 / 1.40 at ω = −8.37 / −4.97 / −2.45; the paper's gains 1.20-1.57
-    assert not holds and 1.3 < max(products) < 1.5 and min(products) < 1.0
+    assert not holds and 1.3 < max(gentle) < 1.5 and min(gentle) < 1.0
     paper, _ = _products(L1Params.paper())
     assert max(paper) > 1.5 and min(paper) > 1.1
-    assert not all(p.satisfied for p in condition_9(L1Params(), (-8.5, -4.97, -2.4)))  # L = Θ
+    # with L = Θ, the bound of θ̂'s projection set (as Theorem 3 asks), (9) is not met
+    assert not all(p.satisfied for p in condition_9(L1Params(), (-8.5, -4.97, -2.4)))
 
 
 def test_the_paper_structure_with_a_lead_meets_condition_9_but_its_sampled_loop_oscillates():
@@ -42,16 +48,16 @@ def test_the_paper_structure_with_a_lead_meets_condition_9_but_its_sampled_loop_
     assert np.ptp(res["p_bit"][late]) > 1.0  # why it is not the default
 
 
-def test_a_default_design_that_meets_condition_9_misses_the_robustness_target():
+def test_the_design_before_the_default_with_the_gain_of_condition_9_misses_the_robustness_target():
     # more gain through a smaller lead meets (9) (measured 0.90) but, over 200 Monte Carlo
-    # plants, passes the paper_integrated bounds on 89 % (the default: 100 %; target 99 %)
-    products, holds = _products(L1Params(**DEFAULT_LEAD))
+    # plants, passes the paper_integrated bounds on 89 % (the default: 99.5 %; target 99 %)
+    products, holds = _products(L1Params(**GENTLE_LEAD))
     assert holds and max(products) < 0.95
     scenario, bounds = get_scenario("paper_integrated"), bounds_for("paper_integrated")
     plants = draw_plants(200, seed=1)
     passed = {name: float(np.mean(metrics(*run_batch(scenario, plants, "l1", {
         "controller": design}), bounds)["ok"])) for name, design in
-        (("lead", DEFAULT_LEAD), ("default", {}))}
+        (("lead", GENTLE_LEAD), ("default", {}))}
     assert passed["lead"] < 0.95 and passed["default"] >= 0.99
 
 
@@ -73,15 +79,19 @@ def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the
     search = reservoir_step("kick", SEARCH_9)
     assert (search.lowest, search.highest) == (0.0, 1.0)  # closed and fully open
     assert search.lumped_ratio > 1.3
-    default = reservoir_step("kick", {})  # the default: 0.36-0.70
-    assert default.lowest > 0.3 and default.highest < 0.75
+    # the default meets (9) too, and strokes the choke as fully, with the kick sized right
+    default = reservoir_step("kick", {})
+    assert (default.lowest, default.highest) == (0.0, 1.0)
     assert abs(default.lumped_ratio - 1.0) <= 0.2
+    gentle = reservoir_step("kick", GENTLE_DESIGN)  # the design before it: 0.36-0.70
+    assert gentle.lowest > 0.3 and gentle.highest < 0.75
+    assert abs(gentle.lumped_ratio - 1.0) <= 0.2
 
 
 def test_the_scaled_input_narrows_the_gain_spread_and_meets_condition_9_but_not_the_kick_target():
     # the opening's gain moves 3.4x over the envelope (with p_choke); v = z_c sqrt(dp/dp_ref)
     # moves only with β_a (±30 %), so one loop gain kω fits every plant
-    scaled, _ = envelope_condition_9(L1Params(input_scaling="sqrt_dp"))
+    scaled, _ = envelope_condition_9(L1Params())  # the default: input_scaling sqrt_dp
     assert scaled.omega_max / scaled.omega_min == pytest.approx(0.7 / 1.3, rel=1e-9)
     raw = envelope(-0.15)
     assert raw.omega_min / raw.omega_max > 3.3
@@ -101,21 +111,25 @@ def test_the_scaled_input_narrows_the_gain_spread_and_meets_condition_9_but_not_
     assert (kick.lowest, kick.highest) == (0.0, 1.0) and kick.lumped_ratio > 1.5
 
 
-def test_the_closest_scaled_design_meets_condition_9_the_step_adaptation_and_delay_targets():
-    # search_l1_designs.py --scaled --damping --hold, then --polish: (9) 0.908 / 0.996 (ζ 0.7 /
-    # worst of 0.5-1.0), +20 bar to ±1 bar in 14.83 s, kick and loss 0.92 / 0.88 of eq. (7),
-    # ω̂ 17 % of the way after a plugging, the paper's delay claims; what it misses is the
-    # Monte Carlo pass rate on paper_integrated, 98.5 % of 1000 plants (target 99 %; seed 2:
-    # 98.6 %; bench_l1_designs.py --runs 1000), so it is not the default
-    for zeta in (0.5, None, 1.0):
-        points = envelope_condition_9(L1Params(**SCALED_9), actuator_zeta=zeta)[1]
-        assert all(p.satisfied for p in points) and max(p.product for p in points) < 0.997
-    res = simulate(get_scenario("paper_integrated"), {"controller": SCALED_9})
+def test_the_default_meets_the_step_adaptation_and_delay_targets_with_the_gain_of_omega_hat():
+    # the default is search_l1_designs.py's SCALED_9 (--scaled --damping --hold, then
+    # --polish) with Γ_ω raised from 8.38 to 13: +20 bar to ±1 bar in 14.84 s (overshoot
+    # 0.055 bar), kick and loss 0.94 / 0.97 of eq. (7), ω̂ 26 % of the way after a plugging,
+    # the paper's delay claims. The faster ω̂ is what lifts the Monte Carlo pass rate over 99 %
+    # (test_montecarlo.py; SCALED_9: 98.5 %): in the ringing of the least damped actuators ω̂
+    # moves to the stiffer annulus's gain sooner.
+    assert L1Params() == L1Params(**(SCALED_9 | {"gamma_omega": 13.0}))
+    res = simulate(get_scenario("paper_integrated"))
     assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.0
     assert max(res["p_bit"] - 340.0) <= 0.5
     for name in ("kick", "loss"):
-        assert abs(reservoir_step(name, SCALED_9).lumped_ratio - 1.0) <= 0.15, name
-    assert plugging_fraction(SCALED_9) >= 0.15
+        assert abs(reservoir_step(name, {}).lumped_ratio - 1.0) <= 0.1, name
+    assert plugging_fraction({}) >= 0.2
     for name in ("paper_delay_unmodified", "paper_delay_compensated"):
-        claims = check(name, simulate(get_scenario(name), {"controller": SCALED_9}).data)
+        claims = check(name, simulate(get_scenario(name)).data)
         assert all(c.holds for c in claims), "\n".join(map(str, claims))
+    scenario, bounds = get_scenario("paper_integrated"), bounds_for("paper_integrated")
+    plants = draw_plants(1000, seed=1)
+    passed = [float(np.mean(metrics(*run_batch(scenario, plants, "l1", {"controller": d}),
+                                    bounds)["ok"])) for d in ({}, SCALED_9)]
+    assert passed[0] >= 0.99 > passed[1]

@@ -3,7 +3,7 @@ against the simulated loop it linearises."""
 
 import numpy as np
 import pytest
-from mpd_l1_controller.params import L1Params
+from mpd_l1_controller.params import GENTLE_DESIGN, L1Params
 from mpd_rig.linear_loop import loop_poles
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
@@ -17,16 +17,20 @@ def test_default_design_is_unstable_with_the_unmodified_delay_only(tau, tau_0, u
     assert poles.neutral == 2  # u δω̂ + p δθ̂ + δσ̂ = 0 leaves the loop unchanged
 
 
-def test_unstable_pole_is_the_simulated_limit_cycle():
-    # the pole outside the unit circle has the frequency of the oscillation the rig shows
-    poles = loop_poles(L1Params(), 1.0)
-    res = simulate(get_scenario("paper_delay_unmodified"))
+@pytest.mark.parametrize(("design", "rel"), [({}, 0.1), (GENTLE_DESIGN, 0.02)])
+def test_unstable_pole_is_the_simulated_limit_cycle(design, rel):
+    # the pole outside the unit circle has the frequency of the oscillation the rig shows:
+    # GENTLE_DESIGN 0.506 rad/s against 0.498; the default's limit cycle, clipped at the
+    # closed choke for a larger part of each period, runs 8 % faster than its pole (0.805
+    # against 0.743 rad/s)
+    poles = loop_poles(L1Params(**design), 1.0)
+    res = simulate(get_scenario("paper_delay_unmodified"), {"controller": design})
     t, p = res["t"], res["p_bit"]
     late = t >= 300.0
     x = p[late] - np.mean(p[late])
     ups = t[late][1:][(x[:-1] < 0.0) & (x[1:] >= 0.0)]
     omega = 2.0 * np.pi / np.mean(np.diff(ups))
-    assert poles.frequency == pytest.approx(omega, rel=0.02)
+    assert poles.frequency == pytest.approx(omega, rel=rel)
 
 
 def test_estimator_in_the_loop_lowers_the_delay_margin():

@@ -39,7 +39,8 @@ def test_batch_runs_with_the_scaled_input_equal_single_runs():
     scenario, design = get_scenario("paper_pump_drop"), {"input_scaling": "sqrt_dp"}
     plants = mc.draw_plants(3, seed=7)
     _, _, p = mc.run_batch(scenario, plants, "l1", {"controller": design})
-    _, _, unscaled = mc.run_batch(scenario, plants, "l1")
+    _, _, unscaled = mc.run_batch(scenario, plants, "l1", {"controller": {
+        "input_scaling": "opening"}})
     assert np.max(np.abs(p - unscaled)) > 0.05
     for i in range(3):
         single = single_run(scenario, plants, i, "l1", design)
@@ -153,8 +154,9 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path, scenario_
 @pytest.mark.parametrize(("name", "passing", "winning"), [("paper_integrated", 0.99, 0.5),
                                                           ("paper_pump_drop", 0.95, 0.9)])
 def test_the_default_design_meets_the_monte_carlo_targets(name, passing, winning):
-    # issue 10, item 2, at README's N = 1000, seed 1 (measured: pass 100 % and 100 %, IAE win
-    # 54.1 % and 100 %; the paper's structure: 97.2 % / 93.0 %, 1.9 % / 98.6 %)
+    # issue 10, item 2, at README's N = 1000, seed 1 (measured: pass 99.4 % and 100 %, IAE win
+    # 93.4 % and 100 %; GENTLE_DESIGN 100 % / 100 %, 54.1 % / 100 %; the paper's structure:
+    # 97.2 % / 93.0 %, 1.9 % / 98.6 %)
     bounds = mc.bounds_for(name)
     chunk = mc.run_chunk(get_scenario(name), bounds, mc.chunk_seeds(1, 1)[0], 1000)
     result = mc.study_result(name, 1, bounds, [chunk])

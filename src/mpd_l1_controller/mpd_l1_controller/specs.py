@@ -61,7 +61,8 @@ CORE = (
               0.01, 100.0),
     ParamSpec("design_actuator_zeta", _D.design_actuator_zeta, "damping of the actuator model "
               "F(s) used by the lead of D(s), condition (9) and predictor_input: "
-              "actuator_model", "", 0.01, 10.0),
+              "actuator_model (a design choice, not the well's actuator_zeta: the default "
+              "lead is built on a less damped actuator than the well's)", "", 0.01, 10.0),
     ParamSpec("predictor_input", _D.predictor_input, "opening seen by the predictor (10), the "
               "omega_hat regressor (11a) and eta_hat of the control law (12): the command u_c, "
               "or the opening the design actuator model F(s) (design_actuator_wn, "
@@ -131,7 +132,7 @@ PI_NAMES = tuple(s.name for s in PI)
 WELL = {
     "input_period": "sample_time", "r": "operating_point.r", "p_pore": "window.p_pore",
     "p_frac": "window.p_frac", "design_actuator_wn": "choke.actuator_wn",
-    "design_actuator_zeta": "choke.actuator_zeta", "choke_p_0": "choke.p_0",
+    "choke_p_0": "choke.p_0",
     "p_envelope_min": "sensors.p_envelope_min", "p_envelope_max": "sensors.p_envelope_max",
     "q_max": "sensors.q_max", "flow_tolerance": "sensors.flow_tolerance",
     "future_tolerance": "sensors.future_tolerance",

@@ -9,6 +9,7 @@ from mpd_l1_controller.runtime import MODE_HOLD, MODE_L1, ControllerRuntime
 DT = 0.01  # plant sample period (s)
 T = 0.05  # control period (s), the default
 T0 = 0.003  # first sample, the grid's origin: not a multiple of T
+P_CHOKE = 92.483  # measured choke pressure (bar), for the default input_scaling: sqrt_dp
 
 
 def _feed(rt, k0, k1, p_est=320.0):
@@ -16,7 +17,7 @@ def _feed(rt, k0, k1, p_est=320.0):
     commands = []
     for k in range(k0, k1):
         t = T0 + k * DT
-        cmd = rt.process(t, p_est, None, 0.3576).command
+        cmd = rt.process(t, p_est, None, 0.3576, P_CHOKE).command
         if cmd is not None:
             commands.append((t, cmd.mode))
     return commands, k1 - k0

@@ -7,7 +7,7 @@ import pytest
 from mpd_l1_controller.controller import L1Controller
 from mpd_l1_controller.design_check import condition_9, format_report
 from mpd_l1_controller.l1_norm import controllable_form, l1_norm
-from mpd_l1_controller.params import L1Params
+from mpd_l1_controller.params import GENTLE_DESIGN, L1Params
 
 
 def test_l1_norm_of_known_transfer_functions():
@@ -140,11 +140,12 @@ def test_runtime_holds_the_opening_without_usable_feedback():
     from mpd_l1_controller.runtime import MODE_HOLD, MODE_L1, ControllerRuntime
 
     rt = ControllerRuntime()
-    first = rt.process(0.0, 320.0, None, 0.3576).command
+    p_choke = 92.483  # bar, for the default input_scaling: sqrt_dp
+    first = rt.process(0.0, 320.0, None, 0.3576, p_choke).command
     assert first.mode == MODE_L1
-    held = rt.process(0.05, float("nan"), None, 0.0).command
+    held = rt.process(0.05, float("nan"), None, 0.0, p_choke).command
     assert held.mode == MODE_HOLD and held.u_c == first.u_c and held.output is None
-    again = rt.process(0.10, 320.0, None, 0.0).command
+    again = rt.process(0.10, 320.0, None, 0.0, p_choke).command
     assert again.mode == MODE_L1 and math.isfinite(again.u_c)
 
 
@@ -154,13 +155,15 @@ def _run(params, pressures):
     return [ctl.step(p, 340.0) for p in pressures]
 
 
-#: a 10 bar drop: the command falls into the rate limit at the fifth step (measured)
+#: a 10 bar drop: the command falls into the rate limit at the fifth step (measured with
+#: GENTLE_DESIGN, the opening design: the hold does not depend on the gains)
 DROP = [340.0] + [330.0] * 5
+GENTLE = L1Params(**GENTLE_DESIGN)
 
 
 @pytest.mark.parametrize("hold", [False, True])
 def test_hold_omega_limited_keeps_omega_hat_after_a_limited_command(hold):
-    out = _run(L1Params(hold_omega_limited=hold), DROP)
+    out = _run(GENTLE.replace(hold_omega_limited=hold), DROP)
     assert not any(o.rate_limited or o.saturated for o in out[:4]) and out[4].rate_limited
     assert out[4].omega_hat != out[3].omega_hat  # the step before the limit adapts
     assert out[5].sigma_hat != out[4].sigma_hat  # σ̂ (and θ̂) adapt on
@@ -171,7 +174,7 @@ def test_hold_omega_limited_acts_per_run_in_a_batch():
     # two runs in one batch, only the second driven into the rate limit: only its ω̂ is held,
     # and each run equals the same run alone
     gentle = [340.0] + [345.0] * 5
-    params = L1Params(hold_omega_limited=True)
+    params = GENTLE.replace(hold_omega_limited=True)
     batch = _run(params.replace(tau_0=np.array([0.0, 0.0])),
                  [np.array(pair) for pair in zip(gentle, DROP, strict=True)])
     assert not batch[4].rate_limited[0] and batch[4].rate_limited[1]

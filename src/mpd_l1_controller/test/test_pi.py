@@ -57,15 +57,16 @@ def test_scalar_and_batch_steps_agree():
 
 def test_runtime_selects_and_switches_bumplessly():
     rt = ControllerRuntime({"controller_type": "pi"})
+    p_choke = 92.483  # bar, for the L1's default input_scaling: sqrt_dp
     assert isinstance(rt.controller, PIController)
-    assert rt.process(0.0, 340.0, None, 0.316).command.mode == MODE_PI
+    assert rt.process(0.0, 340.0, None, 0.316, p_choke).command.mode == MODE_PI
     for k in range(1, 20):
-        rt.process(0.05 * k, 340.0, None, 0.0)
+        rt.process(0.05 * k, 340.0, None, 0.0, p_choke)
     rt.set_parameter("controller_type", "l1")
-    cmd = rt.process(1.0, 340.0, None, 0.0).command
+    cmd = rt.process(1.0, 340.0, None, 0.0, p_choke).command
     assert cmd.mode == MODE_L1 and cmd.u_c == pytest.approx(0.316, abs=1e-3)
     rt.set_parameter("controller_type", "pi")
-    cmd = rt.process(1.05, 340.0, None, 0.0).command
+    cmd = rt.process(1.05, 340.0, None, 0.0, p_choke).command
     assert cmd.mode == MODE_PI and cmd.u_c == pytest.approx(0.316, abs=1e-3)
     with pytest.raises(ValueError, match="above its maximum"):
         rt.set_parameter("pi_kp", 0.1)

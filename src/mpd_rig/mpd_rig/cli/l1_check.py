@@ -56,6 +56,11 @@ def main(argv: list[str] | None = None) -> int:
     if not all(pt.satisfied for pt in points):
         print("\nCondition (9) is sufficient only; where it is not met, stability rests on the "
               "simulated envelope (tests and Monte Carlo), not on Theorem 3.")
+    elif not all(pt.satisfied for pt in runtime.design_check()):
+        print(f"\nCondition (9) holds over the plant envelope with L = max |theta| of the plant "
+              f"({env.theta_bound:.3f}), at every actuator damping above; with L = Theta = "
+              f"{p.theta_bound:g}, the bound of theta_hat's projection set that Theorem 3 takes, "
+              f"it does not (first table).")
     return 0
 
 
