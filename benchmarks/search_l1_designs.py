@@ -125,7 +125,8 @@ def main() -> int:
     p.add_argument("--polish", type=int, metavar="N",
                    help="instead of the global search, N Nelder-Mead evaluations from --start")
     p.add_argument("--start", default="{}", help="JSON design the search (one member of its "
-                   "first generation) or the polish starts from; missing parameters as in GENTLE_DESIGN")
+                   "first generation) or the polish starts from; missing parameters as in "
+                   "GENTLE_DESIGN")
     p.add_argument("--log", help="append every design scored to this JSON-lines file")
     args = p.parse_args()
     from mpd_l1_controller.params import GENTLE_DESIGN

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from mpd_l1_controller.params import (
     GAMMAS,
-    LAWS,
     GENTLE_DESIGN,
+    LAWS,
     PAPER_DESIGN,
     PREDICTOR_INPUTS,
     RENAMED,
