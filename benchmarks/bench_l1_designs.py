@@ -12,7 +12,8 @@ overshoot ≤ 0.5 bar, |z| > 1 with the unmodified delay only, pass ≥ 99 % / �
 / ≥ 90 %; and the adaptation's (item 1): the lumped estimate θ̂p̄ + σ̂ across a kick and a
 loss within 20 % of eq. (7), ω̂ 10 % of the way to a plugged choke's gain in 120 s.
 ``--grid`` adds every combination of ``--lead`` and ``--k`` (``--scaled``: with
-``input_scaling: sqrt_dp``).
+``input_scaling: sqrt_dp``), ``--design JSON`` a design of your own (parameters over the
+defaults), ``--only-given`` leaves out the named designs.
 
 ``bash scripts/bench.sh --only designs`` (about 10 s per design at 200 plants).
 """
@@ -20,6 +21,7 @@ loss within 20 % of eq. (7), ω̂ 10 % of the way to a plugged choke's gain in 1
 from __future__ import annotations
 
 import itertools
+import json
 
 import numpy as np
 from benchlib import emit, figure, log, parser
@@ -166,8 +168,21 @@ def main() -> int:
     p.add_argument("--k", type=float, nargs="+", default=[-0.1, -0.15, -0.2])
     p.add_argument("--scaled", action="store_true",
                    help="the --grid designs with input_scaling: sqrt_dp")
+    p.add_argument("--design", action="append", default=[], metavar="JSON",
+                   help="also this design: controller parameters over the defaults, e.g. "
+                   "'{\"gamma_omega\": 14}' (repeatable)")
+    p.add_argument("--only-given", action="store_true",
+                   help="only the --design and --grid designs, not the named ones")
     args = p.parse_args()
-    designs = dict(DESIGNS)
+    designs = {} if args.only_given else dict(DESIGNS)
+    for text in args.design:
+        try:
+            design = json.loads(text)
+        except json.JSONDecodeError as exc:
+            p.error(f"--design {text!r}: not JSON: {exc}")
+        if not isinstance(design, dict):
+            p.error(f"--design {text!r}: expected a JSON object of controller parameters")
+        designs[f"given_{'_'.join(f'{k}_{v}' for k, v in design.items())}"] = design
     if args.grid:
         for lead, k in itertools.product(args.lead, args.k):
             scaling = "sqrt_dp" if args.scaled else "opening"

@@ -60,6 +60,8 @@
     a_r: -0.396
     # time constant of the lead of D(s) = d_F(s)/(wn^2 s (lead_tau s + 1)^2), which cancels the modelled actuator lag; 0: D(s) = 1/s [s]
     lead_tau: 0.324
+    # damping of the actuator model F(s) used by the lead of D(s), condition (9) and predictor_input: actuator_model (a design choice, not the well's actuator_zeta: the default lead is built on a less damped actuator than the well's)
+    design_actuator_zeta: 0.628
     # opening seen by the predictor (10), the omega_hat regressor (11a) and eta_hat of the control law (12): the command u_c, or the opening the design actuator model F(s) (design_actuator_wn, design_actuator_zeta) predicts from it (one of: command, actuator_model)
     predictor_input: actuator_model
     # error feedback k_sp of the predictor (10), -k_sp (p_hat - p_bar_bit): the prediction error decays at a_m - k_sp, which damps the adaptation loop; 0: the paper's predictor [1/s]

@@ -102,10 +102,11 @@ def test_lockstep_with_the_paper_structure_matches_offline(rig):
     assert compare(ros, default) > 0.01  # the design does change the run
 
 
-def test_lockstep_with_the_scaled_input_matches_offline(rig):
-    # input_scaling: sqrt_dp: the node keeps its top-side subscription and scales the L1's
-    # input by each control instant's measured p_choke, which the pump drop moves (94 -> 69 bar)
-    design = {"input_scaling": "sqrt_dp"}
+def test_lockstep_with_the_opening_as_input_matches_offline(rig):
+    # the default's input_scaling: sqrt_dp scales the L1's input by each control instant's
+    # measured p_choke, which the pump drop moves (94 -> 69 bar; the paper scenarios above run
+    # it); with input_scaling: opening (GENTLE_DESIGN's) p_choke is not used
+    design = {"input_scaling": "opening"}
     ros, _ = ros_run(rig, "paper_pump_drop", params={"controller": design})
     offline = simulate(get_scenario("paper_pump_drop"), {"controller": design}).data
     assert_identical(ros, offline)

@@ -230,7 +230,9 @@ def test_setpoint_steps_scenario_segments_and_settling():
     assert [s.cause for s in k.segments] == ["start"] + ["r+event"] * 6
     assert [s.t_end for s in k.segments] == pytest.approx([100.0 * i for i in range(1, 8)])
     wait, *steps = k.segments
-    assert not wait.has_step and wait.u_c_travel == 0.0  # the wait: nothing moves
+    # the wait: nothing moves but rounding (4e-9 of travel in 100 s: the scaled input's
+    # z_c = v/s round-trips through the measured p_choke, which then varies by 1e-10 bar)
+    assert not wait.has_step and wait.u_c_travel < 1e-7
     assert [s.step for s in steps] == [10.0, -10.0, 20.0, -20.0, 30.0, -30.0]
     assert k.steps == steps
     for s in steps:
