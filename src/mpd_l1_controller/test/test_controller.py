@@ -170,6 +170,22 @@ def test_hold_omega_limited_keeps_omega_hat_after_a_limited_command(hold):
     assert bool(out[5].omega_hat == out[4].omega_hat) is hold
 
 
+@pytest.mark.parametrize("restart", ["reset", "load_state_vector"])
+def test_a_restart_forgets_a_limited_command(restart):
+    # the hold acts at the sample after a limited command only: after a reset or a loaded
+    # state (which carries no limit, an equilibrium's) the first step adapts ω̂ again
+    ctl = L1Controller(GENTLE.replace(hold_omega_limited=True), 0.05)
+    ctl.reset(340.0, 0.36, 340.0)
+    assert [ctl.step(p, 340.0) for p in DROP][-1].rate_limited
+    if restart == "reset":
+        ctl.reset(340.0, 0.36, 340.0)
+    else:
+        ctl.load_state_vector(ctl.state_vector())
+    before = ctl.law.omega_hat
+    out = ctl.step(330.0, 340.0)
+    assert out.omega_hat != before
+
+
 def test_hold_omega_limited_acts_per_run_in_a_batch():
     # two runs in one batch, only the second driven into the rate limit: only its ω̂ is held,
     # and each run equals the same run alone

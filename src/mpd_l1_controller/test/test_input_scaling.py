@@ -111,7 +111,7 @@ def test_without_a_usable_choke_pressure_the_runtime_holds():
     for i, bad in enumerate((None, math.nan, 5000.0)):
         assert rt.process(0.05 * (i + 1), 330.0, None, 0.3, bad).command.mode == MODE_HOLD
     assert "p_choke" in rt.choke_problem(math.nan)
-    with pytest.raises(ValueError, match="needs the measured p_choke"):
+    with pytest.raises(ValueError, match=r"^input_scaling = sqrt_dp needs the measured p_choke$"):
         L1Controller(_params(input_scaling="sqrt_dp"), T).reset(330.0, 0.3, 330.0)
     # the PI and the opening design do not use it
     assert not ControllerRuntime({"controller_type": "pi"}).needs_choke
