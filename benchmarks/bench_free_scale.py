@@ -14,7 +14,8 @@ time_scale".
 
 A/B (``--baseline DIR``): each run is also made on the baseline's rig (this script's
 ``one_scale`` under DIR's python, benchlib.run_on), alternating this, baseline; figures
-``NAME.baseline``.
+``NAME.baseline``. ``--load N`` runs N busy loops (one core each) beside every run, on both
+sides: the rig on a loaded machine, as beside the test suite.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 from benchlib import (
+    BusyLoad,
     CpuPoller,
     check_alive,
     check_exit,
@@ -128,7 +130,8 @@ def run_notes(r: dict) -> list[str]:
     return notes
 
 
-def figures(per_scale: list[tuple[float, list[dict]]], repeats: int, sfx: str) -> dict:
+def figures(per_scale: list[tuple[float, list[dict]]], repeats: int, sfx: str,
+            load: int = 0) -> dict:
     """The figures of one side's runs per scale (names suffixed ``sfx``)."""
     figs: dict = {}
     passed = {scale: all(r["passed"] for r in runs) for scale, runs in per_scale}
@@ -140,7 +143,9 @@ def figures(per_scale: list[tuple[float, list[dict]]], repeats: int, sfx: str) -
                       for scale, _ in per_scale)
     figure(figs, f"free.highest_passing_scale{sfx}", best, "x",
            f"p_bit within {TOLERANCE} bar of offline at every sample, no sample lost, in each "
-           f"of {repeats} runs, with the monitor; tried {tried}; target >= {TARGET:g}x: "
+           f"of {repeats} runs, with the monitor"
+           + (f", {load} busy loop(s) beside each run" if load else "")
+           + f"; tried {tried}; target >= {TARGET:g}x: "
            + ("met" if met else "TARGET MISSED")
            + ("; NOT MONOTONIC: a lower scale failed" if nonmono else ""))
     for scale, runs in per_scale:
@@ -155,9 +160,9 @@ def figures(per_scale: list[tuple[float, list[dict]]], repeats: int, sfx: str) -
 
 
 def measure(scales: tuple[float, ...] = SCALES, repeats: int = 2,
-            baseline: Path | None = None) -> dict:
-    """Each scale up to ``repeats`` times per side; it passes only if every run passes (a
-    failed run ends that scale's repeats)."""
+            baseline: Path | None = None, load: int = 0) -> dict:
+    """Each scale up to ``repeats`` times per side, with ``load`` busy loops beside each run;
+    a scale passes only if every run passes (a failed run ends that scale's repeats)."""
     both = sides(baseline)
     per_scale: dict = {side: [] for side in both}
     for scale in scales:
@@ -168,7 +173,8 @@ def measure(scales: tuple[float, ...] = SCALES, repeats: int = 2,
                     continue
                 log(f"free-running x{scale:g} ({side.label}) run {i + 1}: "
                     f"~{100.0 / scale + 6:.0f} s ...")
-                r = run_on(side, one_scale, scale=scale, run=i + 1, suffix=side.suffix)
+                with BusyLoad(load):
+                    r = run_on(side, one_scale, scale=scale, run=i + 1, suffix=side.suffix)
                 log(f"free-running x{scale:g} ({side.label}) run {i + 1}: max |dp_bit| "
                     f"{r['max_dev']:.3f} bar at t = {r['worst_t']:.2f} s, lost {r['lost']}, "
                     f"achieved x{r['rtf']:.1f}, {'pass' if r['passed'] else 'FAIL'}")
@@ -177,7 +183,7 @@ def measure(scales: tuple[float, ...] = SCALES, repeats: int = 2,
             per_scale[side].append((scale, runs[side]))
     figs: dict = {}
     for side in both:
-        figs.update(figures(per_scale[side], repeats, side.suffix))
+        figs.update(figures(per_scale[side], repeats, side.suffix, load))
     return figs
 
 
@@ -186,10 +192,12 @@ def main() -> int:
     p.add_argument("--scales", type=lambda s: tuple(float(x) for x in s.split(",")),
                    default=SCALES, help="comma-separated, increasing, e.g. 10,20,50")
     p.add_argument("--repeats", type=int, default=2, help="runs per scale (until one fails)")
+    p.add_argument("--load", type=int, default=0,
+                   help="busy loops (one core each) beside every run, on both sides")
     args = p.parse_args()
     if args.call:
         return serve_call(args, globals())
-    emit(measure(args.scales, args.repeats, args.baseline), args.json)
+    emit(measure(args.scales, args.repeats, args.baseline, args.load), args.json)
     return 0
 
 

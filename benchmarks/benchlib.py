@@ -286,6 +286,29 @@ def check_alive(rig, names: Iterable[str]) -> None:
 _TICK = os.sysconf("SC_CLK_TCK")
 
 
+class BusyLoad:
+    """``n`` busy-loop processes (one core each) for the length of a ``with`` block: other
+    load on the machine, as a test suite running beside a run puts on it."""
+
+    def __init__(self, n: int) -> None:
+        if n < 0:
+            raise ValueError(f"the number of busy loops must be >= 0, got {n}")
+        self.n = n
+        self.procs: list[subprocess.Popen] = []
+
+    def __enter__(self) -> BusyLoad:
+        self.procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+                      for _ in range(self.n)]
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for proc in self.procs:
+            proc.kill()
+        for proc in self.procs:
+            proc.wait()
+        self.procs = []
+
+
 def cpu_seconds(pid: int) -> float | None:
     """utime + stime of a process (all its threads) in seconds, None once it is gone."""
     try:

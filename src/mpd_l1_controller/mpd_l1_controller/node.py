@@ -144,6 +144,8 @@ class ControllerNode(Node):
             if problem:  # kept as NaN: that sample is answered with a hold
                 self.health.reject(topics.TOPSIDE.name, f"p_choke of step {step}", problem)
             self._chokes[step] = math.nan if problem else p_choke
+            if self.runtime.u_c is not None:  # started: the held opening is not needed
+                continue
             if not (math.isfinite(u) and 0.0 <= u <= 1.0):
                 self.health.reject(topics.TOPSIDE.name, f"top-side sample {step}",
                                    f"u_c_held = {u!r} is not an opening in [0, 1]")
