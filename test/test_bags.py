@@ -18,7 +18,9 @@ from mpd_common.ros.time import to_time_msg
 from mpd_interfaces.msg import BottomholeEstimateFrame, BottomholeTruthFrame, TopsideFrame
 from mpd_l1_controller.params import PAPER_DESIGN
 from mpd_rig.bagio import BagWriter, read_run
+from mpd_rig.design import SCALED_9
 from mpd_rig.launcher import executable
+from mpd_rig.migrate import is_current
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
 from rclpy.serialization import serialize_message
@@ -258,32 +260,45 @@ def test_messages_dds_reports_lost_to_the_recorder_are_counted_and_named(rig, ro
 PER_SAMPLE_BAG = Path(__file__).parent / "data" / "per_sample_bag"
 
 
-def test_a_per_sample_bag_reads_as_the_same_run(tmp_path):
-    data, events = read_run(PER_SAMPLE_BAG)
-    # recorded with the design that was then the default: the paper's structure
+def _reads_as_its_offline_run(bag: Path, design: dict, tmp_path: Path) -> None:
+    """The bag (12 s of telemetry_bias, recorded with ``design``) reads as the offline run,
+    and mpd-kpi and mpd-plot take it."""
+    data, _ = read_run(bag)
     offline = simulate(replace(get_scenario("telemetry_bias"), duration=12.0),
-                       {"controller": PAPER_DESIGN}).data
+                       {"controller": design}).data
     assert len(data["t"]) == len(offline["t"]) == 1201
-    for column in ("p_bit", "p_bit_est", "u_c", "q_pump", "omega_hat"):
+    for column in ("p_bit", "p_bit_est", "zeta_est", "u_c", "q_pump", "omega_hat"):
         assert np.max(np.abs(data[column] - offline[column])) < 1e-9, column
     for tool, args in (("mpd-kpi", ["--json", str(tmp_path / "kpi.json")]),
                        ("mpd-plot", ["--out", str(tmp_path / "p.png")])):
-        out = __import__("subprocess").run([executable(tool), str(PER_SAMPLE_BAG), *args],
+        out = __import__("subprocess").run([executable(tool), str(bag), *args],
                                            capture_output=True, text=True, timeout=120)
         assert out.returncode == 0, out.stderr
+
+
+def _replay_into(live, node: str, bag: Path, replayed: list[str]):
+    """Replay ``replayed`` of ``bag`` (x5, its clock) into a live ``node`` of the rig
+    ``live``, recording /mpd/estimate in estimate_bag; the rig, once that bag is closed."""
+    live.start_node(node)
+    live.start_recorder("estimate_bag", topics=["/mpd/estimate"])
+    replay = live.start("replay", [executable("mpd-replay"), str(bag), "--rate", "5",
+                                   "--topics", *replayed, "--clock",
+                                   "--wait-for", f"{node},recorder"])
+    assert replay.wait(timeout=240.0) == 0, live.log("replay")
+    live.stop("recorder")  # SIGTERM: it takes what is queued, then closes the bag
+    return live
+
+
+def test_a_per_sample_bag_reads_as_the_same_run(tmp_path):
+    # recorded with the design that was then the default: the paper's structure
+    _reads_as_its_offline_run(PER_SAMPLE_BAG, PAPER_DESIGN, tmp_path)
 
 
 @pytest.mark.wallclock
 def test_a_per_sample_bag_replays_as_frames_into_a_live_estimator(rig):
     """The re-estimate recipe on a bag recorded before the frames: same estimates."""
-    live = rig(sub="replay_old", scenario="telemetry_bias")
-    live.start_node("estimator")
-    live.start_recorder("estimate_bag", topics=["/mpd/estimate"])
-    replay = live.start("replay", [executable("mpd-replay"), str(PER_SAMPLE_BAG), "--rate", "5",
-                                   "--topics", "/mpd/topside", "/mpd/telemetry", "--clock",
-                                   "--wait-for", "estimator,recorder"])
-    assert replay.wait(timeout=240.0) == 0, live.log("replay")
-    live.stop("recorder")  # SIGTERM: it takes what is queued, then closes the bag
+    live = _replay_into(rig(sub="replay_old", scenario="telemetry_bias"), "estimator",
+                        PER_SAMPLE_BAG, ["/mpd/topside", "/mpd/telemetry"])
     again = flat(rosbags_read(live.workdir / "estimate_bag", "/mpd/estimate"),
                  "step", "p_bit_est", "p_bit_correction")
     recorded = [(m.step, m.p_bit_est, m.p_bit_correction)
@@ -292,6 +307,44 @@ def test_a_per_sample_bag_replays_as_frames_into_a_live_estimator(rig):
     recorded = sorted({s[0]: s for s in recorded}.values())
     assert len(again) == len(recorded) == 1201
     assert again == recorded
+
+
+#: a bag of frames recorded by the rig before the estimate frame carried p_choke (2026-12-24,
+#: commit 337918b, its default design): `run_rig.sh --scenario telemetry_bias --duration 12`
+FRAME_BAG = Path(__file__).parent / "data" / "frame_bag"
+ESTIMATE_TYPE = "mpd_interfaces/msg/BottomholeEstimateFrame"
+
+
+def _stored_schema(bag: Path, topic: str) -> str:
+    with (bag / "bag_0.mcap").open("rb") as f:
+        summary = make_reader(f).get_summary()
+    schema_id = next(c.schema_id for c in summary.channels.values() if c.topic == topic)
+    return summary.schemas[schema_id].data.decode()
+
+
+def test_a_frame_bag_recorded_before_p_choke_reads_as_the_same_run(tmp_path):
+    # the bag's estimate frames are of the older definition: they are read with it
+    assert not is_current(ESTIMATE_TYPE, _stored_schema(FRAME_BAG, "/mpd/estimate"))
+    assert is_current("mpd_interfaces/msg/TopsideFrame",
+                      _stored_schema(FRAME_BAG, "/mpd/topside"))
+    _reads_as_its_offline_run(FRAME_BAG, SCALED_9 | {"gamma_omega": 13.0}, tmp_path)
+
+
+@pytest.mark.wallclock
+def test_an_older_estimate_frame_replays_as_todays_type_which_a_scaled_controller_refuses(rig):
+    live = _replay_into(rig(sub="replay_estimate", scenario="telemetry_bias"), "controller",
+                        FRAME_BAG, ["/mpd/estimate"])
+    fields = ("step", "t", "p_bit_est", "q_bit_est", "zeta_est", "p_bit_correction", "valid")
+    recorded = flat(rosbags_read(FRAME_BAG, "/mpd/estimate"), *fields)
+    replayed = rosbags_read(live.workdir / "estimate_bag", "/mpd/estimate")
+    assert sorted(set(flat(replayed, *fields))) == sorted(set(recorded))
+    assert len(recorded) == 1201
+    # not in the recording: NaN, one per sample ("not recorded")
+    assert all(len(f.p_choke) == len(f.step) and np.isnan(f.p_choke).all() for _, f in replayed)
+    # the default L1 (sqrt_dp) needs the measured p_choke: it refuses those, and says why
+    assert re.search(r"estimate for step \d+: p_choke = nan is not finite",
+                     live.log("controller")), \
+        live.log("controller")[-3000:]
 
 
 def _truth_bag(bag: Path) -> Path:

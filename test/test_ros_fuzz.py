@@ -50,12 +50,13 @@ def _topside(field, value, timing):
     return make_frame(TopsideFrame, step=[step], t=[t], dt=0.01, **columns)
 
 
-def _estimate(value, timing):
+def _estimate(field, value, timing):
     step, t = (STEP, T) if timing is None else timing
-    p = value if timing is None else 330.0
-    fields = dict(p_bit_est=p, q_bit_est=0.01, zeta_est=0.0, q_bit_hat=0.01, zeta_hat=0.0,
-                  p_pump_err=0.0, q_bit_residual=0.0, p_bit_correction=0.0,
+    fields = dict(p_choke=20.0, p_bit_est=330.0, q_bit_est=0.01, zeta_est=0.0, q_bit_hat=0.01,
+                  zeta_hat=0.0, p_pump_err=0.0, q_bit_residual=0.0, p_bit_correction=0.0,
                   telemetry_age=math.nan, valid=True)
+    if timing is None:
+        fields[field] = value
     columns = {k: [v] for k, v in fields.items()}
     if not math.isfinite(value) and value < 0:  # a frame without samples
         columns = {k: [] for k in columns}
@@ -90,8 +91,9 @@ def bad_messages():
     topside = st.builds(lambda f, v, tm: (topics.TOPSIDE.name, "estimator", _topside(f, v, tm)),
                         st.sampled_from(["p_pump", "p_choke", "q_pump", "q_choke", "q_back",
                                          "z_c", "shape"]), BAD, timing)
-    estimate = st.builds(lambda v, tm: (topics.ESTIMATE.name, "controller", _estimate(v, tm)),
-                         BAD, timing)
+    estimate = st.builds(lambda f, v, tm: (topics.ESTIMATE.name, "controller",
+                                           _estimate(f, v, tm)),
+                         st.sampled_from(["p_bit_est", "p_choke"]), BAD, timing)
     command = st.builds(lambda v, tm: (topics.COMMAND.name, "plant", _command(v, tm)),
                         st.one_of(BAD, st.sampled_from([-0.5, 1.5])), timing)
     telemetry = st.builds(lambda v, w: (topics.TELEMETRY.name, "estimator", _telemetry(v, w)),

@@ -2,7 +2,8 @@
 
 Thin ROS shell over :class:`mpd_estimator.runtime.EstimatorRuntime`. Driven by the
 measurements it receives, not by timers: every top-side sample produces one estimate, and
-every top-side frame one estimate frame (its samples in order). A sample is processed only
+every top-side frame one estimate frame (its samples in order), which also carries each
+sample's measured p_choke for a controller that scales its input by it. A sample is processed only
 once every telemetry word the plant published up to it has arrived
 (TopsideFrame.telemetry_count), so the order of the two topics cannot change results; a word
 that came and was refused is not waited for.
@@ -51,8 +52,9 @@ NODE_SPECS = {s.name: s for s in (
 
 _WORDS_AHEAD = 16  # telemetry words that may arrive before the top-side sample announcing them
 _TOPSIDE_FIELDS = per_sample_fields(TopsideFrame)  # every array must be as long as step
-#: the estimate frame's per-sample fields, in the order of :meth:`EstimatorNode._row`
-_FIELDS = ("step", "t", "p_bit_est", "q_bit_est", "zeta_est", "q_bit_hat", "zeta_hat",
+#: the estimate frame's per-sample fields, in the order of the rows of
+#: :meth:`EstimatorNode._add_row`
+_FIELDS = ("step", "t", "p_choke", "p_bit_est", "q_bit_est", "zeta_est", "q_bit_hat", "zeta_hat",
            "p_pump_err", "q_bit_residual", "p_bit_correction", "telemetry_age", "valid")
 
 
@@ -62,6 +64,7 @@ class _Sample(NamedTuple):
     step: int
     t: float
     p_pump: float
+    p_choke: float
     q_pump: float
     telemetry_count: int
 
@@ -147,8 +150,8 @@ class EstimatorNode(Node):
                 self._count_base = count
                 self._words_used = count
             self._announced = max(self._announced, count)
-            self._waiting.append((_Sample(msg.step[i], msg.t[i], msg.p_pump[i], msg.q_pump[i],
-                                          count), bad))
+            self._waiting.append((_Sample(msg.step[i], msg.t[i], msg.p_pump[i],
+                                          msg.p_choke[i], msg.q_pump[i], count), bad))
         self._drain()
 
     def _check_stale(self) -> None:
@@ -196,7 +199,7 @@ class EstimatorNode(Node):
         t = msg.t
         if bad:
             if self._last_row is not None:  # answer, marked invalid, so the chain keeps time
-                self._add_row((msg.step, t, *self._last_row[2:-1], False),
+                self._add_row((msg.step, t, msg.p_choke, *self._last_row[3:-1], False),
                               f"rejected input: {bad}")
             return
         gap = t - self.runtime.t
@@ -211,7 +214,7 @@ class EstimatorNode(Node):
                   "ok" if e.valid else "warming up after a re-initialisation")
         if resumed or "topside_stale" in self.health.alarms.active:
             self.health.alarm("topside_stale", False, t=t)
-        self._add_row((msg.step, t, e.p_bit, e.q_bit, r.zeta, r.q_bit_hat, r.zeta_hat,
+        self._add_row((msg.step, t, msg.p_choke, e.p_bit, e.q_bit, r.zeta, r.q_bit_hat, r.zeta_hat,
                        r.p_pump_err, r.q_bit_residual, e.correction, e.telemetry_age,
                        bool(e.valid)), status)
 

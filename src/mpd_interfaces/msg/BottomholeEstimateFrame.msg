@@ -10,6 +10,11 @@ std_msgs/Header header
 uint64[] step
 # Simulation time of that measurement [s].
 float64[] t
+# Measured choke pressure p_choke [bar] of that top-side sample, as the estimator received it:
+# a controller that scales its input by p_choke (the L1's input_scaling sqrt_dp) takes it
+# from here and needs no top-side subscription. Empty in frames of bags recorded before
+# 2026-12-24.
+float64[] p_choke
 
 # Filtered bottomhole pressure estimate p_bar_bit [bar] (includes p_bit_correction).
 float64[] p_bit_est

@@ -9,9 +9,9 @@ estimate frames it receives, sample by sample in order. Sample k is processed on
 needs has arrived: the estimate of sample k, the true p_bit of sample k when ``feedback`` is
 ``truth`` (decoupled mode), and, before the first command, the top-side sample k (the choke
 set-point the plant holds, ``u_c_held``, starts the controller bumplessly, also after a
-restart mid-run), and every top-side sample k while an L1 with ``input_scaling: sqrt_dp``
-runs (it scales its input by the measured p_choke). At control instants (normally the newest
-sample of a frame) it publishes the choke command and its state.
+restart mid-run). An L1 with ``input_scaling: sqrt_dp`` scales its input by the measured
+p_choke of sample k, which the estimate frame carries. At control instants (normally the
+newest sample of a frame) it publishes the choke command and its state.
 
 Safety: estimates are checked on arrival (step against stamp, order, no stamp from the
 future, p̄_bit inside the envelope); an unusable one in sequence is answered with a hold.
@@ -80,9 +80,8 @@ class ControllerNode(Node):
                                                topics.CONTROLLER_STATE.qos)
         self.create_subscription(BottomholeEstimateFrame, topics.ESTIMATE.name,
                                  self._on_estimate, topics.ESTIMATE.live_qos)
-        # the measured opening is needed only to start bumplessly (and p_choke only by an L1
-        # with sqrt_dp), the true p_bit only in decoupled mode: those subscriptions exist
-        # only while needed (they cost callbacks)
+        # the measured opening is needed only to start bumplessly, the true p_bit only in
+        # decoupled mode: those subscriptions exist only while needed (they cost callbacks)
         self._sub_topside = self.create_subscription(
             TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
         self._sub_truth = None
@@ -94,12 +93,12 @@ class ControllerNode(Node):
         self.create_timer(_STALE_CHECK, self._check_stale)  # sim time
         self._next_hold = 0.0
         self._last_command: ChokeCommand | None = None
-        self._estimates: dict[int, tuple[float, float]] = {}  # step -> (t, p̄_bit or NaN)
+        # step -> (t, p̄_bit or NaN, measured p_choke or NaN if unusable or not needed)
+        self._estimates: dict[int, tuple[float, float, float]] = {}
         self._truth: dict[int, float] = {}
         self._openings: dict[int, float] = {}
-        self._chokes: dict[int, float] = {}  # step -> measured p_choke (NaN if unusable)
-        # input_scaling is read-only: with sqrt_dp every sample waits for its p_choke, also
-        # under the PI, so that a live switch to the L1 finds it
+        # input_scaling is read-only: with sqrt_dp every estimate frame must carry p_choke,
+        # also under the PI, so that a live switch to the L1 finds it
         self._scaled = self.runtime.params["input_scaling"] == "sqrt_dp"
         self._update_subscriptions()
         report = format_report(self.runtime.design_check())
@@ -122,38 +121,26 @@ class ControllerNode(Node):
             self.destroy_subscription(self._sub_truth)
             self._sub_truth = None
             self._truth.clear()
-        topside = self.runtime.u_c is None or self._scaled
-        if topside and self._sub_topside is None:
-            self._sub_topside = self.create_subscription(
-                TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos)
-        elif not topside and self._sub_topside is not None:
+        if self.runtime.u_c is not None and self._sub_topside is not None:
             self.destroy_subscription(self._sub_topside)
             self._sub_topside = None
             self._openings.clear()
-            self._chokes.clear()
 
     def _on_topside(self, msg: TopsideFrame) -> None:
-        if self.runtime.u_c is not None and not self._scaled:
+        if self.runtime.u_c is not None:
             return
-        problem = frame_problem(msg, ("u_c_held", "p_choke"))
+        problem = frame_problem(msg, ("u_c_held",))
         if problem:
             self.health.reject(topics.TOPSIDE.name, "top-side frame", problem)
             return
-        for step, u, p_choke in zip(msg.step, msg.u_c_held, msg.p_choke, strict=True):
-            problem = self.runtime.choke_problem(p_choke)
-            if problem:  # kept as NaN: that sample is answered with a hold
-                self.health.reject(topics.TOPSIDE.name, f"p_choke of step {step}", problem)
-            self._chokes[step] = math.nan if problem else p_choke
-            if self.runtime.u_c is not None:  # started: the held opening is not needed
-                continue
+        for step, u in zip(msg.step, msg.u_c_held, strict=True):
             if not (math.isfinite(u) and 0.0 <= u <= 1.0):
                 self.health.reject(topics.TOPSIDE.name, f"top-side sample {step}",
                                    f"u_c_held = {u!r} is not an opening in [0, 1]")
                 continue
             self._openings[step] = u
-        for kept in (self._openings, self._chokes):
-            while len(kept) > _KEEP:
-                del kept[min(kept)]
+        while len(self._openings) > _KEEP:
+            del self._openings[min(self._openings)]
         self._drain()
 
     def _on_truth(self, msg: BottomholeTruthFrame) -> None:
@@ -171,16 +158,35 @@ class ControllerNode(Node):
         self._drain()
 
     def _on_estimate(self, msg: BottomholeEstimateFrame) -> None:
+        if self._scaled and msg.step and not msg.p_choke:
+            self.health.reject(topics.ESTIMATE.name, "estimate frame",
+                               "it carries no p_choke, which input_scaling = sqrt_dp needs for "
+                               "every sample (an estimator of your own must fill it; bags "
+                               "recorded before 2026-12-24 lack it)")
+            return
+        fields = ("t", "p_bit_est", "valid") + (("p_choke",) if self._scaled else ())
         admission = admit_frame(
-            msg, ("t", "p_bit_est", "valid"), self.guard, self.health, topics.ESTIMATE.name,
+            msg, fields, self.guard, self.health, topics.ESTIMATE.name,
             ("estimate frame", "estimate for step {}"),
-            lambda i: self.runtime.feedback_problem(msg.p_bit_est[i]) if msg.valid[i] else "")
+            lambda i: self._feedback_problem(msg, i) or self._choke_problem(msg, i))
         if admission.resent and self._last_command is not None and not self._estimates:
             self.pub_command.publish(self._last_command)  # a re-sent frame: answer again
         for i, bad in admission.taken:  # bad (in sequence but unusable): answered with a hold
-            valid = msg.valid[i] and not bad
-            self._estimates[msg.step[i]] = (msg.t[i], msg.p_bit_est[i] if valid else math.nan)
+            # an unusable p_choke alone leaves the feedback valid (it is not stale)
+            valid = msg.valid[i] and not (bad and self._feedback_problem(msg, i))
+            p_choke = msg.p_choke[i] if self._scaled and not self._choke_problem(msg, i) \
+                else math.nan
+            self._estimates[msg.step[i]] = (msg.t[i], msg.p_bit_est[i] if valid else math.nan,
+                                            p_choke)
         self._drain()
+
+    def _feedback_problem(self, msg: BottomholeEstimateFrame, i: int) -> str:
+        """Why the estimate of sample i is unusable feedback ("" if usable or marked invalid)."""
+        return self.runtime.feedback_problem(msg.p_bit_est[i]) if msg.valid[i] else ""
+
+    def _choke_problem(self, msg: BottomholeEstimateFrame, i: int) -> str:
+        """Why the p_choke of sample i is unusable ("" if usable or not needed)."""
+        return self.runtime.choke_problem(msg.p_choke[i]) if self._scaled else ""
 
     def _opening(self, step: int) -> float | None:
         """The choke set-point the plant holds at this step (or the nearest one seen).
@@ -188,14 +194,6 @@ class ControllerNode(Node):
         A fresh controller starts from it bumplessly; so does one restarted mid-run.
         """
         return _nearest(self._openings, step)
-
-    def _choke(self, step: int) -> float | None:
-        """The measured p_choke of this step (NaN if it was refused). If that top-side
-        sample was lost (a later one has arrived) the nearest one seen; None while it may
-        still come."""
-        if step in self._chokes or (self._chokes and max(self._chokes) > step):
-            return _nearest(self._chokes, step)
-        return None
 
     def _drain(self) -> None:
         while self._estimates:
@@ -207,20 +205,13 @@ class ControllerNode(Node):
                 p_true = self._truth.pop(step)
                 for old in [k for k in self._truth if k < step]:
                     del self._truth[old]
-            p_choke = None
-            if self._scaled:
-                p_choke = self._choke(step)
-                if p_choke is None:
-                    return
-                for old in [k for k in self._chokes if k < step]:
-                    del self._chokes[old]
             z_c = 0.0
             if self.runtime.u_c is None:
                 z_c = self._opening(step)
                 if z_c is None:
                     return
-            t, p_est = self._estimates.pop(step)
-            self._process(step, t, p_est, p_true, z_c, p_choke)
+            t, p_est, p_choke = self._estimates.pop(step)
+            self._process(step, t, p_est, p_true, z_c, p_choke if self._scaled else None)
             self._update_subscriptions()
 
     def _process(self, step: int, t: float, p_est: float, p_true: float | None,

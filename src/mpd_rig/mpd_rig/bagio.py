@@ -330,22 +330,35 @@ def bag_files(bag: str | Path) -> list[Path]:
 
 @dataclass(frozen=True)
 class RawMessage:
-    """A message as stored: topic, ROS type, sim time (ns) and CDR bytes."""
+    """A message as stored: topic, ROS type, sim time (ns), CDR bytes and the definition of
+    its type the bag stores ("" for none, or for today's)."""
 
     topic: str
     type_name: str
     log_time_ns: int
     data: bytes
+    schema: str = ""
+
+
+def _schema_text(schema) -> str:
+    """The stored definition of a ``ros2msg`` schema ("" for none or another encoding)."""
+    if schema is None or schema.encoding != "ros2msg":
+        return ""
+    return bytes(schema.data).decode("utf-8", errors="replace")
 
 
 def _file_messages(path: Path, topics: Sequence[str] | None) -> Iterator[RawMessage]:
     with path.open("rb") as f:
         try:
             reader = make_reader(f)
+            texts: dict[int, str] = {}  # schema id -> its definition, decoded once
             for schema, channel, message in reader.iter_messages(topics=topics,
                                                                  log_time_order=True):
+                key = schema.id if schema else 0
+                if key not in texts:
+                    texts[key] = _schema_text(schema)
                 yield RawMessage(channel.topic, schema.name if schema else "",
-                                 message.log_time, bytes(message.data))
+                                 message.log_time, bytes(message.data), texts[key])
         except (McapError, struct.error, EOFError) as exc:
             raise BagError(f"{path}: not a readable MCAP bag ({type(exc).__name__}: {exc}); "
                            f"a bag whose recorder died can be repaired with mpd-bag recover"
@@ -418,15 +431,15 @@ def recover(bag: str | Path) -> dict:
 
 
 def read_run(bag: str | Path) -> tuple[dict, list[float]]:
-    """A recorded rig run as offline-style columns, and the sim times of applied changes."""
-    from rclpy.serialization import deserialize_message
+    """A recorded rig run as offline-style columns, and the sim times of applied changes.
 
+    Messages recorded under an older definition of their type are read with the bag's own
+    definition (:mod:`mpd_rig.migrate`)."""
     from .assembly import RunAssembler
-    from .msgdefs import message_class
+    from .migrate import decode
 
     run = RunAssembler()
     event_times: list[float] = []
-    classes: dict[str, type] = {}
     wanted = ("TopsideFrame", "BottomholeTruthFrame", "BottomholeEstimateFrame",
               "TopsideMeasurement", "BottomholeTruth", "BottomholeEstimate", "ChokeCommand",
               "ControllerState", "AppliedChange")
@@ -434,10 +447,7 @@ def read_run(bag: str | Path) -> tuple[dict, list[float]]:
         if not m.type_name.startswith("mpd_interfaces/") or \
                 m.type_name.rsplit("/", 1)[-1] not in wanted:
             continue
-        cls = classes.get(m.type_name)
-        if cls is None:
-            cls = classes[m.type_name] = message_class(m.type_name)
-        msg = deserialize_message(m.data, cls)
+        msg = decode(m.type_name, m.schema, m.data)
         if m.type_name.endswith("/AppliedChange"):
             if msg.accepted:
                 event_times.append(m.log_time_ns * 1e-9)

@@ -15,9 +15,10 @@ from collections.abc import Iterable, Iterator
 
 from mpd_common.ros.frames import make_frame
 from mpd_common.ros.time import from_time_msg
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import serialize_message
 
 from .bagio import RawMessage
+from .migrate import decode
 from .msgdefs import message_class
 
 #: per-sample type -> (frame type, the fields both carry besides step and time)
@@ -40,7 +41,6 @@ class _Framer:
 
     def __init__(self, topic: str, type_name: str, frame_samples: int, dt: float) -> None:
         self.topic = topic
-        self.cls = message_class(type_name)
         frame_type, self.fields = FRAMED[type_name]
         self.frame_type = frame_type
         self.frame_cls = message_class(frame_type)
@@ -52,7 +52,7 @@ class _Framer:
 
     def add(self, m: RawMessage) -> RawMessage | None:
         """Take one sample; the frame it completes, if any."""
-        msg = deserialize_message(m.data, self.cls)
+        msg = decode(m.type_name, m.schema, m.data)
         if msg.step == self.last_step:  # a sample lock-step re-sent: already taken
             return None
         self.last_step = msg.step

@@ -9,7 +9,9 @@ joins while the last loop's subscribers are still acknowledging its end:
 for nodes and subscribers before starting (then ``--delay`` more, default 1 s, for the awaited
 nodes' own matches). A bag recorded before the frame messages (one TopsideMeasurement,
 BottomholeTruth, BottomholeEstimate per sample) is replayed as frames (:mod:`mpd_rig.legacy`,
-``--frame-samples``), so today's nodes take it.
+``--frame-samples``), so today's nodes take it; a message recorded under an older definition
+of its type (an estimate frame without ``p_choke``, before 2026-12-24) is re-encoded as
+today's type (:mod:`mpd_rig.migrate`).
 
 Recipe, re-estimating a recorded run with a live estimator (open loop)::
 
@@ -25,6 +27,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from mpd_common.ros import topics
@@ -34,13 +37,20 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_parameter_events
 from rosgraph_msgs.msg import Clock
 
-from .bagio import read_messages
+from .bagio import RawMessage, read_messages
 from .legacy import as_frames
 from .loop_publishers import LoopPublishers
+from .migrate import encode_current
 from .msgdefs import message_class
 
 _QOS = {"/" + t.name.lstrip("/"): t.qos for t in topics.ALL}
 _QOS["/parameter_events"] = qos_profile_parameter_events
+
+
+def _current(m: RawMessage) -> RawMessage:
+    """The message as today's type (re-encoded if recorded under another definition)."""
+    data = encode_current(m.type_name, m.schema, m.data)
+    return m if data is m.data else replace(m, data=data, schema="")
 
 
 class Replay(Node):
@@ -54,10 +64,10 @@ class Replay(Node):
         excluded = {"/" + t.lstrip("/") for t in args.exclude}
         if args.clock:
             excluded.add("/clock")
-        self.messages = list(as_frames(
+        self.messages = list(map(_current, as_frames(
             (m for m in read_messages(args.bag)
              if (selected is None or m.topic in selected) and m.topic not in excluded),
-            args.frame_samples))
+            args.frame_samples)))
         if not self.messages:
             raise ValueError(f"{args.bag}: nothing to replay with this topic selection")
         start = self.messages[0].log_time_ns + round(args.start_offset * 1e9)
