@@ -20,6 +20,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- rosbags reads messages recorded under an older definition of their type (migrate.py) -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- mcap has no rosdep key: mcap-ros2-support's pip key installs it -->
   <exec_depend>dask</exec_depend>
   <exec_depend>distributed</exec_depend>
@@ -29,7 +31,6 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
-  <test_depend>python3-rosbags-pip</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
 
   <export>
