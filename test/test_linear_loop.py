@@ -17,12 +17,12 @@ def test_default_design_is_unstable_with_the_unmodified_delay_only(tau, tau_0, u
     assert poles.neutral == 2  # u δω̂ + p δθ̂ + δσ̂ = 0 leaves the loop unchanged
 
 
-@pytest.mark.parametrize(("design", "rel"), [({}, 0.1), (GENTLE_DESIGN, 0.02)])
-def test_unstable_pole_is_the_simulated_limit_cycle(design, rel):
+@pytest.mark.parametrize(("design", "faster"), [({}, 1.08), (GENTLE_DESIGN, 1.0)])
+def test_unstable_pole_is_the_simulated_limit_cycle(design, faster):
     # the pole outside the unit circle has the frequency of the oscillation the rig shows:
     # GENTLE_DESIGN 0.506 rad/s against 0.498; the default's limit cycle, clipped at the
     # closed choke for a larger part of each period, runs 8 % faster than its pole (0.805
-    # against 0.743 rad/s)
+    # against 0.743 rad/s); each within 2 % of that
     poles = loop_poles(L1Params(**design), 1.0)
     res = simulate(get_scenario("paper_delay_unmodified"), {"controller": design})
     t, p = res["t"], res["p_bit"]
@@ -30,7 +30,7 @@ def test_unstable_pole_is_the_simulated_limit_cycle(design, rel):
     x = p[late] - np.mean(p[late])
     ups = t[late][1:][(x[:-1] < 0.0) & (x[1:] >= 0.0)]
     omega = 2.0 * np.pi / np.mean(np.diff(ups))
-    assert poles.frequency == pytest.approx(omega, rel=rel)
+    assert omega / poles.frequency == pytest.approx(faster, rel=0.02)
 
 
 def test_estimator_in_the_loop_lowers_the_delay_margin():
