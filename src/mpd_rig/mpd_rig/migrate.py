@@ -72,8 +72,13 @@ def _typestore(type_name: str, schema: str):
 
 
 def _value(old: object, target: object, name: str, kind: str) -> object:
-    """The recorded value of field ``name`` (rosbags form) in today's form."""
+    """The recorded value of field ``name`` (rosbags form) in today's form (rclpy takes an
+    int for a ``byte`` field and serializes garbage: a byte is given as bytes)."""
+    if kind == "octet":
+        return bytes([old])
     if isinstance(old, np.ndarray):
+        if kind.startswith("sequence<octet") or kind.startswith("octet["):
+            return [bytes([int(b)]) for b in old]
         return old.tolist()
     if hasattr(old, "__msgtype__"):  # a nested message: filled field by field
         _copy(old, getattr(target, name))

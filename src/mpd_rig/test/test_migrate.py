@@ -81,3 +81,29 @@ def test_a_field_whose_type_changed_is_an_error_naming_it():
 def test_an_unreadable_recorded_definition_is_an_error():
     with pytest.raises(SchemaError, match="does not decode with the recorded definition"):
         decode(ESTIMATE, "float64[] t\nthis is not a field line !!\n", b"\x00\x01\x00\x00")
+
+
+def test_nested_messages_and_sequences_of_them_are_carried_over():
+    # /diagnostics as recorded when DiagnosticStatus had no hardware_id (a made-up older
+    # definition): every status and key-value pair is copied, hardware_id takes its default
+    name = "diagnostic_msgs/msg/DiagnosticArray"
+    schema = _older(name, "hardware_id")
+    assert not is_current(name, schema)
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg(schema, name))
+    t = store.types
+    status = [t["diagnostic_msgs/msg/DiagnosticStatus"](
+        level=b, name=f"mpd/{who}", message="ok",
+        values=[t["diagnostic_msgs/msg/KeyValue"](key="step", value=str(100 * b))])
+        for b, who in ((0, "plant"), (1, "estimator"))]
+    header = t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=7, nanosec=0),
+                                      frame_id="")
+    data = store.serialize_cdr(t[name](header=header, status=status), name)
+    msg = decode(name, schema, data)
+    assert [(s.level, s.name, s.message, s.hardware_id) for s in msg.status] == [
+        (b"\x00", "mpd/plant", "ok", ""), (b"\x01", "mpd/estimator", "ok", "")]
+    assert [(kv.key, kv.value) for s in msg.status for kv in s.values] == [
+        ("step", "0"), ("step", "100")]
+    assert msg.header.stamp.sec == 7
+    again = deserialize_message(serialize_message(msg), type(msg))  # as mpd-replay sends it
+    assert [s.level for s in again.status] == [b"\x00", b"\x01"]
