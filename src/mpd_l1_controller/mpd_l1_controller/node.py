@@ -165,17 +165,22 @@ class ControllerNode(Node):
                                "recorded before 2026-12-24 lack it)")
             return
         fields = ("t", "p_bit_est", "valid") + (("p_choke",) if self._scaled else ())
-        admission = admit_frame(
-            msg, fields, self.guard, self.health, topics.ESTIMATE.name,
-            ("estimate frame", "estimate for step {}"),
-            lambda i: self._feedback_problem(msg, i) or self._choke_problem(msg, i))
+        feedback: dict[int, str] = {}  # sample -> why its estimate is unusable ("" if usable)
+        choke: dict[int, str] = {}  # sample -> why its p_choke is unusable ("" if usable)
+
+        def problem(i: int) -> str:
+            feedback[i] = self._feedback_problem(msg, i)
+            choke[i] = self._choke_problem(msg, i)
+            return feedback[i] or choke[i]
+
+        admission = admit_frame(msg, fields, self.guard, self.health, topics.ESTIMATE.name,
+                                ("estimate frame", "estimate for step {}"), problem)
         if admission.resent and self._last_command is not None and not self._estimates:
             self.pub_command.publish(self._last_command)  # a re-sent frame: answer again
-        for i, bad in admission.taken:  # bad (in sequence but unusable): answered with a hold
+        for i, _ in admission.taken:  # unusable but in sequence: answered with a hold
             # an unusable p_choke alone leaves the feedback valid (it is not stale)
-            valid = msg.valid[i] and not (bad and self._feedback_problem(msg, i))
-            p_choke = msg.p_choke[i] if self._scaled and not self._choke_problem(msg, i) \
-                else math.nan
+            valid = msg.valid[i] and not feedback[i]
+            p_choke = msg.p_choke[i] if self._scaled and not choke[i] else math.nan
             self._estimates[msg.step[i]] = (msg.t[i], msg.p_bit_est[i] if valid else math.nan,
                                             p_choke)
         self._drain()
