@@ -115,6 +115,7 @@ def test_statistics_repeat_with_the_seed_and_change_without_it(tmp_path):
     table = mc.format_table(a)
     assert "l1" in table and "pi" in table and "seed 11" in table
     assert 0.0 <= a["l1_win_rate_iae"] <= 1.0
+    assert a["l1_win_rate_iae_event"] is None  # paper_integrated has no event
 
 
 def test_metrics_on_a_known_response():
@@ -132,8 +133,23 @@ def test_metrics_on_a_known_response():
     assert m["overshoot"][1] == pytest.approx(2.0) and m["settle"][1] == t[-1]
     assert m["ok"].tolist() == [True, False]
     assert m["p_bit_pp"][1] == 0.0 and m["u_c_pp"].tolist() == [0.0, 0.0]
+    assert m["iae_event"].tolist() == [0.0, 0.0]  # paper_integrated has no event
     with pytest.raises(ValueError, match="shorter than the oscillation window"):
         mc.metrics(t, r, p, u, mc.BOUNDS["paper_integrated"])  # 50 s against 100 s
+
+
+def test_the_event_share_of_the_iae_starts_at_the_event():
+    # a constant 2 bar error before the pump drop's 40 s and 1 bar after: IAE 2·40 + 1·60 over
+    # held samples, of which the event's share is the 60 bar·s from 40 s on
+    t = np.arange(0.0, 100.001, 0.01)
+    r = np.full_like(t, 340.0)
+    p = np.column_stack([np.where(t < 40.0, 338.0, 339.0), np.full_like(t, 340.0)])
+    u = np.full_like(p, 0.3)
+    m = mc.metrics(t, r, p, u, mc.BOUNDS["paper_pump_drop"], mc.Oscillation(window=10.0))
+    assert m["iae"][0] == pytest.approx(140.0, abs=0.02)
+    assert m["iae_event"][0] == pytest.approx(60.0, abs=0.02)
+    assert m["iae_event"][1] == 0.0
+    assert mc.win_rate(np.array([1.0, 2.0, 3.0, 4.0]), np.array([2.0, 2.0, 1.0, 5.0])) == 0.625
 
 
 def test_settings_change_every_run_and_are_part_of_the_study(tmp_path, scenario_file):

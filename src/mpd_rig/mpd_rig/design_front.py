@@ -12,7 +12,11 @@ Each design is a set of controller parameters over the ``L1Params`` defaults. Pe
   lowest and highest value, the opening's total travel Σ|Δz_c| and the peak |p_bit − r|;
 - optionally the Monte Carlo envelope in the linearised loop (:func:`envelope`): the plants of
   :func:`mpd_rig.montecarlo.draw_plants` at 340 bar, 600 l/min, with τ_0 = 0 and with
-  τ_0 = τ(1 + e), e ~ U(−0.5, 0.5); per plant the loop's pole radius and S_max.
+  τ_0 = τ(1 + e), e ~ U(−0.5, 0.5); per plant the loop's pole radius and S_max;
+- optionally the Monte Carlo pump drop (:func:`pump_drop_figures`): the first plants of a
+  study's seed, run as the study runs them (300 s, τ_0 = τ(1 + e)), with the design and with
+  the SIMC PI: the L1's pass rate and the share of plants where its IAE is below the PI's,
+  over the whole run and from the drop on.
 
 :data:`TARGETS` are the margins and time-domain bounds a default design must meet
 (docs/model.md, 'The default design'); :func:`misses` lists the ones a design's figures miss.
@@ -22,6 +26,7 @@ Pure: no rclpy.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import itertools
 import json
 import math
@@ -35,6 +40,7 @@ from pathlib import Path
 import numpy as np
 from mpd_l1_controller.runtime import ControllerRuntime
 
+from . import montecarlo as mc
 from . import nominal
 from .kpi import settling_time
 from .linear_loop import loop_model
@@ -47,6 +53,7 @@ MARGIN_POINTS = {"t6": "bench_t6_margins_nominal", "t7": "bench_t7_margins_conne
 F_MIN, F_MAX = 0.01, 1.0  #: the benchmark's analysis band (Hz)
 STEP_SCENARIO = "paper_integrated"  #: +20 bar, 320 → 340 bar, p̄_bit fed back
 DISTURBANCES = ("kick", "loss")
+PUMP_DROP = "paper_pump_drop"  #: the Monte Carlo scenario of the pump-drop axis
 BAND = 1.0  #: settling band around r (bar)
 TAU_0_ERROR = (-0.5, 0.5)  #: e of τ_0 = τ(1 + e) in the envelope's mis-estimated delay
 #: plant parameters of a Monte Carlo draw that the linearised loop takes (τ apart)
@@ -88,6 +95,9 @@ TARGETS: tuple[Target, ...] = (
            "envelope, τ ≤ 1 s, τ_0 = τ(1 + e): no unstable plant"),
     Target("envelope_s_max_near", 2.5, True,
            "envelope, |τ − τ_0| ≤ 0.2 s: S_max ≤ 2.5"),
+    Target("pump_drop_pass", 0.99, False, "Monte Carlo pump drop: L1 pass ≥ 99 %"),
+    Target("pump_drop_win", 0.9, False,
+           "Monte Carlo pump drop: lower IAE than the PI on ≥ 90 % of the plants"),
 )
 
 
@@ -206,10 +216,35 @@ def envelope_figures(design: Mapping[str, object], plants: Mapping[str, np.ndarr
                                for i in worst]}
 
 
+def pump_drop_metrics(design: Mapping[str, object], plants: Mapping[str, np.ndarray]
+                      ) -> dict[str, np.ndarray]:
+    """Per plant the Monte Carlo metrics (:func:`mpd_rig.montecarlo.metrics`) of the pump drop
+    run as a study runs it (its default settings) with ``design`` (controller_type pi: the
+    PI as shipped); ``plants`` from :func:`mpd_rig.montecarlo.draw_plants`."""
+    settings = mc.DEFAULTS
+    scenario = dataclasses.replace(get_scenario(PUMP_DROP), duration=settings.duration)
+    values = {k: v for k, v in design.items() if k != "controller_type"}
+    runs = mc.run_batch(scenario, plants, str(design.get("controller_type", "l1")),
+                        {"controller": values})
+    return mc.metrics(*runs, mc.bounds_for(PUMP_DROP), settings.oscillation)
+
+
+def pump_drop_figures(l1: Mapping[str, np.ndarray], pi: Mapping[str, np.ndarray]
+                      ) -> dict[str, float]:
+    """The pump-drop axis from :func:`pump_drop_metrics` of a design and of the PI: the
+    design's pass rate and its win rate on IAE over the whole run and from the drop on."""
+    return {"pump_drop_plants": len(l1["ok"]), "pump_drop_pass": float(np.mean(l1["ok"])),
+            "pump_drop_win": mc.win_rate(l1["iae"], pi["iae"]),
+            "pump_drop_win_event": mc.win_rate(l1["iae_event"], pi["iae_event"])}
+
+
 def evaluate(design: Mapping[str, object], points: int = 2000, disturbances: bool = False,
-             plants: Mapping[str, np.ndarray] | None = None) -> dict[str, object]:
+             plants: Mapping[str, np.ndarray] | None = None,
+             pump_drop: tuple[Mapping[str, np.ndarray], Mapping[str, np.ndarray]] | None = None
+             ) -> dict[str, object]:
     """The figures of one design: T6/T7 margins and the step; kick and loss with
-    ``disturbances``; the linearised Monte Carlo envelope on ``plants`` if given."""
+    ``disturbances``; the linearised Monte Carlo envelope on ``plants`` if given; the
+    pump-drop axis with ``pump_drop`` = (Monte Carlo plants, the PI's metrics on them)."""
     out: dict[str, object] = {}
     for point in MARGIN_POINTS:
         m = loop_margins(design, point, points)
@@ -222,6 +257,9 @@ def evaluate(design: Mapping[str, object], points: int = 2000, disturbances: boo
             out |= {f"{name}_{k}": v for k, v in disturbance(design, name).items()}
     if plants is not None:
         out |= envelope_figures(design, plants, min(points, 400))
+    if pump_drop is not None:
+        drop_plants, pi = pump_drop
+        out |= pump_drop_figures(pump_drop_metrics(design, drop_plants), pi)
     return out
 
 
@@ -302,7 +340,9 @@ def plot(path: Path, records: Sequence[Mapping[str, object]],
     time, the front joined, the targets drawn, and the ``marked`` records (index, label)
     labelled; with kick/loss and envelope figures in the records, a third panel: the
     envelope's S_max where |τ − τ_0| ≤ 0.2 s against the command's lowest value on kick and
-    loss, coloured by the worse T7 phase margin (the three targets that pull apart)."""
+    loss, coloured by the worse T7 phase margin (the three targets that pull apart); with
+    pump-drop figures, a last panel: the share of Monte Carlo pump-drop plants where the L1
+    beats the PI on IAE (whole run and from the drop on) against S_max."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -312,7 +352,9 @@ def plot(path: Path, records: Sequence[Mapping[str, object]],
     dm = np.array([r["t6_delay_margin"] for r in records])
     ts = np.array([r["step_settle"] for r in records])
     third = [i for i, r in enumerate(records) if "envelope_s_max_near" in r and "kick_u_min" in r]
-    fig, axes = plt.subplots(1, 3 if third else 2, figsize=(19 if third else 13, 5))
+    fourth = [i for i, r in enumerate(records) if "pump_drop_win" in r]
+    panels = 2 + bool(third) + bool(fourth)
+    fig, axes = plt.subplots(1, panels, figsize=(6.4 * panels, 5))
     ax, bx = axes[0], axes[1]
     sc = ax.scatter(dm, s, c=ts, cmap="viridis", s=18)
     fig.colorbar(sc, ax=ax, label="+20 bar step: settling into ±1 bar (s)")
@@ -350,6 +392,22 @@ def plot(path: Path, records: Sequence[Mapping[str, object]],
         cx.set_xlabel("lowest command on kick and loss")
         cx.set_ylabel("envelope S_max, |τ − τ_0| ≤ 0.2 s (log)")
         cx.legend(fontsize=8)
+    if fourth:
+        dx = axes[-1]
+        for key, marker, text in (("pump_drop_win", "o", "whole run"),
+                                  ("pump_drop_win_event", "^", "from the drop on")):
+            dx.scatter(s[fourth], [100 * records[i][key] for i in fourth], marker=marker,
+                       c=dm[fourth], cmap="plasma", s=22, label=f"IAE {text}")
+        for i, label in marked:
+            if i in fourth:
+                dx.plot(s[i], 100 * records[i]["pump_drop_win"], "r*", ms=14)
+                dx.annotate(label, (s[i], 100 * records[i]["pump_drop_win"]),
+                            textcoords="offset points", xytext=(6, 6))
+        dx.axhline(90.0, color="r", ls="--", lw=0.8, label="lower IAE on ≥ 90 %")
+        dx.axvline(2.0, color="r", ls=":", lw=0.8, label="S_max ≤ 2.0")
+        dx.set_xlabel("S_max, worst of T6 and T7")
+        dx.set_ylabel("Monte Carlo pump drop: plants with lower IAE than the PI (%)")
+        dx.legend(fontsize=8)
     ax.legend(fontsize=8)
     bx.legend(fontsize=8)
     fig.suptitle(f"L1 design family: {len(records)} designs (linearised loop, offline step)")

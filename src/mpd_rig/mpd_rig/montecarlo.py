@@ -57,8 +57,8 @@ CHUNK = 1000
 CONTROLLERS = ("l1", "pi")
 #: per-run metrics, see :func:`metrics`, and of each plant's linearised loop, see
 #: :func:`linear_metrics`
-METRICS = ("iae", "overshoot", "settle", "p_bit_pp", "u_c_pp", "bounds_ok", "short_ok", "ok",
-           "radius", "s_max", "f_s_max")
+METRICS = ("iae", "iae_event", "overshoot", "settle", "p_bit_pp", "u_c_pp", "bounds_ok",
+           "short_ok", "ok", "radius", "s_max", "f_s_max")
 PERCENTILES = (5, 50, 95)
 S_MAX_PERCENTILES = (5, 50, 95, 99, 100)
 BAND = 1.0  #: settling band around r (bar)
@@ -222,13 +222,14 @@ def run_batch(scenario: Scenario, plants: Mapping[str, np.ndarray], controller_t
 
 def metrics(t: np.ndarray, r: np.ndarray, p: np.ndarray, u: np.ndarray, bounds: Bounds,
             oscillation: Oscillation | None = Oscillation()) -> dict[str, np.ndarray]:
-    """Per run: IAE (bar·s), overshoot max(p − r, 0) (bar), settling time into ±BAND of r for
-    good (s; the duration if never), the peak-to-peak of p_bit (bar) and of the command u_c
-    over the oscillation window at the end, whether the run meets the bounds (bounds_ok; over
-    its first SHORT s only: short_ok) and whether it passes: the bounds and the oscillation
-    bound (ok). With ``oscillation`` None a pass is the bounds alone and the peak-to-peaks
-    are NaN. IAE and the settling time are mpd_rig.kpi's (the one definition: held samples,
-    interpolated entry)."""
+    """Per run: IAE (bar·s), IAE from the scenario's event on (iae_event, bar·s: the
+    disturbance's share; 0 without an event), overshoot max(p − r, 0) (bar), settling time
+    into ±BAND of r for good (s; the duration if never), the peak-to-peak of p_bit (bar) and
+    of the command u_c over the oscillation window at the end, whether the run meets the
+    bounds (bounds_ok; over its first SHORT s only: short_ok) and whether it passes: the
+    bounds and the oscillation bound (ok). With ``oscillation`` None a pass is the bounds
+    alone and the peak-to-peaks are NaN. IAE and the settling time are mpd_rig.kpi's (the one
+    definition: held samples, interpolated entry)."""
     if oscillation is not None and t[-1] - t[0] < oscillation.window:
         raise ValueError(f"the run ({t[-1] - t[0]:g} s) is shorter than the oscillation "
                          f"window ({oscillation.window:g} s)")
@@ -254,8 +255,11 @@ def metrics(t: np.ndarray, r: np.ndarray, p: np.ndarray, u: np.ndarray, bounds: 
         end = t > t[-1] - oscillation.window
         p_pp, u_pp = np.ptp(p[end], axis=0), np.ptp(u[end], axis=0)
         ok = bounds_ok & (p_pp < oscillation.p_bit) & (u_pp < oscillation.u_c)
-    return {"iae": iae(t, err), "overshoot": overshoot, "settle": settle, "p_bit_pp": p_pp,
-            "u_c_pp": u_pp, "bounds_ok": bounds_ok, "short_ok": meets(t[0] + SHORT), "ok": ok}
+    after = t >= bounds.t_event
+    iae_event = iae(t[after], err[after]) if after.sum() > 1 else np.zeros(p.shape[1])
+    return {"iae": iae(t, err), "iae_event": iae_event, "overshoot": overshoot,
+            "settle": settle, "p_bit_pp": p_pp, "u_c_pp": u_pp, "bounds_ok": bounds_ok,
+            "short_ok": meets(t[0] + SHORT), "ok": ok}
 
 
 def linear_metrics(scenario: Scenario, plants: Mapping[str, np.ndarray], controller_type: str,
@@ -349,6 +353,12 @@ def _worst(plants: Mapping[str, np.ndarray], m: Mapping[str, np.ndarray], seed: 
             for i in order[:WORST]]
 
 
+def win_rate(l1: np.ndarray, pi: np.ndarray) -> float:
+    """The share of runs where the L1's IAE is below the PI's (a tie counts half)."""
+    diff = np.asarray(l1) - np.asarray(pi)
+    return float(np.mean(diff < 0.0) + 0.5 * np.mean(diff == 0.0))
+
+
 def study_result(scenario_name: str, seed: int, bounds: Bounds,
                  chunks: Sequence[ChunkResult], settings: Settings = DEFAULTS) -> dict:
     """The study from its chunks (in chunk order): per-run metrics, summary statistics, win
@@ -376,9 +386,13 @@ def study_result(scenario_name: str, seed: int, bounds: Bounds,
                                                            S_MAX_PERCENTILES)}
         for key in ("iae", "overshoot", "settle"):
             summary[c][key] = _percentiles(m[key], PERCENTILES)
-    diff = runs["l1"]["iae"] - runs["pi"]["iae"]
-    win = float(np.mean(diff < 0.0) + 0.5 * np.mean(diff == 0.0))
-    return {"scenario": scenario_name, "runs": len(diff), "seed": seed,
+    win = win_rate(runs["l1"]["iae"], runs["pi"]["iae"])
+    win_event = (win_rate(runs["l1"]["iae_event"], runs["pi"]["iae_event"])
+                 if math.isfinite(bounds.t_event) else None)
+    if win_event is not None:
+        for c, m in runs.items():
+            summary[c]["iae_event"] = _percentiles(m["iae_event"], PERCENTILES)
+    return {"scenario": scenario_name, "runs": len(plants["tau"]), "seed": seed,
             "ranges": {k: {"low": lo, "high": hi, "relative_to_nominal": rel}
                        for k, (lo, hi, rel) in RANGES.items()},
             "study_settings": settings.as_dict(),
@@ -391,6 +405,7 @@ def study_result(scenario_name: str, seed: int, bounds: Bounds,
                           "(the two neutral ones at z = 1 left out); S_max over the stable "
                           "plants, max |S| on 2000 frequencies up to 10 Hz",
             "settling_band": BAND, "summary": summary, "l1_win_rate_iae": win,
+            "l1_win_rate_iae_event": win_event,
             "worst": {c: _worst(plants, m, seed) for c, m in runs.items()},
             "plants": {k: v.tolist() for k, v in plants.items()},
             "per_run": {c: {k: v.tolist() for k, v in m.items()} for c, m in runs.items()}}
@@ -411,6 +426,13 @@ def format_table(result: Mapping) -> str:
                      f"{cols[2]:>20s}")
     lines.append(f"L1 beats PI on IAE in {100 * result['l1_win_rate_iae']:.1f} % of the "
                  f"{result['runs']} plants (seed {result['seed']})")
+    if result.get("l1_win_rate_iae_event") is not None:
+        t_event = result["bounds"]["t_event"]
+        lines.append(f"  from the event at {t_event:g} s on: L1 beats PI on IAE in "
+                     f"{100 * result['l1_win_rate_iae_event']:.1f} %; IAE p5/p50/p95 "
+                     + "; ".join(f"{c} " + " / ".join(
+                         f"{s['iae_event'][f'p{q}']:.1f}" for q in PERCENTILES)
+                         for c, s in result["summary"].items()))
     for c, s in result["summary"].items():
         f = s["failed"]
         q = " / ".join("-" if v is None else f"{v:.2f}" for v in s["s_max"].values())

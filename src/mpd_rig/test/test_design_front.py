@@ -37,3 +37,18 @@ def test_a_target_is_missed_by_a_non_finite_figure():
     assert upper.met(2.0) and not upper.met(2.01) and not upper.met(float("nan"))
     lower = next(t for t in TARGETS if t.figure == "t6_pm_deg")
     assert lower.met(35.0) and not lower.met(34.9)
+
+
+def test_the_pump_drop_axis_counts_passes_and_wins_against_the_pi():
+    import numpy as np
+    from mpd_rig.design_front import pump_drop_figures
+
+    l1 = {"ok": np.array([True, True, False, True]), "iae": np.array([10.0, 30.0, 5.0, 8.0]),
+          "iae_event": np.array([1.0, 2.0, 9.0, 3.0])}
+    pi = {"ok": np.zeros(4, bool), "iae": np.array([20.0, 20.0, 20.0, 8.0]),
+          "iae_event": np.array([4.0, 4.0, 4.0, 4.0])}
+    assert pump_drop_figures(l1, pi) == {"pump_drop_plants": 4, "pump_drop_pass": 0.75,
+                                         "pump_drop_win": 0.625, "pump_drop_win_event": 0.75}
+    fig = pump_drop_figures(l1, pi)
+    assert misses(fig) == ["Monte Carlo pump drop: L1 pass ≥ 99 %",
+                           "Monte Carlo pump drop: lower IAE than the PI on ≥ 90 % of the plants"]

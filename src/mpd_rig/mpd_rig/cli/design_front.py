@@ -5,7 +5,8 @@ to every combination of their values. Per design: the T6 and T7 margins of the l
 loop (GM, PM, delay margin with τ_0 = 0, S_max) and the +20 bar step of paper_integrated
 (settling time into ±1 bar, overshoot); with ``--disturbances`` also kick and loss (command
 range, opening travel, peak error against the SIMC PI); with ``--envelope N`` the first N
-Monte Carlo plants (``--seed``) in the linearised loop with τ_0 = 0 and τ_0 = τ(1 + e).
+Monte Carlo plants (``--seed``) in the linearised loop with τ_0 = 0 and τ_0 = τ(1 + e); with
+``--pump-drop N`` the first N Monte Carlo plants on the pump drop against the PI.
 Writes OUT/results.json, OUT/results.csv (commit, machine and date inside) and
 OUT/front.png (S_max against delay margin and step time, the marked designs starred).
 The default sweep (k over 5 values around the default design, 2000 frequencies) takes a few
@@ -31,8 +32,10 @@ from ..design_front import (
     pi_peaks,
     plot,
     provenance,
+    pump_drop_metrics,
     write_results,
 )
+from ..montecarlo import draw_plants
 from .pipes import pipe_safe
 
 #: designs by name for --base and --mark: the named designs (mpd_l1_controller.designs)
@@ -71,7 +74,10 @@ def _row(label: str, fig: dict) -> str:
     return (f"{label:28s} T6 GM {fig['t6_gm_db']:5.2f} dB PM {fig['t6_pm_deg']:5.1f}° "
             f"DM {fig['t6_delay_margin']:5.2f} s S {fig['t6_s_max']:4.2f} | T7 GM "
             f"{fig['t7_gm_db']:5.2f} PM {fig['t7_pm_deg']:5.1f} S {fig['t7_s_max']:4.2f} | "
-            f"step {fig['step_settle']:5.2f} s, {fig['step_overshoot']:.2f} bar")
+            f"step {fig['step_settle']:5.2f} s, {fig['step_overshoot']:.2f} bar"
+            + (f" | pump drop pass {100 * fig['pump_drop_pass']:.1f} %, wins IAE "
+               f"{100 * fig['pump_drop_win']:.1f} % ({100 * fig['pump_drop_win_event']:.1f} % "
+               "from the drop)" if "pump_drop_win" in fig else ""))
 
 
 @pipe_safe
@@ -99,12 +105,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--envelope", type=int, default=0, metavar="N",
                         help="also the first N Monte Carlo plants in the linearised loop "
                              "(about 0.3 s per plant and delay case; default 0: off)")
+    parser.add_argument("--pump-drop", type=int, default=0, metavar="N",
+                        help="also the first N Monte Carlo plants of --seed on the pump drop, "
+                             "run as mpd-montecarlo runs them, against the PI: pass rate and "
+                             "IAE win rate (default 0: off)")
     parser.add_argument("--seed", type=int, default=1, help="Monte Carlo seed (default 1)")
     parser.add_argument("--out", type=Path, default=Path("runs/design_front"),
                         help="output directory (default runs/design_front)")
     args = parser.parse_args(argv)
-    if args.points < 2 or args.envelope < 0:
-        parser.error("--points must be at least 2 and --envelope at least 0")
+    if args.points < 2 or args.envelope < 0 or args.pump_drop < 0:
+        parser.error("--points must be at least 2, --envelope and --pump-drop at least 0")
     ranges = dict(args.vary) if args.vary else DEFAULT_VARY
     marks = args.mark or [NAMED["default"], NAMED["aggressive_9"]]
     labels = [next((n for n, d in NAMED.items() if d == m), json.dumps(m)) for m in marks]
@@ -117,9 +127,13 @@ def main(argv: list[str] | None = None) -> int:
     start = time.monotonic()
     try:
         pi = pi_peaks() if args.disturbances else None
+        drop = None
+        if args.pump_drop:
+            drop_plants = draw_plants(args.pump_drop, args.seed)
+            drop = (drop_plants, pump_drop_metrics({"controller_type": "pi"}, drop_plants))
         records = []
         for i, design in enumerate(designs):
-            fig = evaluate(design, args.points, args.disturbances, plants)
+            fig = evaluate(design, args.points, args.disturbances, plants, drop)
             records.append({"design": design, **fig, "misses": misses(fig, pi)})
             label = labels[i - len(designs) + len(marks)] if i >= len(designs) - len(marks) \
                 else ", ".join(f"{k} {design[k]:g}" for k in ranges)
@@ -130,6 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     on_front = front(records)
     meta = {**provenance(), "base": args.base, "vary": ranges, "points": args.points,
             "disturbances": args.disturbances, "envelope_plants": args.envelope,
+            "pump_drop_plants": args.pump_drop,
             "seed": args.seed, "pi_peak_error": pi, "front": on_front,
             "marked": dict(zip(labels, range(len(designs) - len(marks), len(designs)),
                                strict=True)),
