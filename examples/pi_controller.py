@@ -13,6 +13,7 @@ from mpd_interfaces.msg import BottomholeEstimateFrame, ChokeCommand, ScenarioEv
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
 
 PERIOD, EPS = 0.05, 1e-6  # control period [s]; time tolerance [s]
 
@@ -42,7 +43,11 @@ class PIController(Node):
         self.pub = self.create_publisher(ChokeCommand, "mpd/choke_command", 2000)
         self.create_subscription(TopsideFrame, "mpd/topside", self.on_topside, 2000)
         self.create_subscription(BottomholeEstimateFrame, "mpd/estimate", self.on_estimate, 2000)
-        self.create_subscription(ScenarioEvent, "mpd/events", self.on_event, 100)
+        # the events as the plant relays them (the plant alone takes mpd/events), with
+        # their history: an event relayed before this subscription matched still comes
+        self.create_subscription(ScenarioEvent, "mpd/relayed_events", self.on_event,
+                                 QoSProfile(depth=100,
+                                            durability=DurabilityPolicy.TRANSIENT_LOCAL))
 
     def on_topside(self, frame: TopsideFrame) -> None:
         if self.u_i is None:

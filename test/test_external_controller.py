@@ -131,7 +131,8 @@ def test_the_example_controller_runs_free_running(rig, tmp_path, scale):
 
 def test_a_live_event_reaches_the_example_controller(rig, tmp_path, ros, spin_until):
     # `mpd-event controller r 330 --at 10` as the example receives it: a ScenarioEvent on
-    # mpd/events, applied at its stamp; the plant starts time only once this test subscribes
+    # mpd/events, relayed by the plant on mpd/relayed_events, applied at its stamp; the plant
+    # starts time only once this test subscribes
     from mpd_common.ros.time import to_time_msg
     from mpd_interfaces.msg import ScenarioEvent, TopsideFrame
 
@@ -145,15 +146,15 @@ def test_a_live_event_reaches_the_example_controller(rig, tmp_path, ros, spin_un
     r.start_rig()
     from rclpy.qos import DurabilityPolicy, QoSProfile
 
-    # transient local, as mpd-event publishes: it matches the nodes' volatile and
-    # transient-local event subscriptions alike
+    # transient local, as mpd-event publishes; the plant is the one subscriber
     events = node.create_publisher(ScenarioEvent, "/mpd/events", QoSProfile(
         depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     spin_until(lambda: any(i.node_name == "controller" for i in
-                           node.get_subscriptions_info_by_topic("/mpd/events")),
-               "the controller's event subscription")
-    spin_until(lambda: events.get_subscription_count() >= node.count_subscribers("/mpd/events"),
-               "the event subscribers matched")
+                           node.get_subscriptions_info_by_topic("/mpd/relayed_events")),
+               "the controller's subscription to the relayed events")
+    spin_until(lambda: events.get_subscription_count() >= 2, "the plant's two subscriptions")
+    assert [i.node_name for i in node.get_subscriptions_info_by_topic("/mpd/events")] == [
+        "plant", "plant"]
     events.publish(ScenarioEvent(node="controller", parameter="r", value="330.0",
                                  stamp_apply=to_time_msg(10.0), source="test"))
     node.create_subscription(TopsideFrame, "/mpd/topside", lambda m: None, 2000)

@@ -5,11 +5,20 @@ import ast
 import re
 import shlex
 import subprocess
+from datetime import datetime
 from pathlib import Path
 
 import pytest
 from mpd_rig.launcher import executable
-from mpd_rig.rig_plan import NODES, RigRun, launch_run
+from mpd_rig.rig_plan import (
+    END_WAIT,
+    NODES,
+    ProcessDiedError,
+    RigRun,
+    RunWatch,
+    launch_run,
+    run_folder,
+)
 from mpd_rig.scenarios import DEFAULT_SCENARIO, config_dir, scenario_path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -153,3 +162,71 @@ def test_mpd_rig_plan_prints_one_hosts_processes_as_shell_lines(tmp_path):
     assert "wait_for:=estimator,controller,monitor" in shlex.split(out[1])
     bad = subprocess.run(base + ["--only", "pump"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "['pump']" in bad.stderr
+
+
+def test_a_launch_writes_a_new_folder_per_run_and_refuses_a_used_one(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    now = datetime(2030, 1, 2, 3, 4, 5)
+    first = run_folder("", "paper_steps", now)
+    assert first == tmp_path / "runs" / "20300102_030405_paper_steps"
+    first.mkdir(parents=True)
+    assert run_folder("", "paper_steps", now) == first.with_name(first.name + "_2")
+    values = {"scenario": DEFAULT_SCENARIO, "mode": "lockstep", "scale": "1.0",
+              "namespace": "", "duration": "", "record": "true", "out": ""}
+    run = launch_run(values)  # the default: a new folder below the working directory
+    assert Path(run.csv).parent.parent == tmp_path / "runs"
+    assert Path(run.csv).parent.name.endswith("_" + DEFAULT_SCENARIO)
+    assert run.bag == str(Path(run.csv).parent / "bag")
+    # a folder given with out:= is taken when new or empty, refused when it holds anything
+    assert run_folder("new", "s", now) == tmp_path / "new"
+    (tmp_path / "empty").mkdir()
+    assert launch_run({**values, "out": "empty"}).csv == str(tmp_path / "empty" /
+                                                               "timeseries.csv")
+    (tmp_path / "used" / "bag").mkdir(parents=True)
+    (tmp_path / "file").write_text("x")
+    for used in ("used", "file"):
+        with pytest.raises(ValueError, match=f"out:={used}: .* is not an empty folder"):
+            launch_run({**values, "out": used})
+
+
+def test_the_launch_ends_the_run_as_run_rig_sh_does():
+    names = ["estimator", "controller", "monitor", "recorder", "plant"]
+    # a process that dies, at once or later: the run is stopped, naming it
+    with pytest.raises(ProcessDiedError, match=r"recorder died \(exit 2\)"):
+        RunWatch(names).exited("recorder", 2)
+    watch = RunWatch(names)
+    with pytest.raises(ProcessDiedError, match="plant died"):
+        watch.exited("plant", -9)
+    assert watch.exited("monitor", 1) == ""  # the exits of the stop that follows
+    # the run's end: the plant exits 0, then the monitor after writing the end
+    watch = RunWatch(names)
+    assert watch.exited("plant", 0) == ""
+    assert watch.exited("controller", 0) == ""
+    assert watch.exited("monitor", 0) == "end"
+    assert watch.exited("recorder", 1) == ""  # stopped by the launch
+    assert RunWatch(["estimator", "controller", "plant"]).exited("plant", 0) == "end"
+    # the monitor (or a controller of your own) done before the plant's exit 0: the run
+    # ends when the plant ends in time, else the process counts as dead
+    watch = RunWatch(names)
+    assert watch.exited("monitor", 0) == "wait"
+    assert watch.exited("plant", 0) == "end"
+    watch.check("monitor")
+    watch = RunWatch(names)
+    assert watch.exited("controller", 0) == "wait"
+    with pytest.raises(ProcessDiedError, match=f"controller ended .* within {END_WAIT:g} s"):
+        watch.check("controller")
+    # Ctrl-C: the launch stops everything, no exit counts
+    watch = RunWatch(names)
+    watch.stopping()
+    assert watch.exited("plant", 130) == ""
+
+
+def test_the_launch_file_watches_every_process_through_the_run_watch():
+    text = (ROOT / "src" / "mpd_rig" / "launch" / "rig.launch.py").read_text()
+    assert "run = launch_run(values)" in text  # the folder checks before any action
+    assert "watch = RunWatch(list(actions))" in text
+    assert ("[RegisterEventHandler(OnProcessExit(target_action=action, on_exit=on_exit(name)))"
+            "\n            for name, action in actions.items()]") in text
+    assert "verdict = watch.exited(name, event.returncode)" in text
+    assert "OpaqueFunction(function=lambda _c: watch.check(name))" in text
+    assert "OnShutdown(on_shutdown=lambda _e, _c: watch.stopping())" in text

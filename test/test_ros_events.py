@@ -3,24 +3,28 @@ topic and scenario files, and the refusals of bad ones."""
 
 import math
 import re
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import yaml
 from mpd_common.ros import topics
 from mpd_common.ros.time import to_time_msg
 from mpd_interfaces.msg import AppliedChange, RigStatus, ScenarioEvent, TopsideFrame
+from mpd_rig.bagio import read_messages
 from mpd_rig.cli.ros_client import ask, set_parameters
 from mpd_rig.launcher import executable
 from mpd_rig.scenarios import get_scenario, scenario_path
 from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import read_csv
-from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 
 TIMEOUT = 60.0
+STOCK_PUB = Path(__file__).parent / "tools" / "stock_pub_once.py"
 DROP = 0.0041666667  # 250 l/min
 
 
@@ -77,7 +81,7 @@ class RigProbe:
         return value
 
     def publish(self, node, parameter, value, at=0.0, ramp=0.0, source="test"):
-        self.spin_until(lambda: self.events.get_subscription_count() >= 3, "event subscribers")
+        self.spin_until(lambda: self.events.get_subscription_count() >= 1, "the plant")
         msg = ScenarioEvent(node=node, parameter=parameter, value=value, ramp_time=ramp,
                             source=source)
         msg.stamp_apply = to_time_msg(at)
@@ -159,11 +163,11 @@ def test_bad_events_are_refused_with_reasons_and_good_ones_applied(rig, ros):
         tester.publish(node, param, value, at=at, ramp=2.0 if source == "ramp-r" else 0.0,
                        source=source)
     tester.publish("controller", "r", "345", at=6.0, source="good")
-    # as mpd-event publishes (transient local): both subscriptions of a node get the event,
-    # and the second copy is dropped, also for a NaN ramp (NaN != NaN)
+    # as mpd-event publishes (transient local): both subscriptions of the plant get the
+    # event, and the second copy is dropped, also for a NaN ramp (NaN != NaN)
     latched = tester.node.create_publisher(ScenarioEvent, topics.EVENTS.name,
                                            topics.EVENTS.latched_qos)
-    tester.spin_until(lambda: latched.get_subscription_count() >= 6, "both event subscriptions")
+    tester.spin_until(lambda: latched.get_subscription_count() >= 2, "both event subscriptions")
     latched.publish(ScenarioEvent(node="plant", parameter="q_pump", value="0.01",
                                   ramp_time=math.nan, source="nan-ramp"))
     for source, (*_, reason) in cases.items():
@@ -230,46 +234,57 @@ def test_a_flood_of_refused_events_keeps_the_applied_history_and_the_log(rig, ro
     assert 1 <= lines <= 10 and lines + left_out == flood, log  # each one logged or counted
 
 
-def _ros2_topic_pub_once(node, executor, msg, wait_matches=1, durability="volatile",
-                         keep_alive=0.1):
-    """What `ros2 topic pub --once [-w N] [--qos-durability D] [--keep-alive S]` does
-    (ros2cli 0.36): reliable, keep last 10, wait for N matches, publish, stay S seconds."""
-    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=(DurabilityPolicy.TRANSIENT_LOCAL if durability ==
-                                 "transient_local" else DurabilityPolicy.VOLATILE))
-    pub = node.create_publisher(ScenarioEvent, topics.EVENTS.name, qos)
-    deadline = time.monotonic() + TIMEOUT
-    while pub.get_subscription_count() < wait_matches:
-        assert time.monotonic() < deadline, "no subscriber matched"
-        executor.spin_once(timeout_sec=0.01)
-    pub.publish(msg)
-    end = time.monotonic() + keep_alive
-    while time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.01)
-    node.destroy_publisher(pub)
-
-
-def test_the_readme_ros2_topic_pub_command_reaches_its_node(rig, ros):
-    tester, r = paused_rig(rig, ros)
-    # the stock default profile (reliable, volatile, depth 10) matches every node's volatile
-    # subscription; whether a bare `--once` (alive 0.1 s) is delivered to a given node is a
-    # race, which is why docs/scenarios.md adds -w, transient-local and --keep-alive
-    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.VOLATILE)
-    # (its incompatible-QoS events with the nodes' transient-local subscriptions are
-    # expected; it is kept to the end: destroying it with such events pending breaks the
-    # EventsExecutor of this rclpy)
-    stock = tester.node.create_publisher(
-        ScenarioEvent, topics.EVENTS.name, qos,
-        event_callbacks=PublisherEventCallbacks(incompatible_qos=lambda _e: None))
-    tester.spin_until(lambda: stock.get_subscription_count() >= 3, "three volatile matches")
-    # (the rig is paused: an event is checked at once and applied at the next sample, so a
-    # refusal, reported at once, shows that it arrived)
-    # docs/scenarios.md's form: -w 3, transient-local, kept alive 3 s
-    msg = ScenarioEvent(node="estimator", parameter="gamma_1", value="900.0", source="readme")
-    _ros2_topic_pub_once(tester.node, tester.executor, msg, wait_matches=3,
-                         durability="transient_local", keep_alive=3.0)
-    assert "unstable" in tester.change("readme").reason
-    # each event applied once, although the transient-local one matched both subscriptions
-    assert [c.source for c in tester.changes].count("readme") == 1
-    assert "incompatible QoS" not in r.log("controller") + r.log("estimator")
+def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros):
+    """A stock ``ros2 topic pub --once`` (a new process that publishes on its first match and
+    leaves 0.1 s later), 50 times in a row, to the plant, the estimator and the controller in
+    turn: each event reaches the node it addresses (its refusal, reported at once by that
+    node, shows it), and the bag holds each one, as relayed by the plant, replayable."""
+    tester = RigProbe(ros)
+    r = rig(scenario="paper_integrated",
+            wait_for=("estimator", "controller", "monitor", "recorder", "tester"),
+            params={"plant": {"pause_at": 5.0, "duration": 6.0}})
+    r.start_rig(bag="bag")
+    tester.wait_paused()
+    bad = {"plant": ("q_pump", "0.5", "above its maximum"),
+           "estimator": ("gamma_1", "900.0", "unstable"),
+           "controller": ("q_pmp", "1.0", "unknown parameter 'q_pmp'")}
+    sent = []
+    for i in range(50):
+        node = ("plant", "estimator", "controller")[i % 3]
+        parameter, value, _ = bad[node]
+        proc = subprocess.Popen([sys.executable, str(STOCK_PUB), node, parameter, value,
+                                 f"stock-{i}"], env=r.env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, text=True)
+        tester.spin_until(lambda p=proc: p.poll() is not None, f"stock publisher {i}")
+        assert proc.returncode == 0, proc.stderr.read()
+        sent.append((f"stock-{i}", node))
+    deadline = time.monotonic() + 30.0
+    while not {c.source for c in tester.changes} >= {s for s, _ in sent} \
+            and time.monotonic() < deadline:
+        tester.executor.spin_once(timeout_sec=0.05)
+    lost = [s for s, _ in sent if s not in {c.source for c in tester.changes}]
+    assert not lost, f"{len(lost)} of 50 events did not reach their node: {lost}"
+    for source, node in sent:
+        (change,) = [c for c in tester.changes if c.source == source]  # each one once
+        assert change.node == node and not change.accepted, (source, change)
+        assert bad[node][2] in change.reason, (source, change.reason)
+    assert "incompatible QoS" not in r.log("plant")
+    assert tester.set("plant", paused=False)[0].successful
+    assert r.wait("plant", 120.0) == 0, r.log("plant")[-3000:]
+    assert r.wait("monitor", 60.0) == 0
+    r.stop("recorder")  # SIGTERM: the bag is closed completely
+    recorded = [(m.log_time_ns, deserialize_message(m.data, ScenarioEvent))
+                for m in read_messages(r.workdir / "bag") if m.topic == "/mpd/relayed_events"]
+    assert [(e.source, e.node) for _, e in recorded] == sent
+    assert all(t == 5_000_000_000 for t, _ in recorded)  # taken by the plant paused at 5 s
+    assert not any(m.topic == "/mpd/events" for m in read_messages(r.workdir / "bag"))
+    # replayed, the relayed events go out again as recorded
+    replayed = []
+    tester.node.create_subscription(ScenarioEvent, topics.RELAYED_EVENTS.name,
+                                    lambda m: replayed.append(m.source),
+                                    topics.RELAYED_EVENTS.live_qos)
+    replay = r.start("replay", [executable("mpd-replay"), "bag", "--topics",
+                                "/mpd/relayed_events", "--wait-for", "tester", "--rate", "100"])
+    tester.spin_until(lambda: replay.poll() is not None and len(replayed) >= 50,
+                      "the replay of the events")
+    assert replay.returncode == 0 and replayed == [s for s, _ in sent]

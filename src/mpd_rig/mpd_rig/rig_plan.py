@@ -14,6 +14,7 @@ import shlex
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 
 from .cli.overrides import parse_design
@@ -175,11 +176,29 @@ class RigRun:
         return [(node, self.arguments(node)) for node in self.started()]
 
 
-def launch_run(values: Mapping[str, str]) -> RigRun:
+def run_folder(out: str, scenario: str, now: datetime) -> Path:
+    """The run folder of a launch: ``out`` if given (ValueError if it holds anything: a run
+    would mix with an earlier one's files, or the recorder refuse its bag), else a new
+    ``runs/<date>_<time>_<scenario>`` below the working directory, as ``run_rig.sh`` makes."""
+    if out:
+        folder = Path(out).resolve()
+        if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+            raise ValueError(f"out:={out}: {folder} is not an empty folder; give a new or "
+                             "empty one, or no out:= for a new folder per run")
+        return folder
+    base = Path("runs", f"{now:%Y%m%d_%H%M%S}_{scenario}").resolve()
+    folder, n = base, 1
+    while folder.exists():  # two launches within one second
+        n += 1
+        folder = base.with_name(f"{base.name}_{n}")
+    return folder
+
+
+def launch_run(values: Mapping[str, str], now: datetime | None = None) -> RigRun:
     """The run that ``launch/rig.launch.py`` starts, from its launch arguments (text):
-    scenario, mode, scale, namespace, duration ("" = the scenario's), record, out, well
-    ("" = the installed config's), controller ("" = ours, else a command line) and design
-    ("" = the scenario's, else the default)."""
+    scenario, mode, scale, namespace, duration ("" = the scenario's), record, out ("" = a new
+    folder, :func:`run_folder`), well ("" = the installed config's), controller ("" = ours,
+    else a command line) and design ("" = the scenario's, else the default)."""
     from .scenarios import get_scenario, scenario_path
 
     scenario = scenario_path(values["scenario"]).resolve()
@@ -188,7 +207,7 @@ def launch_run(values: Mapping[str, str]) -> RigRun:
     record = values["record"].strip().lower()
     if record not in ("true", "false"):
         raise ValueError(f"record must be true or false, got {values['record']!r}")
-    out = Path(values["out"]).resolve()
+    out = run_folder(values["out"], scenario.stem, now or datetime.now())
     well = values.get("well", "")
     return RigRun(str(scenario), values["mode"], float(values["scale"]), duration,
                   values["namespace"], str(out / "timeseries.csv"), False,
@@ -196,6 +215,63 @@ def launch_run(values: Mapping[str, str]) -> RigRun:
                   well_file=str(Path(well).resolve()) if well else None,
                   controller_command=shlex.split(values.get("controller", "")),
                   design=values.get("design", ""))
+
+
+#: s: how long a process that ended by itself with exit 0 before the plant may wait for the
+#: plant's exit 0 (the run's end) before it counts as dead (as in ``run_rig.sh``)
+END_WAIT = 30.0
+
+
+class ProcessDiedError(RuntimeError):
+    """A process of the run died: the run is over, with an error."""
+
+
+@dataclass
+class RunWatch:
+    """``run_rig.sh``'s rules for the exits of a run's processes, for ``rig.launch.py``.
+
+    Any exit other than 0 is a death, at any time before the run's end. The plant's exit 0
+    is the run's end; the monitor, which exits by itself once the plant has gone, ends the
+    launch (without a monitor, the plant's exit does). Another process that ends by itself
+    with exit 0 (a controller of your own that stops on the end-of-run status, the monitor)
+    while the plant still runs is done only if the plant ends within :data:`END_WAIT` s.
+    """
+
+    names: Sequence[str]  #: the processes of the run
+    ended: set[str] = field(default_factory=set)  #: those that exited 0
+    over: bool = False  #: the launch is stopping the rest: exits no longer count
+
+    @property
+    def plant_ended(self) -> bool:
+        """The plant has exited 0: the run is over."""
+        return "plant" in self.ended
+
+    def exited(self, name: str, returncode: int) -> str:
+        """What an exit means: "end" (stop the others, the run is complete), "wait"
+        (:meth:`check` after :data:`END_WAIT` s) or "" (nothing to do); ProcessDiedError on a
+        death."""
+        if self.over:
+            return ""
+        if returncode != 0:
+            self.over = True
+            raise ProcessDiedError(f"{name} died (exit {returncode}); the run is stopped")
+        self.ended.add(name)
+        if self.plant_ended and ("monitor" in self.ended or "monitor" not in self.names):
+            self.over = True
+            return "end"
+        return "" if self.plant_ended else "wait"
+
+    def stopping(self) -> None:
+        """The launch is shutting down (the run's end, a death, Ctrl-C): exits from now on
+        are the stop's."""
+        self.over = True
+
+    def check(self, name: str) -> None:
+        """ProcessDiedError unless the plant has ended since ``name`` ended with exit 0."""
+        if not (self.over or self.plant_ended):
+            self.over = True
+            raise ProcessDiedError(f"{name} ended (exit 0) but the plant did not end the run "
+                                   f"within {END_WAIT:g} s; the run is stopped")
 
 
 @pipe_safe

@@ -1,9 +1,13 @@
 """The event topic: parameter changes for a node, optionally scheduled for a sim time.
 
-Each node takes the events addressed to it (``ScenarioEvent.node``) and hands them to its
-:class:`~mpd_common.ros.parameters.RuntimeBridge`, which checks them against the runtime at
-once and applies them at the first sample at or after ``stamp_apply`` (zero: the next
-sample). The plant also refuses events addressed to a node that does not exist.
+The plant alone takes the event topic: it refuses events addressed to a node that does not
+exist and re-publishes every other one on the relayed-events topic (reliable,
+transient-local), from which the estimator and the controller take theirs. So a publisher
+that sends once, on its first match (the stock ``ros2 topic pub --once``), has matched the
+one subscriber that serves them all. Each node hands its own events (``ScenarioEvent.node``)
+to its :class:`~mpd_common.ros.parameters.RuntimeBridge`, which checks them against the
+runtime at once and applies them at the first sample at or after ``stamp_apply`` (zero: the
+next sample).
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from ..changes import AppliedChange
 from ..scenario import NODES
 from . import topics
 from .parameters import RuntimeBridge
-from .time import from_time_msg
+from .time import from_time_msg, to_time_msg
 
 
 def _key(msg: ScenarioEvent) -> tuple:
@@ -32,18 +36,30 @@ def _key(msg: ScenarioEvent) -> tuple:
 
 
 class EventListener:
-    """Subscribes to the event topic and schedules this node's events.
+    """The plant: subscribes to the event topic, relays the events and schedules its own;
+    the other nodes: take theirs from the relay.
 
-    Two subscriptions: a volatile one, which the stock ``ros2 topic pub`` (volatile) matches,
-    and a transient-local one, which delivers the recent history of a transient-local
-    publisher (``mpd-event``) to a node that starts late. A transient-local publisher
-    matches both, so an event that arrives on one of them while an identical one from the
-    other is still unpaired is the second copy and is dropped.
+    The plant subscribes twice: a volatile subscription, which the stock ``ros2 topic pub``
+    (volatile) matches, and a transient-local one, which delivers the recent history of a
+    transient-local publisher (``mpd-event``) to a plant that starts late. A
+    transient-local publisher matches both, so an event that arrives on one of them while an
+    identical one from the other is still unpaired is the second copy and is dropped.
+
+    A node subscribes to the relay with its history: an event relayed while the node's
+    subscription was not matched yet still reaches it, and a node started again mid-run
+    takes the run's recent events again (up to the topic's depth), each checked against its
+    state and scheduled as any event.
     """
 
-    def __init__(self, node: Node, bridge: RuntimeBridge, check_nodes: bool = False) -> None:
+    def __init__(self, node: Node, bridge: RuntimeBridge, relay: bool = False) -> None:
         self.bridge = bridge
-        self.check_nodes = check_nodes
+        self._relay = None
+        if not relay:
+            relayed = topics.RELAYED_EVENTS
+            node.create_subscription(ScenarioEvent, relayed.name, self._on_event, relayed.qos)
+            return
+        self._relay = node.create_publisher(ScenarioEvent, topics.RELAYED_EVENTS.name,
+                                            topics.RELAYED_EVENTS.qos)
         self._unpaired: dict[str, dict[tuple, int]] = {"volatile": {}, "latched": {}}
         events = topics.EVENTS
         for kind, qos in (("volatile", events.qos), ("latched", events.latched_qos)):
@@ -67,6 +83,19 @@ class EventListener:
         mine[key] = mine.get(key, 0) + 1
         while len(mine) > 10 * topics.EVENTS.depth:  # a volatile-only publisher never pairs
             del mine[next(iter(mine))]
+        self._take(msg)
+
+    def _take(self, msg: ScenarioEvent) -> None:
+        """The plant: refuse an event for an unknown node, relay the others (stamped with the
+        plant's sim time now) and schedule its own."""
+        if msg.node not in NODES:
+            self._refuse(msg, f"unknown node {msg.node!r}; expected one of {list(NODES)}")
+            return
+        relayed = ScenarioEvent(stamp_apply=msg.stamp_apply, node=msg.node,
+                                parameter=msg.parameter, value=msg.value,
+                                ramp_time=msg.ramp_time, source=msg.source, note=msg.note)
+        relayed.header.stamp = to_time_msg(max(self.bridge.runtime.t, 0.0))
+        self._relay.publish(relayed)
         self._on_event(msg)
 
     def _refuse(self, msg: ScenarioEvent, reason: str) -> None:
@@ -76,8 +105,6 @@ class EventListener:
 
     def _on_event(self, msg: ScenarioEvent) -> None:
         if msg.node != self.bridge.runtime.node:
-            if self.check_nodes and msg.node not in NODES:
-                self._refuse(msg, f"unknown node {msg.node!r}; expected one of {list(NODES)}")
             return
         try:
             value = yamlio.load(msg.value) if msg.value.strip() else None

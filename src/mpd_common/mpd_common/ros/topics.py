@@ -21,10 +21,14 @@ Names are relative, so ``--ros-args -r __ns:=/rig2`` moves a whole rig. QoS choi
 * Refused changes: RELIABLE, VOLATILE, depth 100, on a topic of their own, so that a flood of
   refused events cannot evict the applied history from the transient-local queue.
 * Events: the topic's profile is RELIABLE, VOLATILE, depth 100, what ``ros2 topic pub``
-  offers by default, so the stock tools' events arrive. The rig's own event publisher
-  (``mpd-event``) is TRANSIENT_LOCAL (:attr:`Topic.latched_qos`), and every node subscribes
-  twice, volatile and transient-local, so that events published before a node starts
-  still reach it (the node drops the second copy of an event it got on both).
+  offers by default, so the stock tools' events arrive. One node subscribes to it, the plant
+  (twice: volatile, and transient-local for the rig's own ``mpd-event``, which publishes
+  TRANSIENT_LOCAL, :attr:`Topic.latched_qos`; the second copy of an event is dropped), so a
+  stock ``ros2 topic pub --once``, which publishes on its first match and leaves 0.1 s
+  later, has matched the one node that takes it. The plant re-publishes every event for a
+  rig node on the relayed-events topic: RELIABLE, TRANSIENT_LOCAL, depth 100, from the
+  plant, which lives the whole run, so the estimator, the controller and the recorder get
+  each event also when they match the plant after it was sent.
 * Alarms: RELIABLE, TRANSIENT_LOCAL, depth 100 (raised and cleared on change), so a late
   subscriber sees the recent alarms.
 * Diagnostics (the standard ``/diagnostics``, diagnostic_msgs): RELIABLE, VOLATILE, depth 100,
@@ -93,6 +97,10 @@ RIG_STATUS = Topic("mpd/rig_status", "mpd_interfaces/msg/RigStatus", 1, True,
                    "plant time mode, sim time and achieved real-time factor (1 Hz wall)")
 EVENTS = Topic("mpd/events", "mpd_interfaces/msg/ScenarioEvent", 100, False,
                "scenario events: parameter changes, optionally scheduled for a sim time")
+RELAYED_EVENTS = Topic("mpd/relayed_events", "mpd_interfaces/msg/ScenarioEvent", 100, True,
+                       "every event the plant took from mpd/events for a rig node, stamped "
+                       "with the plant's sim time when it took it: what the estimator, the "
+                       "controller and the recorder take")
 APPLIED = Topic("mpd/applied_changes", "mpd_interfaces/msg/AppliedChange", 100, True,
                 "every parameter change applied by any node, on any path")
 REFUSED = Topic("mpd/refused_changes", "mpd_interfaces/msg/AppliedChange", 100, False,
@@ -106,6 +114,8 @@ PROGRESS = Topic("mpd/observer_progress", "mpd_interfaces/msg/ObserverProgress",
 CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", 10000, False,
               "simulation time, published by the plant (the only clock source)")
 
-#: what the recorder records (observer progress is the observers' own chatter, not the rig's)
-ALL = (TOPSIDE, TELEMETRY, TRUTH, ESTIMATE, COMMAND, CONTROLLER_STATE, RIG_STATUS, EVENTS,
-       APPLIED, REFUSED, ALARMS, DIAGNOSTICS, CLOCK)
+#: what the recorder records (observer progress is the observers' own chatter, not the rig's;
+#: the events as the plant relayed them: a subscriber to mpd/events other than the plant could
+#: be the one match on which a stock ``ros2 topic pub --once`` publishes and leaves)
+ALL = (TOPSIDE, TELEMETRY, TRUTH, ESTIMATE, COMMAND, CONTROLLER_STATE, RIG_STATUS,
+       RELAYED_EVENTS, APPLIED, REFUSED, ALARMS, DIAGNOSTICS, CLOCK)
