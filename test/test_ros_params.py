@@ -71,9 +71,13 @@ def test_sets_are_validated_with_reasons(ros, idle_rig):
                              topics.REFUSED.qos)
     cs = clients(ros, ("plant", "estimator", "controller"))
 
+    answers = []  # (node, parameter, the reason the caller got) of every refusal
+
     def set_one(name, param, value):
         (res,) = set_parameters(executor, cs[name], [Parameter(param, value=value)], TIMEOUT,
                                 name)
+        if not res.successful:
+            answers.append((name, param, res.reason))
         return res
 
     res = set_one("plant", "q_pump", 0.5)
@@ -90,13 +94,15 @@ def test_sets_are_validated_with_reasons(ros, idle_rig):
     assert not res.successful and "Wrong parameter type" in res.reason
     res = set_one("plant", "time_mode", "free")  # read-only, of the node's own parameters
     assert not res.successful and "read-only" in res.reason
-    assert not set_one("plant", "no_such", 1.0).successful
+    res = set_one("plant", "q_pmup", 1.0)  # a name never declared: named, the nearest too
+    assert res.reason == ("parameter 'q_pmup' is not declared by /plant; did you mean q_pump? "
+                          "(ros2 param list /plant)"), res.reason
     # every refusal, rclpy's own (range, type, read-only) and the cores', is published once
     # on /mpd/refused_changes, with the reason the caller got
     expected = [("plant", "q_pump", "out of range"), ("plant", "dt", "read-only"),
                 ("estimator", "gamma_1", "unstable"), ("controller", "omega_max", "omega bounds"),
                 ("controller", "law", "got 'euler'"), ("plant", "q_pump", "Wrong parameter type"),
-                ("plant", "time_mode", "read-only"), ("plant", "no_such", "not declared")]
+                ("plant", "time_mode", "read-only"), ("plant", "q_pmup", "not declared")]
     spin = time.monotonic() + TIMEOUT
     while len(refused) < len(expected) and time.monotonic() < spin:
         executor.spin_once(timeout_sec=0.1)
@@ -105,6 +111,7 @@ def test_sets_are_validated_with_reasons(ros, idle_rig):
     assert len(got) == len(expected) and not any(m.accepted for m in refused), got
     for want in expected:
         assert len([g for g in got if g[:2] == want[:2] and want[2] in g[2]]) == 1, (want, got)
+    assert sorted(got) == sorted(answers)  # the very text the caller got
     assert "refused plant.q_pump at t=0.000s: Parameter q_pump out of range" \
         in idle_rig.log("plant")
     for name, param, value in (("plant", "q_pump", 0.004), ("controller", "r", 350.0),

@@ -5,9 +5,10 @@ import shutil
 import numpy as np
 import pytest
 import yaml
-from mpd_common.well import ENTRIES, WellError, load_well
+from mpd_common.well import ENTRIES, WellError, default_well_file, load_well
 from mpd_rig import design, nominal
 from mpd_rig.cli.ros_client import ask
+from mpd_rig.launcher import executable
 from mpd_rig.montecarlo import draw_plants
 from mpd_rig.scenarios import config_dir, config_parameters
 from rclpy.parameter_client import AsyncParameterClient
@@ -131,3 +132,19 @@ def test_a_node_given_a_broken_well_file_refuses_to_start(tmp_path, rig):
     r.start_node("estimator")
     assert r.wait("estimator", TIMEOUT) != 0
     assert "drill_string.beta must be a finite number" in r.log("estimator")
+
+
+def test_a_node_started_without_a_well_file_shows_the_one_it_reads(rig, ros):
+    # a bare `ros2 run mpd_plant_sim plant_node` (no well_file) and an explicit empty one
+    r = rig()
+    r.start("plant", [executable("plant_node"), "--ros-args", "-p", "wait_for:=nobody",
+                      "-p", "start_timeout:=600.0"])
+    r.start("estimator", [executable("estimator_node"), "--ros-args", "-p", "well_file:=''"])
+    node, executor = ros
+    for name in ("plant", "estimator"):
+        client = AsyncParameterClient(node, name)
+        assert client.wait_for_services(timeout_sec=TIMEOUT), name
+        (value,) = ask(executor, lambda c=client: c.get_parameters(["well_file"]), TIMEOUT,
+                       name).values
+        assert value.string_value == str(default_well_file()), (name, value)
+        assert f"well file {default_well_file()}" in r.log(name)

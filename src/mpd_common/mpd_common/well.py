@@ -39,7 +39,8 @@ ENTRIES: dict[str, str] = {
 }
 
 WELL_FILE_SPEC = ParamSpec("well_file", "", "the well description whose values are this node's "
-                           "defaults ('' = the one installed with mpd_common)", read_only=True)
+                           "defaults (given none or '': the one installed with mpd_common, "
+                           "whose path the parameter then shows)", read_only=True)
 
 Well = dict[str, float]
 

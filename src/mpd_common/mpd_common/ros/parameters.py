@@ -8,6 +8,7 @@ values the same whichever way a change comes in.
 from __future__ import annotations
 
 import copy
+import difflib
 from collections.abc import Callable, Iterable, Mapping
 
 from rcl_interfaces.msg import (
@@ -17,6 +18,7 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rclpy.exceptions import ParameterNotDeclaredException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -52,6 +54,23 @@ def declare(node: Node, specs: Iterable[ParamSpec]) -> dict[str, object]:
     return values
 
 
+class UndeclaredParameterError(ParameterNotDeclaredException):
+    """A set of a name the node never declared, refused with the name and the nearest
+    declared ones (rclpy's own refusal, "Invalid access to undeclared parameter(s): []",
+    names none). The parameter services answer it with this text, as they answer rclpy's."""
+
+    def __init__(self, text: str) -> None:
+        Exception.__init__(self, text)
+
+
+def undeclared_reason(node: Node, name: str) -> str:
+    """Why a set of the undeclared parameter ``name`` is refused."""
+    near = difflib.get_close_matches(name, list(node.get_parameters_by_prefix("")), n=3)
+    hint = f"; did you mean {' or '.join(near)}?" if near else ""
+    fqn = node.get_fully_qualified_name()
+    return f"parameter {name!r} is not declared by {fqn}{hint} (ros2 param list {fqn})"
+
+
 def as_parameters(values: Mapping[str, object]) -> list[Parameter]:
     """rclpy Parameters from a name -> value mapping."""
     return [Parameter(name, value=value) for name, value in values.items()]
@@ -82,14 +101,17 @@ class RuntimeBridge:
         node.add_post_set_parameters_callback(self._applied)
 
     def _descriptor_refusals(self, params: list[Parameter]) -> list[Parameter]:
-        """Report the sets rclpy itself refuses before any on-set callback runs (a name never
-        declared, read-only, wrong type, out of the descriptor's range), with rclpy's own
-        reason, the one the caller gets; the list goes on unchanged."""
+        """Report the sets rclpy itself refuses before any on-set callback runs (read-only,
+        wrong type, out of the descriptor's range), with rclpy's own reason, the one the
+        caller gets; the list goes on unchanged. A name never declared is refused here,
+        with :class:`UndeclaredParameterError`'s reason, reported and answered alike."""
         if self._syncing:
             return params
+        undeclared = []
         for p in params:
             if not self.node.has_parameter(p.name):
-                old, reason = None, f"parameter {p.name} is not declared"
+                old, reason = None, undeclared_reason(self.node, p.name)
+                undeclared.append(reason)
             else:
                 old = self.node.get_parameter(p.name).value
                 # what rclpy checks next (rclpy.node.Node._apply_descriptor, rclpy 9.1.2)
@@ -99,6 +121,8 @@ class RuntimeBridge:
             if reason:
                 self.report(AppliedChange.refused(self.runtime.t, self.runtime.node, p.name,
                                                   old, reason, source="parameter"))
+        if undeclared:  # what rclpy raises next, with a reason that names the parameter
+            raise UndeclaredParameterError("; ".join(undeclared))
         return params
 
     def _mine(self, params: list[Parameter]) -> list[Parameter]:
@@ -116,8 +140,7 @@ class RuntimeBridge:
                 reason = f"{p.name} = {p.value!r} refused: {exception_reason(exc)}"
                 self.report(AppliedChange.refused(
                     self.runtime.t, self.runtime.node, p.name,
-                    self.runtime.params.values.get(p.name), exception_reason(exc),
-                    source="parameter"))
+                    self.runtime.params.values.get(p.name), reason, source="parameter"))
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 

@@ -22,7 +22,7 @@ from ..scenario import node_section
 from ..well import WELL_FILE_SPEC, default_well_file, load_well, overrides, well_defaults
 from .changes import ChangeReporter
 from .events import EventListener
-from .parameters import RuntimeBridge, as_parameters, declare
+from .parameters import RuntimeBridge, as_parameters, declare, descriptor
 from .time import require_sim_time
 
 
@@ -47,8 +47,11 @@ def refuse_renamed(node: Node, renamed: Mapping[str, str]) -> None:
 def _well_specs(node: Node, specs: Mapping[str, ParamSpec], well: Mapping[str, str]
                 ) -> tuple[dict[str, ParamSpec], dict[str, object]]:
     """The specs with the well file's values as defaults, and those values (WellError if the
-    file is not a well)."""
-    path = declare(node, [WELL_FILE_SPEC])["well_file"] or str(default_well_file())
+    file is not a well). The ``well_file`` parameter holds the path read: the installed
+    default's when none (or '') is given."""
+    name = WELL_FILE_SPEC.name
+    path = str(overridden(node, [name]).get(name) or default_well_file())
+    node.declare_parameter(name, path, descriptor(WELL_FILE_SPEC), ignore_override=True)
     defaults = well_defaults(load_well(path), well, specs, path)
     node.get_logger().info(f"well file {path}: defaults of {len(defaults)} parameters")
     return {n: replace(s, default=defaults.get(n, s.default)) for n, s in specs.items()}, defaults
@@ -75,9 +78,10 @@ def attach_runtime(node: Node, name: str, specs: Mapping[str, ParamSpec],
     """Return (the node's own parameter values, the runtime, its bridge).
 
     ``well`` maps the parameters whose defaults come from the well file to its entries.
-    ``node_specs`` must contain ``scenario_file``. Events addressed to unknown nodes are
-    refused by the plant (the node named "plant"). ``start``, if given, sets defaults from
-    what the parameter file, ``-p`` and the scenario give (the controller's named design).
+    ``node_specs`` must contain ``scenario_file``. The plant (the node named "plant") takes
+    the event topic and relays it to the others (:class:`~.events.EventListener`).
+    ``start``, if given, sets defaults from what the parameter file, ``-p`` and the scenario
+    give (the controller's named design).
     """
     require_sim_time(node)
     specs, defaults = _well_specs(node, specs, well)
@@ -98,5 +102,5 @@ def attach_runtime(node: Node, name: str, specs: Mapping[str, ParamSpec],
     for e in events:
         runtime.schedule.add(e.t, name, e.parameter, e.value, e.ramp_time, "scenario")
     bridge = RuntimeBridge(node, runtime, ChangeReporter(node))
-    EventListener(node, bridge, check_nodes=name == "plant")
+    EventListener(node, bridge, relay=name == "plant")
     return cfg, runtime, bridge
