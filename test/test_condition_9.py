@@ -7,17 +7,23 @@ import pytest
 from mpd_l1_controller.design_check import condition_9
 from mpd_l1_controller.designs import (
     AGGRESSIVE_9,
+    DESIGNS,
     GENTLE_DESIGN,
+    NINE_HOLDS,
+    NINE_NOT_REQUIRED,
+    NINE_WELL,
     PAPER_DESIGN,
     SCALED_9,
     SEARCH_9,
+    resolve,
 )
 from mpd_l1_controller.params import L1Params
+from mpd_l1_controller.runtime import ControllerRuntime
 from mpd_rig.adaptation import plugging_fraction, reservoir_step
 from mpd_rig.design import envelope, envelope_condition_9
-from mpd_rig.montecarlo import bounds_for, draw_plants, metrics, run_batch
+from mpd_rig.montecarlo import RANGES, bounds_for, draw_plants, metrics, run_batch
 from mpd_rig.paper_claims import check, settle_time
-from mpd_rig.scenarios import get_scenario
+from mpd_rig.scenarios import config_dir, get_scenario, node_parameters
 from mpd_rig.simulation import simulate
 
 #: the paper's structure with a lead that meets (9) over the plant envelope
@@ -148,3 +154,19 @@ def test_aggressive_9_meets_the_step_adaptation_and_delay_targets_with_the_gain_
     plants = draw_plants(1000, seed=1, tau_0_error=FORMER)
     ok = metrics(*run_batch(scenario, plants, "l1", {"controller": SCALED_9}), bounds, None)["ok"]
     assert np.mean(ok) < 0.99
+
+
+def test_each_named_design_states_what_mpd_l1_check_finds_over_the_plant_envelope():
+    # what the controller logs at its start (design_check.startup_report) comes from here
+    zetas = RANGES["actuator_zeta"][:2]  # mpd-l1-check's Monte Carlo dampings
+    path = config_dir() / "controller.yaml"
+    for name, d in DESIGNS.items():
+        values = resolve([(str(path), node_parameters("controller", path)),
+                          ("command line", {"design": name})]).values
+        p = ControllerRuntime(values).controller.params  # as mpd-l1-check --design NAME
+        at_well = all(pt.satisfied for pt in envelope_condition_9(p)[1])
+        damped = all(pt.satisfied for z in zetas
+                     for pt in envelope_condition_9(p, actuator_zeta=z)[1])
+        found = (NINE_HOLDS if at_well and damped else NINE_WELL if at_well
+                 else NINE_NOT_REQUIRED)
+        assert d.condition_9 == found, name

@@ -14,11 +14,12 @@ not necessary: a design that fails it is not necessarily unstable, and the repor
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
+from .designs import DESIGN_KEYS, DESIGNS, NINE_HOLDS, NINE_NOT_REQUIRED
 from .l1_norm import l1_norm
 from .params import L1Params
 
@@ -98,3 +99,36 @@ def format_report(points: list[DesignPoint]) -> str:
         lines.append(f"{p.omega:8.3f} {p.k_omega:8.3f} {p.c_norm:7.3f} {p.g_norm:7.3f} "
                      f"{p.L:6.3f} {p.product:8.3f}  {verdict}")
     return "\n".join(lines)
+
+
+def startup_report(values: Mapping[str, object], points: list[DesignPoint]) -> str:
+    """What the controller logs at its start about condition (9), as ``mpd-l1-check`` says
+    it: the design, whether it requires (9) and whether the check over the plant envelope
+    (L = max |θ| of the plant) holds for it, then ``points`` (at ω̂'s projection bounds and
+    ω_0, L = Θ: :meth:`ControllerRuntime.design_check`, mpd-l1-check's first table)."""
+    name = str(values["design"])
+    design = DESIGNS[name]
+    changed = [k for k in DESIGN_KEYS if values[k] != design.values[k]]
+    head = f"condition (9), design {name}: "
+    if changed:
+        verb = "differs" if len(changed) == 1 else "differ"
+        head += (f"{', '.join(changed)} {verb} from the design's values, so the design's "
+                 "verdict does not apply; `mpd-l1-check --params FILE` checks these values "
+                 "over the plant envelope (L = max |theta| of the plant)")
+    elif design.condition_9 == NINE_NOT_REQUIRED:
+        head += ("the design does not require (9) (it rests on its margins and the simulated "
+                 "envelope: tests and Monte Carlo), and mpd-l1-check's check over the plant "
+                 "envelope (L = max |theta| of the plant) does not hold for it")
+    elif design.condition_9 == NINE_HOLDS:
+        head += ("the design requires (9), and mpd-l1-check's check over the plant envelope "
+                 "(L = max |theta| of the plant) holds, at the well's and the Monte Carlo's "
+                 "actuator damping")
+    else:
+        head += ("the design requires (9); mpd-l1-check's check over the plant envelope "
+                 "(L = max |theta| of the plant) holds with the well's actuator, not at every "
+                 "actuator damping of the Monte Carlo")
+    L = points[0].L if points else float("nan")
+    rows = (f"the rows below take L = Theta = {L:g}, the bound of theta_hat's projection set "
+            "(Theorem 3's L), at omega_hat's projection bounds and omega_0; they are not the "
+            "envelope check")
+    return f"{head}\n{rows}\n{format_report(points)}"

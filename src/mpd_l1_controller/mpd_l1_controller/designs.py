@@ -70,32 +70,42 @@ DEFAULT_DESIGN = SCALED_9 | {"k": -0.065, "lead_tau": 0.2, "a_m": -0.12, "predic
                              "gamma_sigma": 8.0}
 
 
+#: a design's stance on condition (9) over the plant envelope (``mpd-l1-check``'s check with
+#: L = max |θ| of the plant; ``test/test_condition_9.py`` holds each design to its own):
+NINE_HOLDS = "holds"  #: required, and holds at the well's and the Monte Carlo's dampings
+NINE_WELL = "holds with the well's actuator"  #: required; not at every Monte Carlo damping
+NINE_NOT_REQUIRED = "not required"  #: the design rests on its margins; (9) does not hold
+
+
 @dataclass(frozen=True)
 class Design:
-    """A named design: what it is, in one line, and its values over :data:`DESIGN_KEYS`."""
+    """A named design: what it is, in one line, its values over :data:`DESIGN_KEYS`, and
+    condition (9) over the plant envelope for it (:data:`NINE_HOLDS`, :data:`NINE_WELL` or
+    :data:`NINE_NOT_REQUIRED`)."""
 
     description: str
     values: Mapping[str, object]
+    condition_9: str
 
 
 DEFAULT = "default"  #: the name of the design a run has unless it names another
 DESIGNS = {
     DEFAULT: Design("the rig's default: the margins first (T6/T7 S_max < 2, PM > 35 deg, "
                     "delay margin > 1 s with tau_0 = 0); does not meet condition (9)",
-                    DEFAULT_DESIGN),
+                    DEFAULT_DESIGN, NINE_NOT_REQUIRED),
     "aggressive_9": Design("scaled_9 with Gamma_omega = 13: meets condition (9) over the "
                            "plant envelope at any cost: small margins (T6 GM 3.7 dB, PM 25 "
                            "deg, delay margin 0.48 s), strokes the choke fully on a kick",
-                           AGGRESSIVE_9),
+                           AGGRESSIVE_9, NINE_HOLDS),
     "gentle": Design("the opening as input, a 0.7 s lead with k = -0.1: moves the choke less "
-                     "on a kick; does not meet condition (9)", GENTLE_DESIGN),
+                     "on a kick; does not meet condition (9)", GENTLE_DESIGN, NINE_NOT_REQUIRED),
     "paper": Design("the paper's structure as printed (u_c in (10)-(12), D(s) = 1/s, no "
                     "predictor error feedback) with a set-point prefilter a_r = -0.2",
-                    PAPER_DESIGN),
+                    PAPER_DESIGN, NINE_NOT_REQUIRED),
     "scaled_9": Design("the scaled input with the hold, searched to meet (9) at the Monte "
-                       "Carlo's actuator damping (Gamma_omega = 8.38)", SCALED_9),
+                       "Carlo's actuator damping (Gamma_omega = 8.38)", SCALED_9, NINE_HOLDS),
     "search_9": Design("the opening as input, searched to meet (9) with the well's actuator; "
-                       "misses the kick and loss adaptation targets", SEARCH_9),
+                       "misses the kick and loss adaptation targets", SEARCH_9, NINE_WELL),
 }
 
 

@@ -44,7 +44,7 @@ from mpd_interfaces.msg import (
 )
 from rclpy.node import Node
 
-from .design_check import format_report
+from .design_check import startup_report
 from .designs import DESIGN_KEYS, design_values, resolve
 from .runtime import MODE_HOLD, Command, ControllerRuntime
 from .specs import SPECS, WELL
@@ -115,7 +115,7 @@ class ControllerNode(Node):
         # also under the PI, so that a live switch to the L1 finds it
         self._scaled = self.runtime.params["input_scaling"] == "sqrt_dp"
         self._update_subscriptions()
-        report = format_report(self.runtime.design_check())
+        report = startup_report(self.runtime.params.values, self.runtime.design_check())
         self.get_logger().info(
             f"controller ready: {self.runtime.params['controller_type']}, law "
             f"{self.runtime.params['law']}, T = {self.runtime.T} s, "

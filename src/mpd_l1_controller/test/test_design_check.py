@@ -184,3 +184,27 @@ def test_condition_9_uses_the_plant_actuator_when_it_differs_from_the_design_mod
     assert same.g_norm == pytest.approx(l1_norm(
         [tau ** 2, 2 * tau, 1.0, 0.0],
         np.polymul([tau ** 2, 2 * tau, 1.0, kw], [1.0, -a_m])), rel=1e-6)
+
+
+def test_the_start_up_report_says_what_the_design_requires_and_which_l_the_rows_take():
+    from mpd_l1_controller.design_check import startup_report
+    from mpd_l1_controller.designs import DESIGNS
+
+    def report(name, **changed):
+        values = dict(DESIGNS[name].values) | {"design": name} | changed
+        p = L1Params(**{k: v for k, v in values.items() if k != "design"})
+        return startup_report(values, condition_9(p, (p.omega_min, p.omega_0, p.omega_max)))
+
+    default = report("default")
+    assert default.startswith("condition (9), design default: the design does not require "
+                              "(9)")
+    assert "envelope (L = max |theta| of the plant) does not hold for it" in default
+    assert ("the rows below take L = Theta = 1, the bound of theta_hat's projection set "
+            "(Theorem 3's L)") in default
+    assert default.count("not met") == 3  # the rows at omega_hat's bounds and omega_0
+    assert "requires (9), and mpd-l1-check's check over the plant envelope (L = max |theta| "\
+        "of the plant) holds, at the well's and" in report("aggressive_9")
+    assert "holds with the well's actuator, not at every" in report("search_9")
+    changed = report("aggressive_9", k=-0.2)
+    assert "design aggressive_9: k differs from the design's values" in changed
+    assert "holds" not in changed.splitlines()[0]
