@@ -2,11 +2,13 @@
 of ours, end to end, and what the rig does when such a controller is slow, sends garbage or
 dies (README, "Bring your own controller")."""
 
+import re
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from mpd_rig.launcher import executable
 from mpd_rig.timeseries import read_csv
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -143,7 +145,10 @@ def test_a_live_event_reaches_the_example_controller(rig, tmp_path, ros, spin_un
                         "wait_for": "estimator,controller,monitor,tester"}}
     r = rig("live", scenario=str(scenario), params=params,
             controller_command=[sys.executable, str(EXAMPLE)])
-    r.start_rig()
+    run = r.run_plan("timeseries.csv")
+    run.quiet = False  # the monitor's progress lines: r without a controller state
+    for process, arguments in run.plan():
+        r.start(process.name, [executable(process.executable), *arguments])
     from rclpy.qos import DurabilityPolicy, QoSProfile
 
     # transient local, as mpd-event publishes; the plant is the one subscriber
@@ -152,9 +157,9 @@ def test_a_live_event_reaches_the_example_controller(rig, tmp_path, ros, spin_un
     spin_until(lambda: any(i.node_name == "controller" for i in
                            node.get_subscriptions_info_by_topic("/mpd/relayed_events")),
                "the controller's subscription to the relayed events")
-    spin_until(lambda: events.get_subscription_count() >= 2, "the plant's two subscriptions")
-    assert [i.node_name for i in node.get_subscriptions_info_by_topic("/mpd/events")] == [
-        "plant", "plant"]
+    spin_until(lambda: events.get_subscription_count() >= 2
+               and [i.node_name for i in node.get_subscriptions_info_by_topic(
+                   "/mpd/events")] == ["plant", "plant"], "the plant's two subscriptions alone")
     events.publish(ScenarioEvent(node="controller", parameter="r", value="330.0",
                                  stamp_apply=to_time_msg(10.0), source="test"))
     node.create_subscription(TopsideFrame, "/mpd/topside", lambda m: None, 2000)
@@ -163,3 +168,7 @@ def test_a_live_event_reaches_the_example_controller(rig, tmp_path, ros, spin_un
     data = read_csv(r.workdir / "timeseries.csv")
     assert np.max(np.abs(data["p_bit"][data["t"] < 10.0] - 320.0)) < 0.05
     assert np.max(np.abs(data["p_bit"][data["t"] >= 40.0] - 330.0)) < 1.0
+    # the progress lines take r from the scenario (320) and the relayed event (330 at 10 s)
+    lines = re.findall(r"^t = +([\d.]+) s .* r +(\S+) bar", r.log("monitor"), re.M)
+    assert lines, r.log("monitor")
+    assert all(float(r_) == (330.0 if float(t) >= 10.0 else 320.0) for t, r_ in lines), lines

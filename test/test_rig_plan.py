@@ -75,6 +75,9 @@ def test_a_controller_of_your_own_takes_the_controllers_place():
     assert {"use_sim_time:=true", "scenario_file:=s.yaml"} <= set(args)
     for observer in ("monitor", "recorder"):
         assert "--no-controller-state" in plan[observer][1]  # it may publish no state
+    monitor = plan["monitor"][1]  # r of the progress line: the scenario's and the well's
+    assert monitor[monitor.index("--scenario") + 1] == "s.yaml"
+    assert monitor[monitor.index("--well") + 1] == str(config_dir() / "well.yaml")
     assert "--no-controller-state" not in dict(RigRun(bag="b").plan())[NODES[2]]
     given = RigRun(controller_command=["ctrl"], params_files={"controller": "/c.yaml"})
     args = dict((n.name, a) for n, a in given.plan())["controller"]

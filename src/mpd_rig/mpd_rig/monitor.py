@@ -10,14 +10,19 @@ has left, or on SIGINT/SIGTERM.
 
 from __future__ import annotations
 
+import bisect
 import math
 import sys
 import time
 from pathlib import Path
 
+import yaml
+from mpd_common import yamlio
 from mpd_common.ros import topics
 from mpd_common.ros.main import NodeExit
 from mpd_common.ros.time import from_time_msg
+from mpd_common.scenario import load_scenario
+from mpd_common.well import default_well_file, load_well
 from mpd_interfaces.msg import (
     Alarm,
     BottomholeEstimateFrame,
@@ -25,6 +30,7 @@ from mpd_interfaces.msg import (
     ChokeCommand,
     ControllerState,
     RigStatus,
+    ScenarioEvent,
     TopsideFrame,
 )
 from rclpy.node import Node
@@ -38,13 +44,57 @@ _NAN = math.nan
 _STORE_PERIOD = 0.25  # s wall: how often the final rows go to the CSV
 
 
+class SetPoint:
+    """r (bar) over sim time as the scenario and the events set it: the progress line's r
+    while no controller state has come (a controller of your own may publish none)."""
+
+    def __init__(self, scenario: str | Path | None = None,
+                 well: str | Path | None = None) -> None:
+        """r from the scenario's initial controller section, else the well's operating
+        point; the scenario's r events."""
+        loaded = load_scenario(scenario) if scenario else None
+        initial = loaded.initial.get("controller", {}) if loaded else {}
+        self.initial = float(initial["r"]) if "r" in initial else \
+            load_well(well or default_well_file())["operating_point.r"]
+        self._changes: list[tuple[float, float]] = []
+        for e in loaded.events if loaded else ():
+            if e.node == "controller" and e.parameter == "r":
+                self.add(e.t, e.value)
+
+    def add(self, t: float, value: object) -> None:
+        """A change of r to ``value`` at ``t`` (s); one that is no number is left out (the
+        controller refuses it)."""
+        if isinstance(value, int | float) and not isinstance(value, bool) \
+                and math.isfinite(value):
+            bisect.insort(self._changes, (float(t), float(value)))
+
+    def on_event(self, m: ScenarioEvent) -> None:
+        """A relayed event: an r change for the controller at its ``stamp_apply``, else when
+        the plant took it (its header stamp)."""
+        if m.node == "controller" and m.parameter == "r":
+            t = from_time_msg(m.stamp_apply) or from_time_msg(m.header.stamp)
+            try:
+                self.add(t, yamlio.load(m.value))
+            except yaml.YAMLError:  # no number: the controller refuses it
+                return
+
+    def at(self, t: float) -> float:
+        """r at sim time ``t`` (s)."""
+        i = bisect.bisect_right(self._changes, (t, math.inf))
+        return self._changes[i - 1][1] if i else self.initial
+
+
 class Monitor(Node):
     """Collects the rig's samples by step, appends the final rows to the CSV (if given) and
     reports progress once a wall second."""
 
     def __init__(self, name: str = "monitor", quiet: bool = False,
-                 csv: Path | None = None, controller_state: bool = True) -> None:
+                 csv: Path | None = None, controller_state: bool = True,
+                 set_point: SetPoint | None = None) -> None:
+        """``set_point``: r for the progress line while no controller state has come
+        (default: the well's)."""
         super().__init__(name)
+        self.set_point = set_point or SetPoint()
         self.quiet = quiet
         self.csv = csv
         self._drain_until: float | None = None
@@ -69,6 +119,8 @@ class Monitor(Node):
                                        topics.RIG_STATUS.qos)
         subs[sub.topic_name] = sub
         self.create_subscription(Alarm, topics.ALARMS.name, self._on_alarm, topics.ALARMS.qos)
+        self.create_subscription(ScenarioEvent, topics.RELAYED_EVENTS.name,
+                                 self.set_point.on_event, topics.RELAYED_EVENTS.qos)
         self.progress_reporter = ProgressReporter(self)
         TopsideGate(self, subs, lambda: self.create_subscription(
             TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos),
@@ -135,6 +187,8 @@ class Monitor(Node):
         row, r, u = self.run.latest()
         if not row:
             return
+        if math.isnan(r):  # no controller state yet, or none at all
+            r = self.set_point.at(row["t"])
         self._last_print = now
         rtf = self.status.real_time_factor if self.status else _NAN
         print(f"t = {row['t']:8.2f} s  x{rtf:5.1f}  p_bit {row.get('p_bit', _NAN):8.3f}  "
@@ -202,6 +256,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--name", default="monitor", help="node name")
     parser.add_argument(NO_STATE_OPTION, action="store_true", help="the controller publishes "
                         "no ControllerState (one of your own): do not wait for it")
+    parser.add_argument("--scenario", type=Path, help="the run's scenario file: r of the "
+                        "progress line while no controller state comes (with the events)")
+    parser.add_argument("--well", type=Path, help="the run's well file: r of the progress line "
+                        "without a scenario's (default: the installed one)")
     parser.add_argument("--bag", type=Path, help="also record every rig topic to this bag "
                         "folder, as `mpd-record BAG` would, with a node named recorder in this "
                         "process (one process for both observers: the rig's publishers deliver "
@@ -211,15 +269,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.bag is None and (args.max_bag_duration or args.max_bag_size):
         parser.error("--max-bag-duration and --max-bag-size need --bag")
     state = not args.no_controller_state
+    set_point = SetPoint(args.scenario, args.well)
 
     def nodes() -> list[Node]:
         if args.bag is None:
-            return [Monitor(args.name, args.quiet, args.csv, state)]
+            return [Monitor(args.name, args.quiet, args.csv, state, set_point)]
         # the recorder first: a bag folder it refuses leaves the CSV untouched
         recorder = Recorder(args.bag, max_duration=args.max_bag_duration,
                             max_size=args.max_bag_size, controller_state=state)
         try:
-            return [Monitor(args.name, args.quiet, args.csv, state), recorder]
+            return [Monitor(args.name, args.quiet, args.csv, state, set_point), recorder]
         except BaseException:  # whatever stops the monitor: the bag is closed, then re-raised
             recorder.close()
             recorder.destroy_node()

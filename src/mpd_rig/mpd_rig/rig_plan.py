@@ -127,6 +127,9 @@ class RigRun:
         no_state = [NO_STATE_OPTION] if self.controller_command else []
         if node.name == "monitor":
             args = ["--csv", str(self.csv)] + (["--quiet"] if self.quiet else []) + no_state
+            if self.controller_command:  # r of its progress line, without a controller state
+                args += ["--well", self.well_file or str(config_dir() / "well.yaml")]
+                args += ["--scenario", self.scenario_file] if self.scenario_file else []
             if self._recorder_in_monitor():
                 args += ["--bag", str(self.bag), *self.bag_split]
             return args + (["--ros-args", *ros] if ros else [])
