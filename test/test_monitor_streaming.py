@@ -3,7 +3,8 @@
 import numpy as np
 from mpd_rig.bagio import read_run
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import COLUMNS, simulate
+from mpd_rig.simulation import simulate
+from mpd_rig.timeseries import COLUMNS
 from mpd_rig.timeseries import read_csv
 
 WAIT = ("estimator", "controller", "monitor", "recorder")

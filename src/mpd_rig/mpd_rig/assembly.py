@@ -1,7 +1,7 @@
 """Assembling the rig's message streams, by plant step, into offline-style time series columns.
 
 Used by the live monitor and by the bag reader, so a ROS run (live or recorded) and an offline
-``mpd-sim`` run have the same columns (:data:`mpd_rig.simulation.COLUMNS`). Command and
+``mpd-sim`` run have the same columns (:data:`mpd_rig.timeseries.COLUMNS`). Command and
 controller-state values are held between control instants, as the offline run holds them.
 It takes the frames the rig publishes (TopsideFrame, BottomholeTruthFrame,
 BottomholeEstimateFrame: every sample of a control period) and the per-sample messages of
@@ -40,7 +40,7 @@ from mpd_interfaces.msg import (
     TopsideMeasurement,
 )
 
-from .simulation import COLUMNS
+from .timeseries import COLUMNS
 
 _NAN = math.nan
 #: the columns each sample stream fills (message field names = column names)

@@ -1,6 +1,6 @@
 """Benchmark-style KPIs of a run's time series, per set-point segment and for the whole run.
 
-Pure numpy (no rclpy): works on the columns of :data:`mpd_rig.simulation.COLUMNS` as written by
+Pure numpy (no rclpy): works on the columns of :data:`mpd_rig.timeseries.COLUMNS` as written by
 ``mpd-sim`` and ``mpd-monitor`` (bar, m³/s, s, opening in [0, 1]) and on the columns a recorded
 bag is assembled into.
 

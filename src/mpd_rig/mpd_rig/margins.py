@@ -48,7 +48,8 @@ from mpd_common.excitation import Excitation
 from mpd_common.scenario import Scenario
 
 from .linear_loop import loop_transfer
-from .simulation import EXCITATION_COLUMN, Rig, SimResult
+from .simulation import Rig, SimResult
+from .timeseries import EXCITATION_COLUMN
 
 
 @dataclass(frozen=True)

@@ -31,8 +31,7 @@ from rclpy.node import Node
 
 from .assembly import RunAssembler
 from .readiness import NO_STATE_OPTION, ProgressReporter, TopsideGate, required
-from .simulation import COLUMNS
-from .timeseries import CsvWriter
+from .timeseries import COLUMNS, CsvWriter
 
 _NAN = math.nan
 _STORE_PERIOD = 0.25  # s wall: how often the final rows go to the CSV

@@ -24,14 +24,8 @@ from mpd_l1_controller.runtime import ControllerRuntime, ControllerStep
 from mpd_plant_sim.runtime import PlantRuntime, PlantSample
 
 from .scenarios import config_parameters
+from .timeseries import COLUMNS, EXCITATION_COLUMN
 
-#: columns of the time series, all SI as the paper: bar, m³/s, s, opening in [0, 1].
-COLUMNS = ("t", "r", "p_bit", "p_bit_est", "q_bit", "q_bit_est", "u_c", "z_c", "q_pump",
-           "p_choke", "p_pump", "q_choke", "q_back", "zeta_est", "p_bit_correction",
-           "p_bit_hat", "omega_hat", "theta_hat", "sigma_hat", "eta_hat", "saturated", "mode")
-#: the extra column of a run with an excitation (benchmark T6/T7): what it added to the held
-#: command u_c at each sample, before the input delay (opening)
-EXCITATION_COLUMN = "u_exc"
 #: distributed plant: sim time between the pressure and flow profiles recorded (s)
 PROFILE_PERIOD = 0.1
 
