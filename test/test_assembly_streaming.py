@@ -23,8 +23,7 @@ from mpd_interfaces.msg import (
 from mpd_rig.assembly import RunAssembler
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import Rig
-from mpd_rig.timeseries import COLUMNS
-from mpd_rig.timeseries import CsvWriter, read_csv, write_csv
+from mpd_rig.timeseries import COLUMNS, CsvWriter, read_csv, write_csv
 
 FRAME = 5  # samples per frame: 50 ms control period, 10 ms plant sample
 NAN = math.nan

@@ -17,7 +17,8 @@ from mpd_common.ros import topics
 from mpd_common.ros.time import to_time_msg
 from mpd_interfaces.msg import BottomholeEstimateFrame, BottomholeTruthFrame, TopsideFrame
 from mpd_l1_controller.designs import PAPER_DESIGN, SCALED_9
-from mpd_rig.bagio import BagWriter, read_run
+from mpd_rig.assembly import read_run
+from mpd_rig.bagio import BagWriter
 from mpd_rig.launcher import executable
 from mpd_rig.migrate import is_current
 from mpd_rig.scenarios import get_scenario

@@ -8,8 +8,7 @@ import pytest
 from mpd_l1_controller.designs import DESIGNS, listing
 from mpd_rig.launcher import executable
 from mpd_rig.scenarios import DEFAULT_SCENARIO
-from mpd_rig.timeseries import COLUMNS
-from mpd_rig.timeseries import read_csv
+from mpd_rig.timeseries import COLUMNS, read_csv
 
 REQUIRED = ("t", "r", "p_bit", "p_bit_est", "q_bit", "q_bit_est", "u_c", "z_c", "q_pump",
             "p_choke", "p_pump")

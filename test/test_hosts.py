@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 from mpd_common.ros.time import from_time_msg
 from mpd_interfaces.msg import Alarm, ChokeCommand, TopsideFrame
-from mpd_rig.bagio import read_messages, read_run
+from mpd_rig.assembly import read_run
+from mpd_rig.bagio import read_messages
 from mpd_rig.hosts import host_env, profile_xml
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate

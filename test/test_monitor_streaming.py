@@ -1,11 +1,10 @@
 """The monitor streams its CSV: the same rows as the whole run assembled from the bag."""
 
 import numpy as np
-from mpd_rig.bagio import read_run
+from mpd_rig.assembly import read_run
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate
-from mpd_rig.timeseries import COLUMNS
-from mpd_rig.timeseries import read_csv
+from mpd_rig.timeseries import COLUMNS, read_csv
 
 WAIT = ("estimator", "controller", "monitor", "recorder")
 

@@ -19,7 +19,8 @@ from mpd_interfaces.msg import (
     RigStatus,
     TopsideFrame,
 )
-from mpd_rig.bagio import read_messages, read_run
+from mpd_rig.assembly import read_run
+from mpd_rig.bagio import read_messages
 from mpd_rig.cli.ros_client import set_parameters
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.simulation import simulate

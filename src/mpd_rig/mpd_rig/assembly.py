@@ -1,8 +1,9 @@
 """Assembling the rig's message streams, by plant step, into offline-style time series columns.
 
-Used by the live monitor and by the bag reader, so a ROS run (live or recorded) and an offline
-``mpd-sim`` run have the same columns (:data:`mpd_rig.timeseries.COLUMNS`). Command and
-controller-state values are held between control instants, as the offline run holds them.
+Used by the live monitor and by the bag reader (:func:`read_run`), so a ROS run (live or
+recorded) and an offline ``mpd-sim`` run have the same columns
+(:data:`mpd_rig.timeseries.COLUMNS`). Command and controller-state values are held between
+control instants, as the offline run holds them.
 It takes the frames the rig publishes (TopsideFrame, BottomholeTruthFrame,
 BottomholeEstimateFrame: every sample of a control period) and the per-sample messages of
 bags recorded before the frames (TopsideMeasurement, ...).
@@ -24,7 +25,9 @@ such message would otherwise make every row "old" at once and end the time serie
 from __future__ import annotations
 
 import math
+import warnings
 from itertools import islice
+from pathlib import Path
 
 import numpy as np
 from mpd_common.ros.time import from_time_msg
@@ -40,6 +43,8 @@ from mpd_interfaces.msg import (
     TopsideMeasurement,
 )
 
+from .bagio import read_messages
+from .migrate import decode
 from .timeseries import COLUMNS
 
 _NAN = math.nan
@@ -247,3 +252,31 @@ class RunAssembler:
             for c in COLUMNS:
                 cols[c].append(held[c] if c in held else row.get(c, _NAN))
         return {c: np.asarray(v, dtype=float) for c, v in cols.items()}
+
+
+def read_run(bag: str | Path) -> tuple[dict, list[float]]:
+    """A recorded rig run as offline-style columns, and the sim times of applied changes.
+
+    Messages recorded under an older definition of their type are read with the bag's own
+    definition (:mod:`mpd_rig.migrate`)."""
+    run = RunAssembler()
+    event_times: list[float] = []
+    wanted = ("TopsideFrame", "BottomholeTruthFrame", "BottomholeEstimateFrame",
+              "TopsideMeasurement", "BottomholeTruth", "BottomholeEstimate", "ChokeCommand",
+              "ControllerState", "AppliedChange")
+    for m in read_messages(bag):
+        if not m.type_name.startswith("mpd_interfaces/") or \
+                m.type_name.rsplit("/", 1)[-1] not in wanted:
+            continue
+        msg = decode(m.type_name, m.schema, m.data)
+        if m.type_name.endswith("/AppliedChange"):
+            if msg.accepted:
+                event_times.append(m.log_time_ns * 1e-9)
+        else:
+            run.add(msg)
+    if not run.rows:
+        raise ValueError(f"{bag}: no rig samples (mpd/topside, mpd/truth, ...) in the bag")
+    if run.refused:
+        warnings.warn(f"{bag}: {run.refused} messages refused, not in the time series (the "
+                      f"last: {run.last_refusal})", stacklevel=2)
+    return run.columns(), sorted(set(event_times))

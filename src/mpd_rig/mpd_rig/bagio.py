@@ -22,7 +22,6 @@ import os
 import re
 import struct
 import time
-import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -429,33 +428,3 @@ def recover(bag: str | Path) -> dict:
             src.unlink()
     return writer.metadata()
 
-
-def read_run(bag: str | Path) -> tuple[dict, list[float]]:
-    """A recorded rig run as offline-style columns, and the sim times of applied changes.
-
-    Messages recorded under an older definition of their type are read with the bag's own
-    definition (:mod:`mpd_rig.migrate`)."""
-    from .assembly import RunAssembler
-    from .migrate import decode
-
-    run = RunAssembler()
-    event_times: list[float] = []
-    wanted = ("TopsideFrame", "BottomholeTruthFrame", "BottomholeEstimateFrame",
-              "TopsideMeasurement", "BottomholeTruth", "BottomholeEstimate", "ChokeCommand",
-              "ControllerState", "AppliedChange")
-    for m in read_messages(bag):
-        if not m.type_name.startswith("mpd_interfaces/") or \
-                m.type_name.rsplit("/", 1)[-1] not in wanted:
-            continue
-        msg = decode(m.type_name, m.schema, m.data)
-        if m.type_name.endswith("/AppliedChange"):
-            if msg.accepted:
-                event_times.append(m.log_time_ns * 1e-9)
-        else:
-            run.add(msg)
-    if not run.rows:
-        raise ValueError(f"{bag}: no rig samples (mpd/topside, mpd/truth, ...) in the bag")
-    if run.refused:
-        warnings.warn(f"{bag}: {run.refused} messages refused, not in the time series (the "
-                      f"last: {run.last_refusal})", stacklevel=2)
-    return run.columns(), sorted(set(event_times))
