@@ -13,19 +13,14 @@ of such a rig needs, as environment variables, is:
   frames, not seconds later, with the rig's participant profile (``config/fastdds.xml``:
   announcements every 0.5 s, so a node that starts or restarts late is matched soon).
 
-Pure: no rclpy; ``mpd-hosts-env`` prints the lines for a shell.
+Pure: no rclpy; ``mpd-hosts-env`` (:mod:`mpd_rig.cli.hosts`) prints the lines for a shell.
 """
 
 from __future__ import annotations
 
-import argparse
-import ipaddress
-import shlex
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .cli.pipes import pipe_safe
 from .scenarios import config_dir
 
 HEARTBEAT_PERIOD = 0.05  #: s, the reliable writers' heartbeat period (Fast DDS default: 3 s)
@@ -86,38 +81,3 @@ def host_env(peers: Sequence[str], profile: str | Path | None = None) -> dict[st
         env["FASTDDS_DEFAULT_PROFILES_FILE"] = str(Path(profile).resolve())
     return env
 
-
-def _address(text: str) -> str:
-    try:
-        return str(ipaddress.IPv4Address(text))
-    except ValueError:
-        if text and all(c.isalnum() or c in "-." for c in text):
-            return text  # a host name
-        raise argparse.ArgumentTypeError(f"not an IPv4 address or host name: {text!r}") \
-            from None
-
-
-@pipe_safe
-def main(argv: list[str] | None = None) -> int:
-    """``mpd-hosts-env``: write the Fast DDS profile and print the ``export`` lines of a rig
-    process on this host (``eval "$(mpd-hosts-env --peer 10.0.0.2 --peer 10.0.0.3)"``)."""
-    p = argparse.ArgumentParser(prog="mpd-hosts-env", description=main.__doc__)
-    p.add_argument("--peer", action="append", type=_address, required=True,
-                   help="address of another host of the rig (repeat for each)")
-    p.add_argument("--profile", default="mpd_fastdds.xml",
-                   help="the Fast DDS profile to write (default: ./mpd_fastdds.xml)")
-    p.add_argument("--heartbeat", type=float, default=HEARTBEAT_PERIOD,
-                   help=f"reliable writers' heartbeat period, s (default {HEARTBEAT_PERIOD})")
-    args = p.parse_args(argv)
-    try:
-        xml = profile_xml(args.heartbeat)
-    except ValueError as e:
-        p.error(str(e))
-    Path(args.profile).write_text(xml)
-    for name, value in host_env(args.peer, args.profile).items():
-        print(f"export {name}={shlex.quote(value)}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -9,15 +9,13 @@ rclpy, no processes.
 
 from __future__ import annotations
 
-import argparse
 import shlex
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .cli.overrides import parse_design
-from .cli.pipes import pipe_safe
+from mpd_l1_controller.designs import design_values
+
 from .readiness import NO_STATE_OPTION
 from .scenarios import config_dir
 
@@ -102,10 +100,7 @@ class RigRun:
             if self.controller_command:
                 raise ValueError("a design is for the rig's own controller, not for a "
                                  "controller command of your own")
-            try:
-                parse_design(self.design)
-            except argparse.ArgumentTypeError as exc:
-                raise ValueError(str(exc)) from None
+            design_values(self.design)  # a ValueError names the known designs
 
     def started(self) -> list[RigNode]:
         """The processes of this run, in start order (an external controller as the
@@ -197,62 +192,3 @@ def launch_run(values: Mapping[str, str]) -> RigRun:
                   controller_command=shlex.split(values.get("controller", "")),
                   design=values.get("design", ""))
 
-
-@pipe_safe
-def main(argv: list[str] | None = None) -> int:
-    """``mpd-rig-plan``: print the rig's processes, one per line: name, executable and
-    arguments separated by tabs (what ``scripts/run_rig.sh`` starts)."""
-    p = argparse.ArgumentParser(prog="mpd-rig-plan", description=main.__doc__)
-    p.add_argument("--scenario-file", default="")
-    p.add_argument("--mode", choices=MODES)
-    p.add_argument("--scale", type=float)
-    p.add_argument("--duration", type=float)
-    p.add_argument("--namespace", default="")
-    p.add_argument("--csv", help="the monitor's CSV (default: no monitor)")
-    p.add_argument("--progress", action="store_true", help="the monitor prints progress")
-    p.add_argument("--bag", help="the recorder's bag folder (default: no recorder)")
-    p.add_argument("--max-bag-duration", help="passed to mpd-record")
-    p.add_argument("--max-bag-size", help="passed to mpd-record")
-    p.add_argument("--observers-together", action="store_true", help="the recorder as a "
-                   "second node of the monitor's process (mpd-monitor --bag)")
-    p.add_argument("--params-file", nargs=2, action="append", default=[],
-                   metavar=("NODE", "FILE"))
-    p.add_argument("--well-file", help="the well description (default: config's well.yaml)")
-    p.add_argument("--controller", default="", help="command line of a controller node of "
-                   "your own, started in place of ours")
-    p.add_argument("--design", default="", help="named design of our controller "
-                   "(default: the scenario's, else default)")
-    p.add_argument("--only", default="", help="comma-separated processes to print (the ones "
-                   "of one host, docs/deployment.md, \"Across hosts\"; default: all)")
-    p.add_argument("--shell", action="store_true", help="print each process as a shell "
-                   "command line (executable and quoted arguments) instead of the table")
-    args = p.parse_args(argv)
-    try:
-        run = RigRun(args.scenario_file, args.mode, args.scale, args.duration, args.namespace,
-                     args.csv, not args.progress, args.bag,
-                     [x for opt in ("max_bag_duration", "max_bag_size")
-                      if getattr(args, opt) is not None
-                      for x in (f"--{opt.replace('_', '-')}", getattr(args, opt))],
-                     {node: str(Path(f).resolve()) for node, f in args.params_file},
-                     well_file=str(Path(args.well_file).resolve()) if args.well_file else None,
-                     controller_command=shlex.split(args.controller),
-                     observers_together=args.observers_together, design=args.design)
-    except ValueError as exc:
-        print(f"mpd-rig-plan: error: {exc}", file=sys.stderr)
-        return 2
-    plan = run.plan()
-    only = [n.strip() for n in args.only.split(",") if n.strip()]
-    unknown = set(only) - {node.name for node, _ in plan}
-    if unknown:
-        print(f"mpd-rig-plan: error: --only names processes not in this run: "
-              f"{sorted(unknown)}; the run has {[node.name for node, _ in plan]}",
-              file=sys.stderr)
-        return 2
-    for node, arguments in plan:
-        if only and node.name not in only:
-            continue
-        if args.shell:
-            print(shlex.join([node.executable, *arguments]))
-        else:
-            print("\t".join([node.name, node.executable, *arguments]))
-    return 0
