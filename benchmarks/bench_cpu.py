@@ -55,7 +55,7 @@ TARGET = 3.0  # % of a core, each node
 
 def one_run(tag: str, duration: float) -> dict:
     """One free-running x1 run with observers: each process's share of a core."""
-    from mpd_rig.launcher import RigProcesses
+    from mpd_rig.processes.launcher import RigProcesses
 
     rig = RigProcesses(run_dir(tag), next_domain(), scenario=SCENARIO,
                        params={"plant": {"time_mode": "free", "time_scale": 1.0,

@@ -3,9 +3,9 @@
 Three figures per model (``kaasa``; ``distributed`` with ``--segments`` cells per path, 20 by
 default), the two measured alternately, best of ``--repeats``:
 
-* offline: :func:`mpd_rig.simulation.simulate` of the 100 s ``paper_integrated`` scenario, its
+* offline: :func:`mpd_rig.offline.simulation.simulate` of the 100 s ``paper_integrated`` scenario, its
   real-time factor (target for the distributed plant ≥ 100x);
-* Monte Carlo: :func:`mpd_rig.montecarlo.run_batch` of the same scenario on ``--runs`` plants
+* Monte Carlo: :func:`mpd_rig.montecarlo.study.run_batch` of the same scenario on ``--runs`` plants
   (seed 1) with L1 and with PI, runs per second (target: at least a third of the Kaasa
   plant's);
 * plant CPU per 50 ms control period: ``PlantRuntime.begin_step`` + ``end_step`` five times
@@ -34,8 +34,8 @@ def _settings(model: str, segments: int) -> dict:
 
 def offline(model: str, segments: int) -> float:
     """Wall seconds of one offline run."""
+    from mpd_rig.offline.simulation import simulate
     from mpd_rig.scenarios import get_scenario
-    from mpd_rig.simulation import simulate
 
     scenario = get_scenario(SCENARIO)
     t0 = time.perf_counter()
@@ -45,7 +45,7 @@ def offline(model: str, segments: int) -> float:
 
 def montecarlo(model: str, segments: int, runs: int, duration: float) -> float:
     """Wall seconds of one batch of ``runs`` plants with L1 and one with PI."""
-    from mpd_rig.montecarlo import draw_plants, run_batch
+    from mpd_rig.montecarlo.study import draw_plants, run_batch
     from mpd_rig.scenarios import get_scenario
 
     scenario = dataclasses.replace(get_scenario(SCENARIO), duration=duration)

@@ -55,15 +55,15 @@ DT = 0.01  # s, plant sample period
 @functools.cache
 def offline_p_bit() -> np.ndarray:
     """p_bit [bar] of the offline simulation, one per plant sample."""
+    from mpd_rig.offline.simulation import simulate
     from mpd_rig.scenarios import get_scenario
-    from mpd_rig.simulation import simulate
 
     return simulate(get_scenario(SCENARIO)).data["p_bit"]
 
 
 def one_scale(scale: float, run: int, suffix: str = "") -> dict:
     """One free-running run at ``scale``: its deviation from offline and what went wrong."""
-    from mpd_rig.launcher import RigProcesses
+    from mpd_rig.processes.launcher import RigProcesses
     from mpd_rig.scenarios import get_scenario
     from mpd_rig.timeseries import read_csv
 

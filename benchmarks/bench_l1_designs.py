@@ -2,11 +2,11 @@
 
 For each design (controller parameters over the shipped ones): the worst ||G||_L1·L of
 condition (9) over the plant envelope (``mpd-l1-check``'s; L = max |θ| there), the nominal
-``paper_integrated`` step (settling time into ±1 bar of 340, as everywhere ``mpd_rig.kpi``'s;
+``paper_integrated`` step (settling time into ±1 bar of 340, as everywhere ``mpd_rig.analysis.kpi``'s;
 overshoot), the dominant
 pole of the linearised sampled loop with no delay, with the 1 s delay and τ_0 = 0, and with
 τ_0 = 0.9 s, and the Monte Carlo pass rate and IAE win rate against the SIMC PI on
-``paper_integrated`` and ``paper_pump_drop`` (``mpd_rig.montecarlo``, seed 1, ``--runs``
+``paper_integrated`` and ``paper_pump_drop`` (``mpd_rig.montecarlo.study``, seed 1, ``--runs``
 plants; the PI runs once per scenario). Targets: (9) < 1, ±1 bar by 15 s,
 overshoot ≤ 0.5 bar, |z| > 1 with the unmodified delay only, pass ≥ 99 % / ≥ 95 %, win ≥ 50 %
 / ≥ 90 %; and the adaptation's (item 1): the lumped estimate θ̂p̄ + σ̂ across a kick and a
@@ -59,10 +59,10 @@ SCENARIOS = ("paper_integrated", "paper_pump_drop")
 
 
 def adaptation_figures(design: dict) -> dict[str, float]:
-    """The adaptation targets (:mod:`mpd_rig.adaptation`): the lumped
+    """The adaptation targets (:mod:`mpd_rig.design.adaptation`): the lumped
     estimate's ratio to eq. (7) across a kick and a loss, ω̂'s way to a plugged choke's gain,
     and the lowest and highest opening in the 15 s after the kick."""
-    from mpd_rig.adaptation import plugging_fraction, reservoir_step
+    from mpd_rig.design.adaptation import plugging_fraction, reservoir_step
 
     kick, loss = reservoir_step("kick", design), reservoir_step("loss", design)
     return {"lumped_kick": kick.lumped_ratio, "lumped_loss": loss.lumped_ratio,
@@ -74,7 +74,7 @@ class Judge:
     """Evaluates designs on one set of Monte Carlo plants (the PI's runs computed once)."""
 
     def __init__(self, runs: int) -> None:
-        from mpd_rig.montecarlo import draw_plants
+        from mpd_rig.montecarlo.study import draw_plants
 
         self.plants = draw_plants(runs, seed=1, tau_0_error=(-0.1, -0.1))  # τ_0 = 0.9 τ
         self._pi: dict[str, np.ndarray] = {}
@@ -82,8 +82,8 @@ class Judge:
 
     def monte_carlo(self, name: str, design: dict) -> tuple[float, float]:
         """(pass rate, L1 IAE win rate) of the design on scenario ``name``, as
-        ``mpd-montecarlo`` computes them (:func:`mpd_rig.montecarlo.study_result`)."""
-        from mpd_rig.montecarlo import bounds_for, metrics, run_batch
+        ``mpd-montecarlo`` computes them (:func:`mpd_rig.montecarlo.study.study_result`)."""
+        from mpd_rig.montecarlo.study import bounds_for, metrics, run_batch
         from mpd_rig.scenarios import get_scenario
 
         scenario, bounds = get_scenario(name), bounds_for(name)
@@ -97,11 +97,11 @@ class Judge:
 
     def evaluate(self, design: dict) -> dict[str, float]:
         from mpd_l1_controller.runtime import ControllerRuntime
-        from mpd_rig.design import envelope_condition_9
-        from mpd_rig.linear_loop import loop_poles
-        from mpd_rig.paper_claims import settle_time
+        from mpd_rig.analysis.linear_loop import loop_poles
+        from mpd_rig.analysis.paper_claims import settle_time
+        from mpd_rig.design.envelope import envelope_condition_9
+        from mpd_rig.offline.simulation import simulate
         from mpd_rig.scenarios import get_scenario
-        from mpd_rig.simulation import simulate
 
         runtime = ControllerRuntime(design)
         p = runtime.controller.params
@@ -127,7 +127,7 @@ class Judge:
     def failed_corner(self, name: str) -> dict[str, float]:
         """Where the plants the last study failed lie: the lowest β_a (over nominal) and the
         highest actuator ζ among them (NaN if none failed)."""
-        from mpd_rig import nominal
+        from mpd_rig.offline import nominal
 
         failed = ~self.last_ok
         beta = self.plants["beta_a"][failed] / nominal.plant_params().beta_a

@@ -54,7 +54,7 @@ SETTLED = 1.0  # s sim: the steady-state figures leave out the control steps bef
 
 def one_run(tag: str, mode: str, duration: float) -> dict:
     """One run with both probes; the latencies [s] per control step and the counts."""
-    from mpd_rig.launcher import RigProcesses
+    from mpd_rig.processes.launcher import RigProcesses
 
     params = {"plant": {"time_mode": mode, "time_scale": 1.0, "duration": duration}}
     rig = RigProcesses(run_dir(tag), next_domain(), scenario=SCENARIO, params=params,

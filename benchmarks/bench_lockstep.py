@@ -118,7 +118,7 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
     """One lock-step run: steps/s, RTF, CPU shares, holds for observers (also seen by
     hold_probe.py if ``probe``), log issues; ``together``: the recorder in the monitor's
     process (``mpd-monitor --bag``, its CPU counted as the monitor's)."""
-    from mpd_rig.launcher import RigProcesses
+    from mpd_rig.processes.launcher import RigProcesses
 
     waits = ("estimator", "controller", *(OBSERVERS if observers else ()))
     rig = RigProcesses(run_dir(tag), next_domain(), scenario=SCENARIO, wait_for=waits,

@@ -1,14 +1,14 @@
 """Figures: Monte Carlo runs per second, one batch and a chunked study in process and on Dask.
 
-One batch: :func:`mpd_rig.montecarlo.run_batch` of the 100 s ``paper_integrated`` scenario with
+One batch: :func:`mpd_rig.montecarlo.study.run_batch` of the 100 s ``paper_integrated`` scenario with
 the L1 controller and with the PI baseline on the same N plants (seed 1), and of the same
-scenario at a study's run length (:data:`mpd_rig.montecarlo.DURATION`, 300 s); a run is one
+scenario at a study's run length (:data:`mpd_rig.montecarlo.study.DURATION`, 300 s); a run is one
 plant with one controller. Target: 1000 runs of 100 s in under a minute on 2 cores. The
-linearised loops of a study (:func:`mpd_rig.montecarlo.linear_metrics`, poles and S_max per
+linearised loops of a study (:func:`mpd_rig.montecarlo.study.linear_metrics`, poles and S_max per
 plant and controller) on ``--linear-runs`` plants: plants per second.
 
 Study: the same scenario over ``--study-runs`` plants (4000: 4 chunks of 1000) as
-``mpd-montecarlo`` runs it (``mpd_rig.study_workers.Study`` with its default settings: 300 s
+``mpd-montecarlo`` runs it (``mpd_rig.montecarlo.workers.Study`` with its default settings: 300 s
 runs and the linearised loops, chunk files in a temporary folder), in process and on a
 LocalCluster of 1 and 2 worker processes. The runs/s on workers
 count from the first submitted chunk to the last result (the workers' imports included); the
@@ -35,7 +35,7 @@ WORKERS = (1, 2)
 def measure(runs: int = 1000) -> dict:
     import dataclasses
 
-    from mpd_rig.montecarlo import DURATION, draw_plants, run_batch
+    from mpd_rig.montecarlo.study import DURATION, draw_plants, run_batch
     from mpd_rig.scenarios import get_scenario
 
     figs: dict = {}
@@ -70,7 +70,7 @@ def _per_controller(what: str, call) -> dict[str, float]:
 
 
 def measure_linear(runs: int) -> dict:
-    from mpd_rig.montecarlo import draw_plants, linear_metrics
+    from mpd_rig.montecarlo.study import draw_plants, linear_metrics
     from mpd_rig.scenarios import get_scenario
 
     scenario = get_scenario(SCENARIO)
@@ -87,9 +87,9 @@ def measure_linear(runs: int) -> dict:
 
 
 def measure_study(runs: int, rounds: int) -> dict:
-    from mpd_rig.montecarlo import chunk_sizes
+    from mpd_rig.montecarlo.study import chunk_sizes
+    from mpd_rig.montecarlo.workers import InProcess, Study, open_workers
     from mpd_rig.scenarios import get_scenario
-    from mpd_rig.study_workers import InProcess, Study, open_workers
 
     scenario = get_scenario(SCENARIO)
     chunks = len(chunk_sizes(runs))

@@ -1,6 +1,6 @@
 """Figure 1: the offline core (no ROS). Wall time of the 100 s paper_integrated scenario.
 
-Times :func:`mpd_rig.simulation.simulate` (plant + estimator + controller in one process, the
+Times :func:`mpd_rig.offline.simulation.simulate` (plant + estimator + controller in one process, the
 rig's step order), best of N and median, and its real-time factor; as references, the cost
 per step of the plant runtime alone and of the whole offline step.
 """
@@ -17,8 +17,8 @@ TARGET_S = 0.2
 
 def time_simulate(repeats: int) -> tuple[list[float], list[float], int, float, float]:
     """Wall and CPU (process) seconds of each run, samples, sim duration, other load."""
+    from mpd_rig.offline.simulation import simulate
     from mpd_rig.scenarios import get_scenario
-    from mpd_rig.simulation import simulate
 
     scenario = get_scenario(SCENARIO)  # loading and validating the YAML is not timed
     simulate(scenario)  # warm-up: imports, first-call caches

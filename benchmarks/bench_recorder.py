@@ -38,7 +38,7 @@ def writer_throughput(n: int = 100_000) -> tuple[float, int]:
     """Frames per second BagWriter.write takes (best of 3) and the frame's size [bytes]."""
     from mpd_common.ros.frames import make_frame
     from mpd_interfaces.msg import TopsideFrame
-    from mpd_rig.bagio import BagWriter
+    from mpd_rig.bags.bagio import BagWriter
     from rclpy.serialization import serialize_message
 
     steps = range(1000, 1000 + FRAME)
@@ -64,7 +64,7 @@ def recorded_run(mode: str, duration: float) -> tuple[float, float, int, float]:
     """Of one rig run: recorder core share, messages recorded per wall s, messages recorded,
     wall of the run window [s]."""
     import yaml
-    from mpd_rig.launcher import RigProcesses
+    from mpd_rig.processes.launcher import RigProcesses
 
     params = {"plant": {"time_mode": mode, "time_scale": 1.0, "duration": duration}}
     wd = run_dir(f"recorder_{mode}")

@@ -185,7 +185,7 @@ def bag_summary(bag: Path) -> BagSummary:
     """Files, size and chunk indexes (count, serialized bytes) of a recorded bag."""
     from mcap.data_stream import RecordBuilder
     from mcap.reader import make_reader
-    from mpd_rig.bagio import bag_files
+    from mpd_rig.bags.bagio import bag_files
 
     files = bag_files(bag)
     chunks = index_bytes = channels = 0
@@ -246,7 +246,7 @@ def _count(text: str, pattern: str) -> int | None:
 
 def soak_run(mode: str, duration: float, split: float, period: float) -> Run:
     """One run of the full rig with monitor (CSV) and recorder (split bag), RSS sampled."""
-    from mpd_rig.launcher import RigProcesses, executable
+    from mpd_rig.processes.launcher import RigProcesses, executable
 
     plant = {"time_mode": mode, "duration": duration, "time_scale": 1.0}
     domain = next_domain()

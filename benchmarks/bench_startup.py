@@ -42,7 +42,7 @@ RUN_TIMEOUT = 120.0  # s wall for a 5 s run, start-up included
 def one_run(tag: str, profile: str | None, late: float = 0.0) -> dict[str, float]:
     """One start of the rig, the controller ``late`` s after the others; the intervals (s) of
     the module docstring."""
-    from mpd_rig.launcher import RigProcesses, executable
+    from mpd_rig.processes.launcher import RigProcesses, executable
 
     rig = RigProcesses(run_dir(tag), next_domain(), scenario="paper_integrated",
                        wait_for=("estimator", "controller", "monitor", "recorder"),

@@ -409,7 +409,7 @@ def node_argv(rig, node: str, executor: str = "events", profile: Path | None = N
               ) -> list[str]:
     """Command line of a rig node; ``executor='single'`` runs it under st_node.py;
     ``profile`` (a path prefix) runs it under cProfile (profile_node.py)."""
-    from mpd_rig.launcher import executable
+    from mpd_rig.processes.launcher import executable
 
     args = rig._node_argv(node)[1:]  # the launcher's own arguments, without its executable
     if profile is not None:

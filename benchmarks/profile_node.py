@@ -20,8 +20,8 @@ import sys
 import time
 
 _MAINS = {"plant": "mpd_plant_sim.node", "estimator": "mpd_estimator.node",
-          "controller": "mpd_l1_controller.node", "monitor": "mpd_rig.monitor",
-          "recorder": "mpd_rig.recorder"}
+          "controller": "mpd_l1_controller.node", "monitor": "mpd_rig.observers.monitor",
+          "recorder": "mpd_rig.observers.recorder"}
 
 
 def report(profile: cProfile.Profile, limit: int = 25) -> str:

@@ -8,7 +8,7 @@ before it nearly pass:
 1. condition (9) over the plant envelope (``mpd-l1-check``'s), < 1;
 2. the linearised sampled loop stable without delay and with the compensated 1 s delay, and
    the nominal ``paper_integrated`` step (±1 bar by 14.8 s, overshoot ≤ 0.5 bar);
-3. the adaptation (``mpd_rig.adaptation``): the lumped estimate across a kick and a loss
+3. the adaptation (``mpd_rig.design.adaptation``): the lumped estimate across a kick and a loss
    within 12 % of eq. (7), ω̂ 12 % of the way to a plugged choke's gain in 120 s;
 4. Monte Carlo pass and IAE win on ``--runs`` plants (seed 1, ``bench_l1_designs.Judge``).
 
@@ -54,11 +54,11 @@ class Search:
 
     def score(self, x) -> float:
         from mpd_l1_controller.runtime import ControllerRuntime
-        from mpd_rig.design import envelope_condition_9
-        from mpd_rig.linear_loop import loop_poles
-        from mpd_rig.paper_claims import settle_time
+        from mpd_rig.analysis.linear_loop import loop_poles
+        from mpd_rig.analysis.paper_claims import settle_time
+        from mpd_rig.design.envelope import envelope_condition_9
+        from mpd_rig.offline.simulation import simulate
         from mpd_rig.scenarios import get_scenario
-        from mpd_rig.simulation import simulate
 
         d = self.design(x)
         rec: dict = {"design": d, "stage": 0}

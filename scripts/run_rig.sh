@@ -137,7 +137,7 @@ if [[ -n "$NAMESPACE" ]]; then
     [[ "$NAMESPACE" =~ ^/[A-Za-z][A-Za-z0-9_/]*$ ]] || die "--namespace must be a ROS name, got $NAMESPACE"
 fi
 # the processes, their arguments and their order come from the rig's one table
-# (mpd_rig/rig_plan.py, also behind launch/rig.launch.py and the tests' launcher)
+# (mpd_rig/processes/rig_plan.py, also behind launch/rig.launch.py and the tests' launcher)
 PLAN=(--scenario-file "$SCENARIO_FILE" --mode "$MODE" --scale "$SCALE" --duration "$DURATION"
       --namespace "$NAMESPACE" --csv "$OUT/timeseries.csv" "${SPLIT[@]}")
 [[ -n "$QUIET" ]] || PLAN+=(--progress)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 import rclpy
-from mpd_rig.launcher import RigProcesses
+from mpd_rig.processes.launcher import RigProcesses
 from mpd_rig.scenarios import get_scenario
 from rclpy.experimental import EventsExecutor
 

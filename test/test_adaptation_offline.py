@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from mpd_l1_controller.designs import design_values
 from mpd_l1_controller.params import GENTLE_DESIGN, PAPER_DESIGN, L1Params
-from mpd_rig.adaptation import lumped_ratio, plugging_fraction
+from mpd_rig.design.adaptation import lumped_ratio, plugging_fraction
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 #: a stiff annulus (β_a +30 %, F_a −30 %): a plant the adaptation must work for
 STIFF = {"beta_a": 14000.0 * 1.3, "F_a": 20800.0 * 0.7}
@@ -50,7 +50,7 @@ def test_frozen_theta_or_sigma_rejects_a_reservoir_flow_worse(name, frozen):
 @pytest.mark.parametrize(("a_r", "largest"), [(-0.25, 0.85), (-0.4, None)])
 def test_reference_trajectory_pole_trades_speed_for_overshoot_on_downward_steps(a_r, largest):
     # gentle (aggressive_9 overshoots 0.09 bar at its a_r = -0.396, test below)
-    from mpd_rig.kpi import compute_kpis
+    from mpd_rig.analysis.kpi import compute_kpis
 
     scenario = get_scenario("setpoint_steps")
     data = simulate(scenario, {"controller": GENTLE_DESIGN | {"a_r": a_r}}).data
@@ -91,8 +91,8 @@ def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name
 
 
 def test_aggressive_9_keeps_the_step_and_the_delay_claims():
-    from mpd_rig.kpi import compute_kpis
-    from mpd_rig.paper_claims import check, settle_time
+    from mpd_rig.analysis.kpi import compute_kpis
+    from mpd_rig.analysis.paper_claims import check, settle_time
 
     res = simulate(get_scenario("paper_integrated"), {"controller": FAST})
     assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.0  # measured 14.84 s
@@ -107,7 +107,7 @@ def test_aggressive_9_keeps_the_step_and_the_delay_claims():
 
 
 def test_aggressive_9_keeps_the_sampled_loop_poles():
-    from mpd_rig.linear_loop import loop_poles
+    from mpd_rig.analysis.linear_loop import loop_poles
 
     design = L1Params(**design_values("aggressive_9"))
     # measured: 0.98903 (0.09 rad/s), 1.00649 (0.74 rad/s, unstable), 0.99669 (2.63 rad/s)

@@ -20,9 +20,9 @@ from mpd_interfaces.msg import (
     ControllerState,
     TopsideFrame,
 )
-from mpd_rig.assembly import RunAssembler
+from mpd_rig.observers.assembly import RunAssembler
+from mpd_rig.offline.simulation import Rig
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import Rig
 from mpd_rig.timeseries import COLUMNS, CsvWriter, read_csv, write_csv
 
 FRAME = 5  # samples per frame: 50 ms control period, 10 ms plant sample

@@ -11,9 +11,9 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 from mpd_interfaces.msg import AppliedChange
-from mpd_rig import recorder
-from mpd_rig.bagio import BagError, BagWriter, bag_files, qos_dicts, read_messages, recover
+from mpd_rig.bags.bagio import BagError, BagWriter, bag_files, qos_dicts, read_messages, recover
 from mpd_rig.cli import bag as bag_cli
+from mpd_rig.observers import recorder
 from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from rosbags.rosbag2 import Reader

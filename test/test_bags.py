@@ -17,12 +17,12 @@ from mpd_common.ros import topics
 from mpd_common.ros.time import to_time_msg
 from mpd_interfaces.msg import BottomholeEstimateFrame, BottomholeTruthFrame, TopsideFrame
 from mpd_l1_controller.designs import PAPER_DESIGN, SCALED_9
-from mpd_rig.assembly import read_run
-from mpd_rig.bagio import BagWriter
-from mpd_rig.launcher import executable
-from mpd_rig.migrate import is_current
+from mpd_rig.bags.bagio import BagWriter
+from mpd_rig.bags.migrate import is_current
+from mpd_rig.observers.assembly import read_run
+from mpd_rig.offline.simulation import simulate
+from mpd_rig.processes.launcher import executable
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore

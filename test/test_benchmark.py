@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mpd_rig import benchmark as bench
+from mpd_rig.analysis import benchmark as bench
+from mpd_rig.analysis.margins import CRITERIA, MarginCriteria, Margins
 from mpd_rig.cli.benchmark import contender
-from mpd_rig.launcher import executable
-from mpd_rig.margins import CRITERIA, MarginCriteria, Margins
+from mpd_rig.processes.launcher import executable
 from mpd_rig.scenarios import get_scenario
 
 ROOT = Path(__file__).resolve().parent.parent

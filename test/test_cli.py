@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 from mpd_l1_controller.designs import DESIGNS, listing
-from mpd_rig.launcher import executable
+from mpd_rig.processes.launcher import executable
 from mpd_rig.scenarios import DEFAULT_SCENARIO
 from mpd_rig.timeseries import COLUMNS, read_csv
 

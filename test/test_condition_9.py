@@ -13,12 +13,12 @@ from mpd_l1_controller.designs import (
     SEARCH_9,
 )
 from mpd_l1_controller.params import L1Params
-from mpd_rig.adaptation import plugging_fraction, reservoir_step
-from mpd_rig.design import envelope, envelope_condition_9
-from mpd_rig.montecarlo import bounds_for, draw_plants, metrics, run_batch
-from mpd_rig.paper_claims import check, settle_time
+from mpd_rig.analysis.paper_claims import check, settle_time
+from mpd_rig.design.adaptation import plugging_fraction, reservoir_step
+from mpd_rig.design.envelope import envelope, envelope_condition_9
+from mpd_rig.montecarlo.study import bounds_for, draw_plants, metrics, run_batch
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 #: the paper's structure with a lead that meets (9) over the plant envelope
 PAPER_LEAD = PAPER_DESIGN | {"lead_tau": 0.3, "k": -0.163}

@@ -1,5 +1,5 @@
 """The default design (mpd_l1_controller.designs) meets its targets
-(mpd_rig.design_front.TARGETS): T6/T7 margins of the linearised loop on 2000 frequencies,
+(mpd_rig.design.front.TARGETS): T6/T7 margins of the linearised loop on 2000 frequencies,
 the delay margin with τ_0 = 0, the +20 bar step, kick and loss (command range, travel, peak
 error against the SIMC PI) and, over Monte Carlo plants in the linearised loop, no unstable
 plant and S_max ≤ 2.5 where the delay is known to 0.2 s (the front of ``mpd-design-front``,
@@ -8,7 +8,8 @@ benchmarks/results/design_front/, has the whole 150-plant envelope)."""
 import numpy as np
 import pytest
 from mpd_l1_controller.designs import DESIGNS
-from mpd_rig.design_front import (
+from mpd_rig.analysis.linear_loop import loop_poles
+from mpd_rig.design.front import (
     controller_params,
     disturbance,
     envelope,
@@ -16,9 +17,8 @@ from mpd_rig.design_front import (
     loop_margins,
     step,
 )
-from mpd_rig.linear_loop import loop_poles
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 DESIGN = dict(DESIGNS["default"].values)
 #: plants of envelope_plants(150, 1): the first three drawn, the largest S_max for the default

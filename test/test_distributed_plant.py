@@ -6,9 +6,9 @@ import dataclasses
 
 import numpy as np
 from mpd_rig.cli import sim
-from mpd_rig.montecarlo import RANGES, controller_batch, draw_plants, run_batch
+from mpd_rig.montecarlo.study import RANGES, controller_batch, draw_plants, run_batch
+from mpd_rig.offline.simulation import Rig, simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import Rig, simulate
 
 
 def _short(name: str, duration: float):

@@ -60,7 +60,7 @@ def test_fast_dds_loads_the_profile_without_errors(tmp_path):
 
 @pytest.mark.ros  # starts a node
 def test_the_across_hosts_profile_carries_the_participant_profile(tmp_path):
-    from mpd_rig.hosts import participant_xml, profile_xml
+    from mpd_rig.processes.hosts import participant_xml, profile_xml
 
     text = profile_xml()
     assert participant_xml() in text and "<heartbeat_period>" in text

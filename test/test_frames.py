@@ -12,8 +12,8 @@ from mpd_interfaces.msg import (
     TopsideFrame,
     TopsideMeasurement,
 )
-from mpd_rig.bagio import RawMessage
-from mpd_rig.legacy import as_frames
+from mpd_rig.bags.bagio import RawMessage
+from mpd_rig.bags.legacy import as_frames
 from rclpy.serialization import deserialize_message, serialize_message
 
 FIELDS = ("t", "p_pump", "p_choke", "q_pump", "q_choke", "q_back", "z_c", "u_c_held",

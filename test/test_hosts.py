@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 from mpd_common.ros.time import from_time_msg
 from mpd_interfaces.msg import Alarm, ChokeCommand, TopsideFrame
-from mpd_rig.assembly import read_run
-from mpd_rig.bagio import read_messages
-from mpd_rig.hosts import host_env, profile_xml
+from mpd_rig.bags.bagio import read_messages
+from mpd_rig.observers.assembly import read_run
+from mpd_rig.offline.simulation import simulate
+from mpd_rig.processes.hosts import host_env, profile_xml
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import read_csv
 from rclpy.serialization import deserialize_message
 

@@ -3,12 +3,12 @@ mpd-benchmark give the same number for the same run."""
 
 import numpy as np
 import pytest
-from mpd_rig import benchmark as bench
-from mpd_rig import montecarlo as mc
-from mpd_rig.kpi import compute_kpis, iae, settling_time
-from mpd_rig.paper_claims import settle_time
+from mpd_rig.analysis import benchmark as bench
+from mpd_rig.analysis.kpi import compute_kpis, iae, settling_time
+from mpd_rig.analysis.paper_claims import settle_time
+from mpd_rig.montecarlo import study as mc
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The linearised sampled loop (mpd_rig.linear_loop): the delay claim as a pole, checked
+"""The linearised sampled loop (mpd_rig.analysis.linear_loop): the delay claim as a pole, checked
 against the simulated loop it linearises."""
 
 import numpy as np
@@ -8,10 +8,10 @@ from mpd_l1_controller.params import L1Params
 from mpd_l1_controller.pi import PIParams
 from mpd_plant_sim.params import Inputs, PlantParams
 from mpd_plant_sim.plant import Plant
-from mpd_rig.linear_loop import loop_poles
-from mpd_rig.margins import analytic_response, identify_run
+from mpd_rig.analysis.linear_loop import loop_poles
+from mpd_rig.analysis.margins import analytic_response, identify_run
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 
 @pytest.mark.parametrize(("design", "tau", "tau_0", "unstable"), [

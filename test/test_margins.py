@@ -1,4 +1,4 @@
-"""Stability margins (benchmark T6/T7, mpd_rig.margins): identified from offline runs with the
+"""Stability margins (benchmark T6/T7, mpd_rig.analysis.margins): identified from offline runs with the
 excitation at the plant input, against the linearised loop of the same parameters (PI)."""
 
 import dataclasses
@@ -15,16 +15,16 @@ from mpd_l1_controller.pi import PIParams
 from mpd_plant_sim.params import Inputs, PlantParams
 from mpd_plant_sim.plant import Plant
 from mpd_plant_sim.runtime import PlantRuntime
-from mpd_rig.linear_loop import loop_poles, loop_transfer
-from mpd_rig.margins import (
+from mpd_rig.analysis.linear_loop import loop_poles, loop_transfer
+from mpd_rig.analysis.margins import (
     LoopResponse,
     analytic_response,
     identify_run,
     margins,
     response,
 )
+from mpd_rig.offline.simulation import Rig, simulate
 from mpd_rig.scenarios import NODE_SPECS, get_scenario
-from mpd_rig.simulation import Rig, simulate
 from scipy.optimize import brentq
 
 T6, T7 = "bench_t6_margins_nominal", "bench_t7_margins_connection"

@@ -1,9 +1,9 @@
 """The monitor streams its CSV: the same rows as the whole run assembled from the bag."""
 
 import numpy as np
-from mpd_rig.assembly import read_run
+from mpd_rig.observers.assembly import read_run
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import COLUMNS, read_csv
 
 WAIT = ("estimator", "controller", "monitor", "recorder")

@@ -5,11 +5,11 @@ import dataclasses
 
 import numpy as np
 import pytest
-from mpd_rig import montecarlo as mc
-from mpd_rig import nominal
+from mpd_rig.montecarlo import study as mc
+from mpd_rig.montecarlo.workers import InProcess, Study
+from mpd_rig.offline import nominal
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
-from mpd_rig.study_workers import InProcess, Study
 
 #: a short study's settings (the tests' scenarios last 36-40 s)
 SHORT = mc.Settings(duration=40.0, oscillation=mc.Oscillation(window=4.0))
@@ -124,7 +124,7 @@ def test_metrics_on_a_known_response():
     p = np.column_stack([340.0 - 20.0 * np.exp(-t / 5.0), np.full_like(t, 342.0)])
     u = np.full_like(p, 0.3)
     m = mc.metrics(t, r, p, u, mc.BOUNDS["paper_integrated"], mc.Oscillation(window=10.0))
-    # ∫20 e^{-t/5} dt over held samples (mpd_rig.kpi): the geometric left sum, 0.1 % above the
+    # ∫20 e^{-t/5} dt over held samples (mpd_rig.analysis.kpi): the geometric left sum, 0.1 % above the
     # integral 100 (1 − e^{-10}) at dt = 10 ms
     q = np.exp(-0.01 / 5.0)
     assert m["iae"][0] == pytest.approx(20.0 * 0.01 * (1 - q ** 5000) / (1 - q), rel=1e-9)
@@ -158,7 +158,7 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path, scenario_
     import subprocess
 
     from mpd_rig.cli.montecarlo import with_settings
-    from mpd_rig.launcher import executable
+    from mpd_rig.processes.launcher import executable
 
     design = {"controller": {"gamma_omega": 1.157, "predictor_input": "command",
                              "predictor_gain": 0.0}}

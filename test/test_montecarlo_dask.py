@@ -8,10 +8,10 @@ import socket
 import dask.config
 import pytest
 from distributed import Client, LocalCluster
-from mpd_rig import montecarlo as mc
 from mpd_rig.cli.montecarlo import main
+from mpd_rig.montecarlo import study as mc
+from mpd_rig.montecarlo.workers import InProcess, Study, WorkersError, open_workers
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.study_workers import InProcess, Study, WorkersError, open_workers
 
 pytestmark = pytest.mark.timeout(600)
 SAME = ("plants", "per_run", "summary", "l1_win_rate_iae")
@@ -100,7 +100,7 @@ def test_a_worker_with_other_code_or_a_failing_chunk_stops_the_study(tmp_path):
                  r"a worker on .* runs other code \(mpd_rig 0\.0\.1 sha256:0; here mpd_rig "),
                 ("def fail(*args):\n    raise OSError('disk full')\nw.run_chunk = fail",
                  r"chunk 0 failed on the Dask workers: OSError: disk full")):
-            client.run(exec, f"import mpd_rig.study_workers as w\n{patch}", {})
+            client.run(exec, f"import mpd_rig.montecarlo.workers as w\n{patch}", {})
             with open_workers(scheduler=running.scheduler_address) as on_cluster, \
                     pytest.raises(WorkersError, match=message):
                 Study(scenario, 2, 1, tmp_path / "chunks", 2, SHORT).run(on_cluster)

@@ -10,11 +10,11 @@ import textwrap
 from dataclasses import replace
 
 import pytest
-from mpd_rig import montecarlo as mc
 from mpd_rig.cli.montecarlo import ProgressBar, main
+from mpd_rig.montecarlo import study as mc
+from mpd_rig.montecarlo.store import MANIFEST, StoreError
+from mpd_rig.montecarlo.workers import InProcess, Study
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.study_store import MANIFEST, StoreError
-from mpd_rig.study_workers import InProcess, Study
 
 pytestmark = pytest.mark.timeout(600)
 
@@ -44,7 +44,7 @@ def test_a_killed_study_resumes_where_it_stopped(tmp_path, scenario_file, capsys
     # the study is killed (SIGKILL, no clean-up) as its second chunk starts
     script = textwrap.dedent(f"""
         import os, signal
-        from mpd_rig import study_workers
+        from mpd_rig.montecarlo import workers as study_workers
         from mpd_rig.cli.montecarlo import main
         run_chunk, started = study_workers.run_chunk, []
         def run_or_die(*args):

@@ -5,9 +5,9 @@ import functools
 
 import numpy as np
 import pytest
-from mpd_rig.paper_claims import CHECKS, check, settle_time
+from mpd_rig.analysis.paper_claims import CHECKS, check, settle_time
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 
 @functools.cache

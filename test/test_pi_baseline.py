@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 from mpd_l1_controller.pi import PIParams
-from mpd_rig.design import pi_plant_step, simc_pi
-from mpd_rig.paper_claims import settle_time
+from mpd_rig.analysis.paper_claims import settle_time
+from mpd_rig.design.envelope import pi_plant_step, simc_pi
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 THETA = 1.4 + 0.025  # actuator 2 zeta / wn + half the control period (s)
 TAU_C = 3.0  # closed-loop time constant of the SIMC rule (s)
@@ -35,7 +35,7 @@ def test_pi_reaches_340_on_the_nominal_plant():
 def test_live_switch_between_l1_and_pi_is_bumpless():
     scenario = get_scenario("paper_integrated")
     scenario = type(scenario)(**{**scenario.__dict__, "duration": 80.0, "events": ()})
-    from mpd_rig.simulation import Rig
+    from mpd_rig.offline.simulation import Rig
 
     rig = Rig(scenario)
     rig.controller.schedule.add(60.0, "controller", "controller_type", "pi", source="test")

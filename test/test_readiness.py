@@ -7,9 +7,9 @@ import pytest
 import rclpy
 from mpd_common.ros import topics
 from mpd_interfaces.msg import BottomholeEstimateFrame, ChokeCommand, RigStatus
-from mpd_rig.msgdefs import message_class
-from mpd_rig.readiness import TopsideGate
-from mpd_rig.rig_plan import namespace_args
+from mpd_rig.bags.msgdefs import message_class
+from mpd_rig.observers.readiness import TopsideGate
+from mpd_rig.processes.rig_plan import namespace_args
 from rclpy.experimental import EventsExecutor
 from rclpy.qos import DurabilityPolicy
 

@@ -24,8 +24,8 @@ from collections import deque
 import numpy as np
 import pytest
 from mpd_l1_controller.params import PAPER_DESIGN
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 T_EST = 0.01  # s, the estimator's sample time (the plant's)
 T_CTRL = 0.05  # s, the controller's period

@@ -1,4 +1,4 @@
-"""The rig's one table of processes (mpd_rig.rig_plan): run_rig.sh, the launch file and the
+"""The rig's one table of processes (mpd_rig.processes.rig_plan): run_rig.sh, the launch file and the
 tests' launcher start from it."""
 
 import ast
@@ -8,8 +8,8 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from mpd_rig.launcher import executable
-from mpd_rig.rig_plan import NODES, RigRun, launch_run
+from mpd_rig.processes.launcher import executable
+from mpd_rig.processes.rig_plan import NODES, RigRun, launch_run
 from mpd_rig.scenarios import DEFAULT_SCENARIO, config_dir, scenario_path
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 from mpd_l1_controller.params import PAPER_DESIGN
-from mpd_rig.margins import identify_run, margins
-from mpd_rig.paper_claims import CHECKS, check
+from mpd_rig.analysis.margins import identify_run, margins
+from mpd_rig.analysis.paper_claims import CHECKS, check
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import read_csv
 
 # wall-clock allowance for one run on a loaded 2-core machine (lock-step runs at ~10-20x)

@@ -11,9 +11,9 @@ from mpd_common.ros import topics
 from mpd_common.ros.time import to_time_msg
 from mpd_interfaces.msg import AppliedChange, RigStatus, ScenarioEvent, TopsideFrame
 from mpd_rig.cli.ros_client import ask, set_parameters
-from mpd_rig.launcher import executable
+from mpd_rig.offline.simulation import simulate
+from mpd_rig.processes.launcher import executable
 from mpd_rig.scenarios import get_scenario, scenario_path
-from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import read_csv
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.parameter import Parameter

@@ -12,7 +12,7 @@ from mpd_l1_controller.designs import DESIGNS
 from mpd_l1_controller.specs import SPECS as CONTROLLER_SPECS
 from mpd_plant_sim.specs import SPECS as PLANT_SPECS
 from mpd_rig.cli.ros_client import ask, set_parameters
-from mpd_rig.launcher import executable
+from mpd_rig.processes.launcher import executable
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient

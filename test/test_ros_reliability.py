@@ -19,11 +19,11 @@ from mpd_interfaces.msg import (
     RigStatus,
     TopsideFrame,
 )
-from mpd_rig.assembly import read_run
-from mpd_rig.bagio import read_messages
+from mpd_rig.bags.bagio import read_messages
 from mpd_rig.cli.ros_client import set_parameters
+from mpd_rig.observers.assembly import read_run
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import read_csv
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import read_csv
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -5,8 +5,8 @@ import functools
 import numpy as np
 import pytest
 from mpd_common.units import m3s_to_lpm
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 
 @functools.cache

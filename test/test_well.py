@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 import yaml
 from mpd_common.well import ENTRIES, WellError, load_well
-from mpd_rig import design, nominal
 from mpd_rig.cli.ros_client import ask
-from mpd_rig.montecarlo import draw_plants
+from mpd_rig.design import envelope as design
+from mpd_rig.montecarlo.study import draw_plants
+from mpd_rig.offline import nominal
 from mpd_rig.scenarios import config_dir, config_parameters
 from rclpy.parameter_client import AsyncParameterClient
 

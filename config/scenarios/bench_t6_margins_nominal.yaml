@@ -4,7 +4,7 @@ description: >-
   back-pressure pump at 180 l/min, at steady state from the start. A multisine of 0.005 peak
   opening (the benchmark's chirp amplitude), lines every 0.01 Hz from 0.01 to 1 Hz, is added to
   the choke command before the input delay from t = 100 s (the benchmark's wait); the loop is
-  identified over the whole periods after one period of settling (mpd_rig.margins). The PI
+  identified over the whole periods after one period of settling (mpd_rig.analysis.margins). The PI
   baseline; --set controller.controller_type=l1 for the L1 controller. The telemetry
   correction is off, as in the paper scenarios (the linearised loop does not model it).
 duration: 500.0

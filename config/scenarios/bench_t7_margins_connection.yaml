@@ -5,7 +5,7 @@ description: >-
   from the start. A multisine of 0.0005 peak opening (the benchmark's connection amplitude),
   lines every 0.01 Hz from 0.01 to 1 Hz, is added to the choke command before the input delay
   from t = 100 s; the loop is identified over the whole periods after one period of settling
-  (mpd_rig.margins). The PI baseline; --set controller.controller_type=l1 for the L1
+  (mpd_rig.analysis.margins). The PI baseline; --set controller.controller_type=l1 for the L1
   controller.
 duration: 500.0
 initial:

@@ -14,13 +14,13 @@ proportional term as any later set-point change does (the response measured belo
 Tuning rule (SIMC, Skogestad 2003, for a lag-dominant plant treated as an integrator):
 k_p = 1 / (k' (τ_c + θ)), T_i = min(τ_1, 4 (τ_c + θ)). The plant numbers come from an open-loop
 step of −0.01 in opening on the nominal plant at its 340 bar equilibrium (600 l/min, the
-default inputs), ``mpd_rig.design.pi_plant_step``: static gain K = −607 bar per opening,
+default inputs), ``mpd_rig.design.envelope.pi_plant_step``: static gain K = −607 bar per opening,
 dominant time constant τ_1 = 125 s (63 % of the final change), so k' = K/τ_1 = −4.86 bar/s
 per opening (the analytic ω at that point is −4.97). Effective delay θ = 2ζ/ω_n of the
 actuator F(s) (1.4 s) plus half the control period: 1.43 s. Closed-loop time constant
 τ_c = 3 s: SIMC's tight setting is τ_c = θ, and 3 s keeps τ_c ≥ θ even with the extra 1 s
 input delay of the Monte Carlo envelope (θ up to 2.4 s). Hence k_p = −0.0465 opening per bar
-and T_i = 17.7 s (``mpd_rig.design.simc_pi``; a test checks the defaults against the rule).
+and T_i = 17.7 s (``mpd_rig.design.envelope.simc_pi``; a test checks the defaults against the rule).
 On ``pi_integrated`` (nominal plant, 320 → 340 bar) it settles within ±1 bar of 340 at
 14.5 s with 0.32 bar overshoot.
 """

@@ -73,7 +73,7 @@ def test_runtime_selects_and_switches_bumplessly():
 
 
 def test_loading_a_state_vector_continues_the_run_exactly():
-    # the linearised loop (mpd_rig.linear_loop) sets the PI's state this way
+    # the linearised loop (mpd_rig.analysis.linear_loop) sets the PI's state this way
     T = 0.05
     a = PIController(PIParams(), T)
     a.reset(331.0, 0.42, 340.0)

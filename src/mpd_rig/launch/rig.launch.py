@@ -3,7 +3,7 @@
 [controller:=CMD] [design:=NAME]``: the whole rig.
 
 For users on a full ROS 2 install (launch and launch_ros); ``scripts/run_rig.sh`` stays the
-primary start. Both start what :mod:`mpd_rig.rig_plan` lists, in its order and with its
+primary start. Both start what :mod:`mpd_rig.processes.rig_plan` lists, in its order and with its
 arguments (one table of nodes, parameter files and start order), so the two cannot drift.
 Each node is a launch_ros ``Node`` of its package (``lib/<package>/<executable>``); the
 arguments carry the parameter files, the scenario and the namespace remappings. As with
@@ -28,7 +28,7 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from mpd_l1_controller.designs import DESIGNS
-from mpd_rig.rig_plan import launch_run
+from mpd_rig.processes.rig_plan import launch_run
 from mpd_rig.scenarios import DEFAULT_SCENARIO
 
 ARGUMENTS = {

@@ -1,6 +1,6 @@
 """The design front's pure parts: the sweep grid, the front, the target verdicts."""
 
-from mpd_rig.design_front import TARGETS, front, grid, misses
+from mpd_rig.design.front import TARGETS, front, grid, misses
 
 
 def test_grid_is_every_combination_over_the_base():
@@ -41,7 +41,7 @@ def test_a_target_is_missed_by_a_non_finite_figure():
 
 def test_the_pump_drop_axis_counts_passes_and_wins_against_the_pi():
     import numpy as np
-    from mpd_rig.design_front import pump_drop_figures
+    from mpd_rig.design.front import pump_drop_figures
 
     l1 = {"ok": np.array([True, True, False, True]), "iae": np.array([10.0, 30.0, 5.0, 8.0]),
           "iae_event": np.array([1.0, 2.0, 9.0, 3.0])}

@@ -5,7 +5,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 from mpd_rig.cli.hosts import main
-from mpd_rig.hosts import host_env, profile_xml
+from mpd_rig.processes.hosts import host_env, profile_xml
 
 NS = {"d": "http://www.eprosima.com"}
 

@@ -1,4 +1,4 @@
-"""Benchmark-style KPIs (mpd_rig.kpi) against hand-computed values; the mpd-kpi, mpd-plot CLIs."""
+"""Benchmark-style KPIs (mpd_rig.analysis.kpi) against hand-computed values; the mpd-kpi, mpd-plot CLIs."""
 
 import json
 import math
@@ -7,12 +7,12 @@ import subprocess
 
 import numpy as np
 import pytest
+from mpd_rig.analysis.kpi import SKIP_GROUPS, compute_kpis, infer_command_period, segment_starts
 from mpd_rig.cli import kpi as kpi_cli
 from mpd_rig.cli import plot as plot_cli
-from mpd_rig.kpi import SKIP_GROUPS, compute_kpis, infer_command_period, segment_starts
-from mpd_rig.launcher import executable
+from mpd_rig.offline.simulation import simulate
+from mpd_rig.processes.launcher import executable
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import write_csv
 
 DT = 0.01  # s, the plant's sample time

@@ -2,7 +2,7 @@
 
 import numpy as np
 from mpd_l1_controller.params import L1Params
-from mpd_rig.linear_loop import _SampledLoop, loop_model
+from mpd_rig.analysis.linear_loop import _SampledLoop, loop_model
 
 
 def test_the_schur_transfer_equals_the_solve_at_each_frequency():

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 from mpd_interfaces.msg import BottomholeTruthFrame
-from mpd_rig.loop_publishers import LoopPublishers
+from mpd_rig.bags.loop_publishers import LoopPublishers
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
 

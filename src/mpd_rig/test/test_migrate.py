@@ -1,12 +1,12 @@
-"""Messages recorded under an older definition of their type (mpd_rig.migrate)."""
+"""Messages recorded under an older definition of their type (mpd_rig.bags.migrate)."""
 
 import math
 
 import numpy as np
 import pytest
 from mpd_interfaces.msg import BottomholeEstimateFrame, TopsideFrame
-from mpd_rig.migrate import SchemaError, decode, encode_current, is_current
-from mpd_rig.msgdefs import full_definition
+from mpd_rig.bags.migrate import SchemaError, decode, encode_current, is_current
+from mpd_rig.bags.msgdefs import full_definition
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 

@@ -6,8 +6,8 @@ import dataclasses
 import pytest
 from mpd_common.scenario import ScenarioError, parse_scenario
 from mpd_l1_controller.designs import DESIGN_KEYS, DESIGNS
+from mpd_rig.offline.simulation import Rig
 from mpd_rig.scenarios import NODE_SPECS
-from mpd_rig.simulation import Rig
 
 SCENARIO = parse_scenario("name: s\nduration: 1.0\ninitial:\n  controller: "
                           "{design: paper, tau_0: 0.4, k: -0.09}\n", specs=NODE_SPECS)

@@ -7,7 +7,7 @@ import sys
 
 import yaml
 
-from ..bagio import recover
+from ..bags.bagio import recover
 from .pipes import pipe_safe
 
 

@@ -33,11 +33,11 @@ import numpy as np
 from mpd_common.scenario import ScenarioError
 from mpd_plant_sim.params import MODELS, PlantParams
 
-from .. import benchmark as bench
-from ..kpi import jsonable
-from ..margins import identify_run, margins
+from ..analysis import benchmark as bench
+from ..analysis.kpi import jsonable
+from ..analysis.margins import identify_run, margins
+from ..offline.simulation import Rig, simulate
 from ..scenarios import config_parameters, get_scenario
-from ..simulation import Rig, simulate
 from ..timeseries import read_csv, write_csv
 from .overrides import listed, parse_design
 
@@ -90,7 +90,7 @@ def run_ros(test: bench.BenchTest, who: Contender, workdir: Path,
             plant: Mapping[str, object] = ()) -> dict[str, np.ndarray]:
     """One test in the ROS rig, lock-step, our controller or yours; ``plant``: plant node
     parameters (the model)."""
-    from ..launcher import RigProcesses
+    from ..processes.launcher import RigProcesses
 
     scenario = get_scenario(test.scenario)
     domain = int(os.environ.get("ROS_DOMAIN_ID", "0")) or (os.getpid() % 100 + 101)
@@ -141,7 +141,7 @@ def plant_models(text: str, segments: int) -> dict[str, dict[str, object]]:
 
 def scores(test: bench.BenchTest, data: dict[str, np.ndarray]) -> dict[str, object]:
     """The test's KPIs, with the identified margins for T6/T7 and their verdict against the
-    margin criteria (:func:`mpd_rig.benchmark.margin_scores`)."""
+    margin criteria (:func:`mpd_rig.analysis.benchmark.margin_scores`)."""
     scenario = get_scenario(test.scenario)
     result = bench.score(test, data, scenario, float(config_parameters("controller")["r"]))
     if test.kind == bench.MARGINS:

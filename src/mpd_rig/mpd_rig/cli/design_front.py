@@ -23,7 +23,7 @@ from pathlib import Path
 
 from mpd_l1_controller.designs import DEFAULT_DESIGN, DESIGNS
 
-from ..design_front import (
+from ..design.front import (
     TARGETS,
     evaluate,
     front,
@@ -35,7 +35,7 @@ from ..design_front import (
     pump_drop_metrics,
     write_results,
 )
-from ..montecarlo import draw_plants
+from ..montecarlo.study import draw_plants
 from .pipes import pipe_safe
 
 #: designs by name for --base and --mark: the named designs (mpd_l1_controller.designs)
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     designs = [*grid(args.base, ranges), *marks]
     plants = None
     if args.envelope:
-        from ..design_front import envelope_plants
+        from ..design.front import envelope_plants
 
         plants = envelope_plants(args.envelope, args.seed)
     start = time.monotonic()

@@ -1,5 +1,5 @@
 """``mpd-hosts-env``: the Fast DDS profile and environment of a rig process on this host, for a
-rig across hosts (:mod:`mpd_rig.hosts`)."""
+rig across hosts (:mod:`mpd_rig.processes.hosts`)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import ipaddress
 import shlex
 from pathlib import Path
 
-from ..hosts import HEARTBEAT_PERIOD, host_env, profile_xml
+from ..processes.hosts import HEARTBEAT_PERIOD, host_env, profile_xml
 from .pipes import pipe_safe
 
 

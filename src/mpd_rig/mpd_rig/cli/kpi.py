@@ -3,7 +3,7 @@
 PATH is a CSV written by mpd-sim or mpd-monitor, a run folder with timeseries.csv, or a
 rosbag2 bag folder. The run is split at every change of the set-point r and at the events (a
 bag's applied changes, --event, --scenario). Prints a table and writes the KPIs as JSON
-(default: kpi.json in the run's folder). Definitions: mpd_rig.kpi.
+(default: kpi.json in the run's folder). Definitions: mpd_rig.analysis.kpi.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..kpi import SKIP_GROUPS, RunKPI, SegmentKPI, compute_kpis
+from ..analysis.kpi import SKIP_GROUPS, RunKPI, SegmentKPI, compute_kpis
 from .pipes import pipe_safe
 from .runinput import RunInputError, add_event_arguments, event_times, load_run
 

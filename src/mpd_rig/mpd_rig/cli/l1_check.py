@@ -10,9 +10,9 @@ from mpd_l1_controller.design_check import format_report
 from mpd_l1_controller.designs import resolve
 from mpd_l1_controller.runtime import ControllerRuntime
 
-from ..design import envelope_condition_9
-from ..linear_loop import loop_poles
-from ..montecarlo import RANGES
+from ..analysis.linear_loop import loop_poles
+from ..design.envelope import envelope_condition_9
+from ..montecarlo.study import RANGES
 from ..scenarios import config_dir, node_parameters
 from .overrides import listed, parse_design
 from .pipes import pipe_safe

@@ -1,6 +1,6 @@
 """Stability margins of a scenario with an excitation (benchmark T6/T7): identified from a run
 (offline, or a recorded ROS run's timeseries.csv) and from the linearised loop, each with its
-verdict against the margin criteria (mpd_rig.margins.CRITERIA)."""
+verdict against the margin criteria (mpd_rig.analysis.margins.CRITERIA)."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 from mpd_common.scenario import ScenarioError
 
-from ..margins import CRITERIA, analytic_response, identify_run, margins
+from ..analysis.margins import CRITERIA, analytic_response, identify_run, margins
+from ..offline.simulation import Rig
 from ..scenarios import get_scenario
-from ..simulation import Rig
 from ..timeseries import read_csv
 from .overrides import add_arguments, command_line, listed
 from .pipes import pipe_safe

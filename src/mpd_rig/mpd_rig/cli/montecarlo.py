@@ -21,7 +21,8 @@ from typing import TextIO
 
 from mpd_common.scenario import Scenario, ScenarioError
 
-from ..montecarlo import (
+from ..montecarlo.store import StoreError
+from ..montecarlo.study import (
     BOUNDS,
     CHUNK,
     DURATION,
@@ -31,10 +32,9 @@ from ..montecarlo import (
     format_table,
     plot,
 )
+from ..montecarlo.workers import Study, WorkersError, open_workers
+from ..offline.simulation import Rig
 from ..scenarios import DEFAULT_SCENARIO, get_scenario
-from ..simulation import Rig
-from ..study_store import StoreError
-from ..study_workers import Study, WorkersError, open_workers
 from .overrides import add_arguments, command_line, listed
 from .pipes import pipe_safe
 

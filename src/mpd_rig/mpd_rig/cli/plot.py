@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plotting import plot_run
+from ..analysis.plotting import plot_run
 from .runinput import RunInputError, add_event_arguments, event_times, load_run
 
 #: the columns plot_run draws

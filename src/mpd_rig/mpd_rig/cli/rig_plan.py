@@ -1,4 +1,4 @@
-"""``mpd-rig-plan``: the rig's processes of one run (:mod:`mpd_rig.rig_plan`), one per line."""
+"""``mpd-rig-plan``: the rig's processes of one run (:mod:`mpd_rig.processes.rig_plan`), one per line."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from ..rig_plan import MODES, RigRun
+from ..processes.rig_plan import MODES, RigRun
 from .pipes import pipe_safe
 
 

@@ -35,7 +35,7 @@ def _is_bag(path: Path) -> bool:
 
 def load_run(path: str | Path) -> RunInput:
     """Read a CSV written by mpd-sim / mpd-monitor, a run folder with timeseries.csv, or a
-    rosbag2 bag folder (through mpd_rig.assembly.read_run); raise RunInputError if it is none."""
+    rosbag2 bag folder (through mpd_rig.observers.assembly.read_run); raise RunInputError if it is none."""
     path = Path(path)
     if not path.exists():
         raise RunInputError(f"{path}: no such file or folder")
@@ -60,10 +60,10 @@ def load_run(path: str | Path) -> RunInput:
 
 def _load_bag(path: Path, folder: Path) -> RunInput:
     try:
-        from ..assembly import read_run
+        from ..observers.assembly import read_run
     except ImportError as exc:
         raise RunInputError(f"{path}: looks like a rosbag2 bag, but reading bags needs "
-                            f"mpd_rig.assembly.read_run, which is not available ({exc})") \
+                            f"mpd_rig.observers.assembly.read_run, which is not available ({exc})") \
             from None
     try:
         data, event_times = read_run(path)

@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 from mpd_common.scenario import ScenarioError
 
-from ..paper_claims import check
-from ..plotting import plot_profiles, plot_run
+from ..analysis.paper_claims import check
+from ..analysis.plotting import plot_profiles, plot_run
+from ..offline.simulation import Rig
 from ..scenarios import get_scenario, scenario_names
-from ..simulation import Rig
 from ..timeseries import write_csv
 from .overrides import add_arguments, command_line, listed
 from .pipes import pipe_safe

@@ -2,7 +2,7 @@
 
 Until the rig published one frame per control period, ``mpd/topside``, ``mpd/truth`` and
 ``mpd/estimate`` carried one message per plant sample (TopsideMeasurement, BottomholeTruth,
-BottomholeEstimate). The bag reader takes those as they are (:mod:`mpd_rig.assembly`);
+BottomholeEstimate). The bag reader takes those as they are (:mod:`mpd_rig.observers.assembly`);
 ``mpd-replay`` publishes them as frames, since today's nodes subscribe to frames: the samples
 of each stream are grouped into frames that end at every ``frame_samples``-th step (the
 control instants of the default 50 ms controller on the 10 ms plant), as the plant would

@@ -5,13 +5,13 @@ The recorded CDR bytes are published as they are (no decoding). Options: ``--rat
 /clock is then not replayed), topic selection and remapping, a start offset, looping (a late
 subscriber to a topic with a history is handed the current loop's messages only, unless it
 joins while the last loop's subscribers are still acknowledging its end:
-:mod:`mpd_rig.loop_publishers`), and waiting
+:mod:`mpd_rig.bags.loop_publishers`), and waiting
 for nodes and subscribers before starting (then ``--delay`` more, default 1 s, for the awaited
 nodes' own matches). A bag recorded before the frame messages (one TopsideMeasurement,
-BottomholeTruth, BottomholeEstimate per sample) is replayed as frames (:mod:`mpd_rig.legacy`,
+BottomholeTruth, BottomholeEstimate per sample) is replayed as frames (:mod:`mpd_rig.bags.legacy`,
 ``--frame-samples``), so today's nodes take it; a message recorded under an older definition
 of its type (an estimate frame without ``p_choke``, as the rig wrote before it carried one)
-is re-encoded as today's type (:mod:`mpd_rig.migrate`).
+is re-encoded as today's type (:mod:`mpd_rig.bags.migrate`).
 
 Recipe, re-estimating a recorded run with a live estimator (open loop)::
 

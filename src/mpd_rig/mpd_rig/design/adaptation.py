@@ -13,10 +13,10 @@ import numpy as np
 from mpd_common.scenario import parse_scenario
 from mpd_l1_controller.runtime import ControllerRuntime
 
-from . import nominal
-from .design import input_gain
-from .scenarios import get_scenario
-from .simulation import simulate
+from ..offline import nominal
+from ..offline.simulation import simulate
+from ..scenarios import get_scenario
+from .envelope import input_gain
 
 T_PLUG, WINDOW = 100.0, 120.0  #: plugging time and the window ω̂ is given (s)
 

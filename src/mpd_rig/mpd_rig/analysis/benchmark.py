@@ -3,13 +3,13 @@ and their scores, for any controller: one table of tests, the KPIs each test rep
 side-by-side report of several controllers.
 
 Pure numpy (no rclpy). The set-point is in p_bit, as everywhere in the rig. Every KPI comes
-from :mod:`mpd_rig.kpi` (one definition in the project): step tests report the benchmark's
+from :mod:`mpd_rig.analysis.kpi` (one definition in the project): step tests report the benchmark's
 rise time (to 90 % of the step), settling time (±5 % of the step) and overshoot per step;
 disturbance tests (T2-T5) RMSE, maximum signed error, IAE and ISE of e = p_bit − r; T5 adds the
 trapped error at 100 + 4 t_r and the largest error after the restart; every test the choke
 effort IAW = ∫|dz_c/dt| dt and IAA = ∫|d²z_c/dt²| dt of the measured opening. T6/T7 are the
-stability margins identified from the run (:mod:`mpd_rig.margins`), each controller marked
-pass or fail against the margin criteria (:data:`mpd_rig.margins.CRITERIA`).
+stability margins identified from the run (:mod:`mpd_rig.analysis.margins`), each controller marked
+pass or fail against the margin criteria (:data:`mpd_rig.analysis.margins.CRITERIA`).
 """
 
 from __future__ import annotations
@@ -171,7 +171,7 @@ def markdown(results: Mapping[str, Mapping[str, Mapping[str, object]]],
              "| controller | regulates | run | command |", "|---|---|---|---|"]
     lines += [f"| {n} | {about[n]['regulates']} | {about[n]['run']} | "
               f"`{about[n]['command']}` |" for n in names]
-    lines += ["", "Set-point in p_bit (bar). KPIs: mpd_rig.kpi (docs/benchmark.md).", "",
+    lines += ["", "Set-point in p_bit (bar). KPIs: mpd_rig.analysis.kpi (docs/benchmark.md).", "",
               "| test | KPI | " + " | ".join(names) + " |",
               "|---|---|" + "---|" * len(names)]
     previous = None
@@ -181,7 +181,7 @@ def markdown(results: Mapping[str, Mapping[str, Mapping[str, object]]],
         previous = test
     if any(t in results[n] for n in names for t in ("T6", "T7")):
         lines += ["", f"T6/T7 margin criteria, on the margins identified from the run: "
-                  f"{CRITERIA} (mpd_rig.margins.MarginCriteria)."]
+                  f"{CRITERIA} (mpd_rig.analysis.margins.MarginCriteria)."]
     if any("T7" in results[n] for n in names):
         lines += ["", "T7: with the main pump off the well has a lightly damped U-tube mode "
                   "(0.047 Hz) between the excitation's 0.01 Hz lines; the identified S_max and "

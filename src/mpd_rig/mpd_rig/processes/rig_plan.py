@@ -2,7 +2,7 @@
 files and arguments, in which start order.
 
 ``scripts/run_rig.sh`` (through ``mpd-rig-plan``), the Python launcher used by the tests and
-benchmarks (:class:`mpd_rig.launcher.RigProcesses`) and ``launch/rig.launch.py`` all start the
+benchmarks (:class:`mpd_rig.processes.launcher.RigProcesses`) and ``launch/rig.launch.py`` all start the
 rig from :func:`plan`, so there is one launcher's worth of knowledge, not three. Pure: no
 rclpy, no processes.
 """
@@ -16,8 +16,8 @@ from pathlib import Path
 
 from mpd_l1_controller.designs import design_values
 
-from .readiness import NO_STATE_OPTION
-from .scenarios import config_dir
+from ..observers.readiness import NO_STATE_OPTION
+from ..scenarios import config_dir
 
 
 @dataclass(frozen=True)
@@ -175,7 +175,7 @@ def launch_run(values: Mapping[str, str]) -> RigRun:
     scenario, mode, scale, namespace, duration ("" = the scenario's), record, out, well
     ("" = the installed config's), controller ("" = ours, else a command line) and design
     ("" = the scenario's, else the default)."""
-    from .scenarios import get_scenario, scenario_path
+    from ..scenarios import get_scenario, scenario_path
 
     scenario = scenario_path(values["scenario"]).resolve()
     duration = float(values["duration"]) if values["duration"] else \

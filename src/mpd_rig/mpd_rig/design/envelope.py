@@ -22,7 +22,7 @@ from mpd_plant_sim.hydraulics import steady_state
 from mpd_plant_sim.params import Inputs, PlantParams
 from mpd_plant_sim.plant import Plant
 
-from . import nominal
+from ..offline import nominal
 
 
 @dataclass(frozen=True)

@@ -43,9 +43,9 @@ from mpd_interfaces.msg import (
     TopsideMeasurement,
 )
 
-from .bagio import read_messages
-from .migrate import decode
-from .timeseries import COLUMNS
+from ..bags.bagio import read_messages
+from ..bags.migrate import decode
+from ..timeseries import COLUMNS
 
 _NAN = math.nan
 #: the columns each sample stream fills (message field names = column names)
@@ -258,7 +258,7 @@ def read_run(bag: str | Path) -> tuple[dict, list[float]]:
     """A recorded rig run as offline-style columns, and the sim times of applied changes.
 
     Messages recorded under an older definition of their type are read with the bag's own
-    definition (:mod:`mpd_rig.migrate`)."""
+    definition (:mod:`mpd_rig.bags.migrate`)."""
     run = RunAssembler()
     event_times: list[float] = []
     wanted = ("TopsideFrame", "BottomholeTruthFrame", "BottomholeEstimateFrame",

@@ -3,7 +3,7 @@
 In this process (:class:`InProcess`), on an embedded Dask ``LocalCluster`` of worker
 processes, or on the workers of an existing Dask scheduler (:class:`DaskWorkers`). A chunk
 runs the same code wherever it runs, so a seed gives the same results everywhere; a Dask
-worker also returns its :func:`~mpd_rig.study_store.code_version`, and a chunk from other code
+worker also returns its :func:`~mpd_rig.montecarlo.store.code_version`, and a chunk from other code
 stops the study.
 
 A remote scheduler is reached with the security of the Dask configuration (TLS:
@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from mpd_common.scenario import Scenario
 
-from .montecarlo import (
+from .store import StudyStore, code_version, study_identity
+from .study import (
     CHUNK,
     DEFAULTS,
     Bounds,
@@ -39,7 +40,6 @@ from .montecarlo import (
     run_chunk,
     study_result,
 )
-from .study_store import StudyStore, code_version, study_identity
 
 if TYPE_CHECKING:
     from distributed import Client

@@ -1,7 +1,7 @@
 """Messages recorded under an older definition of their type, carried into today's type.
 
 A bag stores each topic's message definition (the MCAP schema, ``ros2msg``: the ``.msg`` text
-and its dependencies, :mod:`mpd_rig.msgdefs`). When a type of ``mpd_interfaces`` has changed
+and its dependencies, :mod:`mpd_rig.bags.msgdefs`). When a type of ``mpd_interfaces`` has changed
 since the bag was recorded (``BottomholeEstimateFrame`` gained ``p_choke``, for example), its
 recorded CDR bytes no longer decode as today's type. :func:`decode` reads such a message with
 the definition the bag stores (rosbags) and copies it into today's class: a field of both is

@@ -3,7 +3,7 @@
 The small part of ros2 launch the rig needs: each node is a separate process with its own
 log file, all on one ROS_DOMAIN_ID with discovery kept on localhost, and every process is
 stopped (SIGTERM, then SIGKILL) when the block ends, also when it ends by an exception. The
-processes and their arguments come from :mod:`mpd_rig.rig_plan`, as for ``run_rig.sh`` and
+processes and their arguments come from :mod:`mpd_rig.processes.rig_plan`, as for ``run_rig.sh`` and
 ``launch/rig.launch.py``.
 """
 
@@ -18,8 +18,8 @@ import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from ..scenarios import scenario_path
 from .rig_plan import RigRun, namespace_args
-from .scenarios import scenario_path
 
 
 def executable(name: str) -> str:

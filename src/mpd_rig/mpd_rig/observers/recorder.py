@@ -23,9 +23,9 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_parameter_events
 from rclpy.serialization import deserialize_message
 
-from .bagio import BagWriter, qos_dicts, stamp_ns
+from ..bags.bagio import BagWriter, qos_dicts, stamp_ns
+from ..bags.msgdefs import message_class
 from .lost_messages import LostMessages
-from .msgdefs import message_class
 from .readiness import AS_OFFERED, NO_STATE_OPTION, ProgressReporter, TopsideGate, required
 
 PARAMETER_EVENTS = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent")

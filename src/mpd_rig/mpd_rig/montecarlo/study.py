@@ -1,9 +1,9 @@
 """Monte Carlo robustness study: a scenario over N random plants, L1 against the PI baseline.
 
 The N plants run in chunks of :data:`CHUNK` plants; each chunk is one batch through the rig's
-own runtimes (:class:`~mpd_rig.simulation.Rig` with per-run arrays), so each run is, to
+own runtimes (:class:`~mpd_rig.offline.simulation.Rig` with per-run arrays), so each run is, to
 rounding, the single offline run of that plant. Where the chunks run (in process or on Dask
-workers) and how they are stored is :mod:`mpd_rig.study_workers` and :mod:`mpd_rig.study_store`.
+workers) and how they are stored is :mod:`mpd_rig.montecarlo.workers` and :mod:`mpd_rig.montecarlo.store`.
 
 Plant draws (independent, uniform): chunk i draws with ``default_rng`` of the i-th child of
 ``numpy.random.SeedSequence(seed).spawn(...)``, CHUNK values per parameter in the order of
@@ -33,10 +33,10 @@ import numpy as np
 from mpd_common.scenario import Scenario
 from mpd_l1_controller.params import L1Params
 
-from . import nominal
-from .kpi import iae, settling_time
-from .linear_loop import loop_model
-from .simulation import Rig
+from ..analysis.kpi import iae, settling_time
+from ..analysis.linear_loop import loop_model
+from ..offline import nominal
+from ..offline.simulation import Rig
 
 #: per plant parameter: (low, high) of the uniform draw, and whether it scales the nominal.
 RANGES: dict[str, tuple[float, float, bool]] = {
@@ -228,7 +228,7 @@ def metrics(t: np.ndarray, r: np.ndarray, p: np.ndarray, u: np.ndarray, bounds: 
     of the command u_c over the oscillation window at the end, whether the run meets the
     bounds (bounds_ok; over its first SHORT s only: short_ok) and whether it passes: the
     bounds and the oscillation bound (ok). With ``oscillation`` None a pass is the bounds
-    alone and the peak-to-peaks are NaN. IAE and the settling time are mpd_rig.kpi's (the one
+    alone and the peak-to-peaks are NaN. IAE and the settling time are mpd_rig.analysis.kpi's (the one
     definition: held samples, interpolated entry)."""
     if oscillation is not None and t[-1] - t[0] < oscillation.window:
         raise ValueError(f"the run ({t[-1] - t[0]:g} s) is shorter than the oscillation "
@@ -266,8 +266,8 @@ def linear_metrics(scenario: Scenario, plants: Mapping[str, np.ndarray], control
                    overrides: Mapping[str, Mapping[str, object]] | None = None
                    ) -> dict[str, np.ndarray]:
     """Per plant, its loop linearised at the scenario's set-point and initial flows
-    (:func:`mpd_rig.linear_loop.loop_model` with the plant's drawn parameters, its delay τ and
-    the L1's τ_0, as :func:`mpd_rig.margins.analytic_response` does for a scenario): radius,
+    (:func:`mpd_rig.analysis.linear_loop.loop_model` with the plant's drawn parameters, its delay τ and
+    the L1's τ_0, as :func:`mpd_rig.analysis.margins.analytic_response` does for a scenario): radius,
     the largest |z| of its discrete poles but the L1's two neutral ones at z = 1 (> 1: unstable;
     the eigenvalues of the one-period map, an exact verdict for the sampled loop), and s_max,
     max |S| over F_GRID refined around the peak, at f_s_max (Hz)."""
@@ -401,7 +401,7 @@ def study_result(scenario_name: str, seed: int, bounds: Bounds,
                        "overshoot": bounds.overshoot, "t_event": bounds.t_event,
                        "event_band": bounds.event_band, "source": bounds.source},
             "linearised": "each plant's loop linearised at the set-point and the initial flows "
-                          "(mpd_rig.linear_loop); unstable: a pole outside the unit circle "
+                          "(mpd_rig.analysis.linear_loop); unstable: a pole outside the unit circle "
                           "(the two neutral ones at z = 1 left out); S_max over the stable "
                           "plants, max |S| on 2000 frequencies up to 10 Hz",
             "settling_band": BAND, "summary": summary, "l1_win_rate_iae": win,

@@ -36,7 +36,7 @@ def _max_abs(x: np.ndarray) -> float:
 
 
 def settle_time(t: np.ndarray, p: np.ndarray, r, band: float):
-    """The settling time of p into r ± band (s), :func:`mpd_rig.kpi.settling_time` (the one
+    """The settling time of p into r ± band (s), :func:`mpd_rig.analysis.kpi.settling_time` (the one
     definition): a float for p of shape (K,), one per run for p of shape (K, N) (r broadcast
     against p); NaN if p is outside the band at the end."""
     return settling_time(t, np.asarray(p) - r, band)

@@ -1,6 +1,6 @@
 """The nominal plant, inputs and estimator model of the rig's configuration: the well file and
 the node parameter files, as the nodes start with them. Monte Carlo draws its plants around
-these, and the design numbers (:mod:`mpd_rig.design`) are computed for them."""
+these, and the design numbers (:mod:`mpd_rig.design.envelope`) are computed for them."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from dataclasses import fields
 from mpd_estimator.params import EstimatorParams
 from mpd_plant_sim.params import Inputs, PlantParams
 
-from .scenarios import config_parameters
+from ..scenarios import config_parameters
 
 
 def _build(cls: type, node: str):

@@ -4,14 +4,14 @@ Each design is a set of controller parameters over the ``L1Params`` defaults. Pe
 
 - T6 and T7 (``bench_t6_margins_nominal``, ``bench_t7_margins_connection``, input delay 0,
   τ_0 = 0): GM, PM, the time-delay margin and S_max of the linearised sampled loop
-  (:func:`mpd_rig.margins.analytic_response`, :func:`mpd_rig.margins.margins`) on ``points``
+  (:func:`mpd_rig.analysis.margins.analytic_response`, :func:`mpd_rig.analysis.margins.margins`) on ``points``
   log-spaced frequencies from 0.01 to 1 Hz;
 - the +20 bar step of ``paper_integrated`` (offline): the settling time into ±1 bar of r
-  (:func:`mpd_rig.kpi.settling_time`) and the overshoot max(p_bit − r, 0) (bar);
+  (:func:`mpd_rig.analysis.kpi.settling_time`) and the overshoot max(p_bit − r, 0) (bar);
 - optionally ``kick`` and ``loss`` (offline, against the SIMC PI as shipped): the command's
   lowest and highest value, the opening's total travel Σ|Δz_c| and the peak |p_bit − r|;
 - optionally the Monte Carlo envelope in the linearised loop (:func:`envelope`): the plants of
-  :func:`mpd_rig.montecarlo.draw_plants` at 340 bar, 600 l/min, with τ_0 = 0 and with
+  :func:`mpd_rig.montecarlo.study.draw_plants` at 340 bar, 600 l/min, with τ_0 = 0 and with
   τ_0 = τ(1 + e), e ~ U(−0.5, 0.5); per plant the loop's pole radius and S_max;
 - optionally the Monte Carlo pump drop (:func:`pump_drop_figures`): the first plants of a
   study's seed, run as the study runs them (300 s, τ_0 = τ(1 + e)), with the design and with
@@ -40,14 +40,14 @@ from pathlib import Path
 import numpy as np
 from mpd_l1_controller.runtime import ControllerRuntime
 
-from . import montecarlo as mc
-from . import nominal
-from .kpi import settling_time
-from .linear_loop import loop_model
-from .margins import Margins, analytic_response, margins
-from .montecarlo import draw_plants
-from .scenarios import get_scenario
-from .simulation import simulate
+from ..analysis.kpi import settling_time
+from ..analysis.linear_loop import loop_model
+from ..analysis.margins import Margins, analytic_response, margins
+from ..montecarlo import study as mc
+from ..montecarlo.study import draw_plants
+from ..offline import nominal
+from ..offline.simulation import simulate
+from ..scenarios import get_scenario
 
 MARGIN_POINTS = {"t6": "bench_t6_margins_nominal", "t7": "bench_t7_margins_connection"}
 F_MIN, F_MAX = 0.01, 1.0  #: the benchmark's analysis band (Hz)
@@ -218,9 +218,9 @@ def envelope_figures(design: Mapping[str, object], plants: Mapping[str, np.ndarr
 
 def pump_drop_metrics(design: Mapping[str, object], plants: Mapping[str, np.ndarray]
                       ) -> dict[str, np.ndarray]:
-    """Per plant the Monte Carlo metrics (:func:`mpd_rig.montecarlo.metrics`) of the pump drop
+    """Per plant the Monte Carlo metrics (:func:`mpd_rig.montecarlo.study.metrics`) of the pump drop
     run as a study runs it (its default settings) with ``design`` (controller_type pi: the
-    PI as shipped); ``plants`` from :func:`mpd_rig.montecarlo.draw_plants`."""
+    PI as shipped); ``plants`` from :func:`mpd_rig.montecarlo.study.draw_plants`."""
     settings = mc.DEFAULTS
     scenario = dataclasses.replace(get_scenario(PUMP_DROP), duration=settings.duration)
     values = {k: v for k, v in design.items() if k != "controller_type"}

@@ -23,8 +23,8 @@ from mpd_l1_controller.designs import Resolution, resolve
 from mpd_l1_controller.runtime import ControllerRuntime, ControllerStep
 from mpd_plant_sim.runtime import PlantRuntime, PlantSample
 
-from .scenarios import config_parameters
-from .timeseries import COLUMNS, EXCITATION_COLUMN
+from ..scenarios import config_parameters
+from ..timeseries import COLUMNS, EXCITATION_COLUMN
 
 #: distributed plant: sim time between the pressure and flow profiles recorded (s)
 PROFILE_PERIOD = 0.1

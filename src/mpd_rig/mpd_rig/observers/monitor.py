@@ -1,7 +1,7 @@
 """The rig monitor: follows a running rig, prints progress, and writes its time series.
 
 It prints every alarm raised or cleared. It subscribes to every sample stream and assembles
-them by plant step into the same columns as the offline ``mpd-sim`` (:mod:`mpd_rig.assembly`),
+them by plant step into the same columns as the offline ``mpd-sim`` (:mod:`mpd_rig.observers.assembly`),
 so a ROS run and an offline run of the same scenario compare line by line. The CSV is written
 as the run goes (the rows that can no longer change, a few times a wall second), so the
 monitor's memory stays flat however long the run. It ends when the run is over and the plant
@@ -29,9 +29,9 @@ from mpd_interfaces.msg import (
 )
 from rclpy.node import Node
 
+from ..timeseries import COLUMNS, CsvWriter
 from .assembly import RunAssembler
 from .readiness import NO_STATE_OPTION, ProgressReporter, TopsideGate, required
-from .timeseries import COLUMNS, CsvWriter
 
 _NAN = math.nan
 _STORE_PERIOD = 0.25  # s wall: how often the final rows go to the CSV

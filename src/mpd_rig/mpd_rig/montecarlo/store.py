@@ -29,7 +29,8 @@ from typing import BinaryIO
 import numpy as np
 from mpd_common.scenario import Scenario
 
-from .montecarlo import (
+from ..scenarios import config_dir
+from .study import (
     CONTROLLERS,
     DRAWN,
     METRICS,
@@ -39,7 +40,6 @@ from .montecarlo import (
     Settings,
     draw_chunk,
 )
-from .scenarios import config_dir
 
 FORMAT = 2  #: version of the folder layout and file contents
 MANIFEST = "manifest.json"

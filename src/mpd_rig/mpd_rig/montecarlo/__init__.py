@@ -1,0 +1,1 @@
+"""The Monte Carlo study: a scenario over random plants, its chunks' store and workers."""
