@@ -6,7 +6,7 @@
   the others have sent their initial announcements (a controller of your own that is slow to
   start, a restarted node, a ros2 command) is otherwise matched only at their next
   announcement: a controller started 2 s late is matched 0.6 s after it is up instead of 2.5 s
-  (benchmarks/bench_startup.py). The lease stays at its default (20 s), and QoS still comes
+  (perf/bench_startup.py). The lease stays at its default (20 s), and QoS still comes
   from the nodes, not from this file.
 -->
 <dds xmlns="http://www.eprosima.com">

@@ -41,7 +41,7 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( RANDOM % 100 + 1 ))}"
 echo "[test] ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE"
 
 lint=()
-for p in src test scripts benchmarks conftest.py; do
+for p in src test scripts perf conftest.py; do
     if [ -e "$p" ]; then lint+=("$p"); fi  # test/ is absent from a clone while it is empty
 done
 echo "[test] ruff check ${lint[*]}"

@@ -1,7 +1,7 @@
 """The rig's Fast DDS profile: exported by scripts/env.sh, and loaded by Fast DDS cleanly.
 
 What it buys (late joiners matched in under a second instead of up to 3 s) is a benchmark
-figure: benchmarks/bench_startup.py.
+figure: perf/bench_startup.py.
 """
 
 import os

@@ -38,7 +38,7 @@ GENTLE_DESIGN = {"a_m": -0.15, "k": -0.1, "gamma_omega": 4.63, "gamma_sigma": 1.
                  "predictor_input": "actuator_model", "predictor_gain": 0.1,
                  "hold_omega_limited": False, "input_scaling": "opening"}
 #: the best design of the search over lead_tau, k, a_m, a_r, predictor_gain,
-#: design_actuator_zeta, gamma_omega and gamma_sigma (benchmarks/search_l1_designs.py;
+#: design_actuator_zeta, gamma_omega and gamma_sigma (perf/search_l1_designs.py;
 #: docs/model.md, 'Condition (9)'): it meets (9) over the envelope with the well's actuator
 #: (not with the plant's ζ above about 0.84), the step and the Monte Carlo targets, and misses
 #: the kick and loss targets of the adaptation

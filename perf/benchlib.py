@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-BENCH = ROOT / "benchmarks"
+BENCH = ROOT / "perf"
 RESULTS = BENCH / "results"
 RUNS = RESULTS / "runs"  # rig work folders (logs, CSVs) of the last benchmark run
 

@@ -1,6 +1,6 @@
 """Run every benchmark, print one table with the machine description, write latest.json.
 
-``python benchmarks/run_all.py [--only offline,lockstep,...] [--out FILE]`` (scripts/bench.sh
+``python perf/run_all.py [--only offline,lockstep,...] [--out FILE]`` (scripts/bench.sh
 sets up the environment first). Each benchmark runs as its own process (progress on
 stderr); a benchmark that fails is reported as an ``<name>.error`` figure and makes the exit
 status 1, the others still run. Missed targets are not errors: the notes say so.
