@@ -3,8 +3,8 @@
 Three figures per model (``kaasa``; ``distributed`` with ``--segments`` cells per path, 20 by
 default), the two measured alternately, best of ``--repeats``:
 
-* offline: :func:`mpd_rig.offline.simulation.simulate` of the 100 s ``paper_integrated`` scenario, its
-  real-time factor (target for the distributed plant ≥ 100x);
+* offline: :func:`mpd_rig.offline.simulation.simulate` of the 100 s ``paper_integrated``
+  scenario, its real-time factor (target for the distributed plant ≥ 100x);
 * Monte Carlo: :func:`mpd_rig.montecarlo.study.run_batch` of the same scenario on ``--runs`` plants
   (seed 1) with L1 and with PI, runs per second (target: at least a third of the Kaasa
   plant's);

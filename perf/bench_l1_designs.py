@@ -2,7 +2,8 @@
 
 For each design (controller parameters over the shipped ones): the worst ||G||_L1·L of
 condition (9) over the plant envelope (``mpd-l1-check``'s; L = max |θ| there), the nominal
-``paper_integrated`` step (settling time into ±1 bar of 340, as everywhere ``mpd_rig.analysis.kpi``'s;
+``paper_integrated`` step (settling time into ±1 bar of 340, as everywhere
+``mpd_rig.analysis.kpi``'s;
 overshoot), the dominant
 pole of the linearised sampled loop with no delay, with the 1 s delay and τ_0 = 0, and with
 τ_0 = 0.9 s, and the Monte Carlo pass rate and IAE win rate against the SIMC PI on

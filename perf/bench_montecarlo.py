@@ -1,7 +1,7 @@
 """Figures: Monte Carlo runs per second, one batch and a chunked study in process and on Dask.
 
-One batch: :func:`mpd_rig.montecarlo.study.run_batch` of the 100 s ``paper_integrated`` scenario with
-the L1 controller and with the PI baseline on the same N plants (seed 1), and of the same
+One batch: :func:`mpd_rig.montecarlo.study.run_batch` of the 100 s ``paper_integrated`` scenario
+with the L1 controller and with the PI baseline on the same N plants (seed 1), and of the same
 scenario at a study's run length (:data:`mpd_rig.montecarlo.study.DURATION`, 300 s); a run is one
 plant with one controller. Target: 1000 runs of 100 s in under a minute on 2 cores. The
 linearised loops of a study (:func:`mpd_rig.montecarlo.study.linear_metrics`, poles and S_max per

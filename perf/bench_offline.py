@@ -1,7 +1,7 @@
 """Figure 1: the offline core (no ROS). Wall time of the 100 s paper_integrated scenario.
 
-Times :func:`mpd_rig.offline.simulation.simulate` (plant + estimator + controller in one process, the
-rig's step order), best of N and median, and its real-time factor; as references, the cost
+Times :func:`mpd_rig.offline.simulation.simulate` (plant + estimator + controller in one process,
+the rig's step order), best of N and median, and its real-time factor; as references, the cost
 per step of the plant runtime alone and of the whole offline step.
 """
 

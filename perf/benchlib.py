@@ -1,6 +1,6 @@
-"""Shared helpers of the benchmark scripts: figures, machine description, rig runs, /proc CPU.
+"""Shared helpers of the speed suite's scripts: figures, machine description, rig runs, /proc CPU.
 
-Every benchmark script builds a list of figures ``{name: {"value", "unit", "note"}}``, prints
+Every script builds a list of figures ``{name: {"value", "unit", "note"}}``, prints
 them as a table and, with ``--json PATH``, writes them for ``run_all.py`` to collect. They are
 measurements, not tests: a script exits non-zero only when something breaks (a node dies,
 a run times out), never because a target was missed (that is said in the figure's note).

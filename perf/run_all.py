@@ -1,15 +1,16 @@
-"""Run every benchmark, print one table with the machine description, write latest.json.
+"""Run every script of the speed suite, print one table with the machine description, write
+latest.json.
 
 ``python perf/run_all.py [--only offline,lockstep,...] [--out FILE]`` (scripts/bench.sh
-sets up the environment first). Each benchmark runs as its own process (progress on
-stderr); a benchmark that fails is reported as an ``<name>.error`` figure and makes the exit
+sets up the environment first). Each script runs as its own process (progress on
+stderr); a script that fails is reported as an ``<name>.error`` figure and makes the exit
 status 1, the others still run. Missed targets are not errors: the notes say so.
 JSON: ``{"date": ..., "machine": {...}, "figures": {name: {"value", "unit", "note"}}}``.
 
 A/B: ``--baseline DIR`` (a built checkout of other code, e.g. of the landed code, with its own
 .venv) or ``--baseline-ref REF`` (makes one: ``git worktree add --detach build/baseline-REF``,
 reused while it holds REF's commit, set up by its own scripts/setup_env.sh) passes
-``--baseline DIR`` to the benchmarks of AB (lock-step, free-running scale, latency, CPU,
+``--baseline DIR`` to the scripts of AB (lock-step, free-running scale, latency, CPU,
 start-up).
 Each of them runs this checkout's script logic on both rigs, run by run alternately (see
 benchlib.run_on): the baseline's own benchmark scripts are not used, since they measure other
@@ -60,7 +61,7 @@ OPTIONAL = {
     "designs": "bench_l1_designs.py",
     "search": "search_l1_designs.py",
 }
-#: the benchmarks that take --baseline
+#: the scripts that take --baseline
 AB = ("lockstep", "free_scale", "latency", "cpu", "startup")
 
 
@@ -185,12 +186,12 @@ def main() -> int:
               flush=True)
     total = time.monotonic() - t0
     figure(figures, "bench.total_runtime", total, "s",
-           "all benchmarks above, this run" + (f"; FAILED: {', '.join(errors)}"
+           "all scripts above, this run" + (f"; FAILED: {', '.join(errors)}"
                                                if errors else ""))
     mach["load_at_end"] = machine()["loadavg_1_5_15"]
 
     print()
-    print(f"MPD rig benchmarks, {date}")
+    print(f"MPD rig speed suite (perf/), {date}")
     print(f"machine: {mach['cpu']}, {mach['cores']} cores, {mach['implementation']} "
           f"{mach['python']}, {mach['os']}")
     print(f"load average (1/5/15 min): at start {mach['load_at_start']}, at end "

@@ -1,5 +1,5 @@
-"""Stability margins (benchmark T6/T7, mpd_rig.analysis.margins): identified from offline runs with the
-excitation at the plant input, against the linearised loop of the same parameters (PI)."""
+"""Stability margins (benchmark T6/T7, mpd_rig.analysis.margins): identified from offline runs
+with the excitation at the plant input, against the linearised loop of the same parameters (PI)."""
 
 import dataclasses
 import functools

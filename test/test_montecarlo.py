@@ -124,8 +124,8 @@ def test_metrics_on_a_known_response():
     p = np.column_stack([340.0 - 20.0 * np.exp(-t / 5.0), np.full_like(t, 342.0)])
     u = np.full_like(p, 0.3)
     m = mc.metrics(t, r, p, u, mc.BOUNDS["paper_integrated"], mc.Oscillation(window=10.0))
-    # ∫20 e^{-t/5} dt over held samples (mpd_rig.analysis.kpi): the geometric left sum, 0.1 % above the
-    # integral 100 (1 − e^{-10}) at dt = 10 ms
+    # ∫20 e^{-t/5} dt over held samples (mpd_rig.analysis.kpi): the geometric left sum, 0.1 %
+    # above the integral 100 (1 − e^{-10}) at dt = 10 ms
     q = np.exp(-0.01 / 5.0)
     assert m["iae"][0] == pytest.approx(20.0 * 0.01 * (1 - q ** 5000) / (1 - q), rel=1e-9)
     assert m["iae"][0] == pytest.approx(100.0 * (1 - np.exp(-10.0)), rel=2e-3)

@@ -1,5 +1,5 @@
-"""The rig's one table of processes (mpd_rig.processes.rig_plan): run_rig.sh, the launch file and the
-tests' launcher start from it."""
+"""The rig's one table of processes (mpd_rig.processes.rig_plan): run_rig.sh, the launch file
+and the tests' launcher start from it."""
 
 import ast
 import re

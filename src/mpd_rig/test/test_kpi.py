@@ -1,4 +1,5 @@
-"""Benchmark-style KPIs (mpd_rig.analysis.kpi) against hand-computed values; the mpd-kpi, mpd-plot CLIs."""
+"""Benchmark-style KPIs (mpd_rig.analysis.kpi) against hand-computed values; the mpd-kpi,
+mpd-plot CLIs."""
 
 import json
 import math

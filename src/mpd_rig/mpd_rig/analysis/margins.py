@@ -11,8 +11,8 @@ data need): L = −S_{d,u_c} / S_{d,u}, the spectra averaged over boxcar segment
 estimate without window or overlap). A multisine is analysed over whole periods after a
 settling period, one segment per period, so the spectra at its lines are exact DFT bins; a
 chirp in one segment that holds the whole sweep and the decay after it. The
-analytic loop is :func:`mpd_rig.analysis.linear_loop.loop_transfer` for the same parameters: the plant,
-estimator and controller cores linearised at the set-point, with the 20 Hz ZOH, the input
+analytic loop is :func:`mpd_rig.analysis.linear_loop.loop_transfer` for the same parameters: the
+plant, estimator and controller cores linearised at the set-point, with the 20 Hz ZOH, the input
 delay and the estimator in it, at z = e^{j2πfT}.
 
 Margins (:func:`margins`), from the frequency response on its grid (interpolated linearly in

@@ -1,4 +1,5 @@
-"""``mpd-rig-plan``: the rig's processes of one run (:mod:`mpd_rig.processes.rig_plan`), one per line."""
+"""``mpd-rig-plan``: the rig's processes of one run (:mod:`mpd_rig.processes.rig_plan`), one per
+line."""
 
 from __future__ import annotations
 

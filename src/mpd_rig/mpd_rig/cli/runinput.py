@@ -35,7 +35,8 @@ def _is_bag(path: Path) -> bool:
 
 def load_run(path: str | Path) -> RunInput:
     """Read a CSV written by mpd-sim / mpd-monitor, a run folder with timeseries.csv, or a
-    rosbag2 bag folder (through mpd_rig.observers.assembly.read_run); raise RunInputError if it is none."""
+    rosbag2 bag folder (through mpd_rig.observers.assembly.read_run); raise RunInputError if it
+    is none."""
     path = Path(path)
     if not path.exists():
         raise RunInputError(f"{path}: no such file or folder")
@@ -63,7 +64,8 @@ def _load_bag(path: Path, folder: Path) -> RunInput:
         from ..observers.assembly import read_run
     except ImportError as exc:
         raise RunInputError(f"{path}: looks like a rosbag2 bag, but reading bags needs "
-                            f"mpd_rig.observers.assembly.read_run, which is not available ({exc})") \
+                            "mpd_rig.observers.assembly.read_run, which is not available "
+                            f"({exc})") \
             from None
     try:
         data, event_times = read_run(path)

@@ -4,8 +4,8 @@ Each design is a set of controller parameters over the ``L1Params`` defaults. Pe
 
 - T6 and T7 (``bench_t6_margins_nominal``, ``bench_t7_margins_connection``, input delay 0,
   τ_0 = 0): GM, PM, the time-delay margin and S_max of the linearised sampled loop
-  (:func:`mpd_rig.analysis.margins.analytic_response`, :func:`mpd_rig.analysis.margins.margins`) on ``points``
-  log-spaced frequencies from 0.01 to 1 Hz;
+  (:func:`mpd_rig.analysis.margins.analytic_response`, :func:`mpd_rig.analysis.margins.margins`)
+  on ``points`` log-spaced frequencies from 0.01 to 1 Hz;
 - the +20 bar step of ``paper_integrated`` (offline): the settling time into ±1 bar of r
   (:func:`mpd_rig.analysis.kpi.settling_time`) and the overshoot max(p_bit − r, 0) (bar);
 - optionally ``kick`` and ``loss`` (offline, against the SIMC PI as shipped): the command's

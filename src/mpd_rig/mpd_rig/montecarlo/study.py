@@ -3,7 +3,8 @@
 The N plants run in chunks of :data:`CHUNK` plants; each chunk is one batch through the rig's
 own runtimes (:class:`~mpd_rig.offline.simulation.Rig` with per-run arrays), so each run is, to
 rounding, the single offline run of that plant. Where the chunks run (in process or on Dask
-workers) and how they are stored is :mod:`mpd_rig.montecarlo.workers` and :mod:`mpd_rig.montecarlo.store`.
+workers) and how they are stored is :mod:`mpd_rig.montecarlo.workers` and
+:mod:`mpd_rig.montecarlo.store`.
 
 Plant draws (independent, uniform): chunk i draws with ``default_rng`` of the i-th child of
 ``numpy.random.SeedSequence(seed).spawn(...)``, CHUNK values per parameter in the order of
@@ -266,8 +267,9 @@ def linear_metrics(scenario: Scenario, plants: Mapping[str, np.ndarray], control
                    overrides: Mapping[str, Mapping[str, object]] | None = None
                    ) -> dict[str, np.ndarray]:
     """Per plant, its loop linearised at the scenario's set-point and initial flows
-    (:func:`mpd_rig.analysis.linear_loop.loop_model` with the plant's drawn parameters, its delay τ and
-    the L1's τ_0, as :func:`mpd_rig.analysis.margins.analytic_response` does for a scenario): radius,
+    (:func:`mpd_rig.analysis.linear_loop.loop_model` with the plant's drawn parameters, its delay
+    τ and the L1's τ_0, as :func:`mpd_rig.analysis.margins.analytic_response` does for a
+    scenario): radius,
     the largest |z| of its discrete poles but the L1's two neutral ones at z = 1 (> 1: unstable;
     the eigenvalues of the one-period map, an exact verdict for the sampled loop), and s_max,
     max |S| over F_GRID refined around the peak, at f_s_max (Hz)."""
@@ -401,7 +403,8 @@ def study_result(scenario_name: str, seed: int, bounds: Bounds,
                        "overshoot": bounds.overshoot, "t_event": bounds.t_event,
                        "event_band": bounds.event_band, "source": bounds.source},
             "linearised": "each plant's loop linearised at the set-point and the initial flows "
-                          "(mpd_rig.analysis.linear_loop); unstable: a pole outside the unit circle "
+                          "(mpd_rig.analysis.linear_loop); unstable: a pole outside the unit "
+                          "circle "
                           "(the two neutral ones at z = 1 left out); S_max over the stable "
                           "plants, max |S| on 2000 frequencies up to 10 Hz",
             "settling_band": BAND, "summary": summary, "l1_win_rate_iae": win,

@@ -1,7 +1,8 @@
 """The rig monitor: follows a running rig, prints progress, and writes its time series.
 
 It prints every alarm raised or cleared. It subscribes to every sample stream and assembles
-them by plant step into the same columns as the offline ``mpd-sim`` (:mod:`mpd_rig.observers.assembly`),
+them by plant step into the same columns as the offline ``mpd-sim``
+(:mod:`mpd_rig.observers.assembly`),
 so a ROS run and an offline run of the same scenario compare line by line. The CSV is written
 as the run goes (the rows that can no longer change, a few times a wall second), so the
 monitor's memory stays flat however long the run. It ends when the run is over and the plant

@@ -1,4 +1,4 @@
-"""Starting the rig's node processes from Python (tests, benchmarks), with guaranteed cleanup.
+"""Starting the rig's node processes from Python (tests, perf/), with guaranteed cleanup.
 
 The small part of ros2 launch the rig needs: each node is a separate process with its own
 log file, all on one ROS_DOMAIN_ID with discovery kept on localhost, and every process is

@@ -2,7 +2,8 @@
 files and arguments, in which start order.
 
 ``scripts/run_rig.sh`` (through ``mpd-rig-plan``), the Python launcher used by the tests and
-benchmarks (:class:`mpd_rig.processes.launcher.RigProcesses`) and ``launch/rig.launch.py`` all start the
+the speed suite (:class:`mpd_rig.processes.launcher.RigProcesses`) and ``launch/rig.launch.py``
+all start the
 rig from :func:`plan`, so there is one launcher's worth of knowledge, not three. Pure: no
 rclpy, no processes.
 """
