@@ -1,9 +1,11 @@
 """The packages' layer contracts (pyproject.toml, ``[tool.importlinter]``), on the installed
-packages: ``lint-imports`` keeps every contract, and the contract of the cores lists every
-module of the node packages that does not reach ROS."""
+packages: ``lint-imports`` keeps every contract, the contract of the cores lists every module of
+the node packages that does not reach ROS, every module of mpd_rig is in a layer of its
+sub-packages, and the rig's offline side lists every sub-package of mpd_rig that reaches no ROS."""
 
 from __future__ import annotations
 
+import functools
 import subprocess
 import sys
 import tomllib
@@ -33,13 +35,15 @@ def graph() -> grimp.ImportGraph:
     return grimp.build_graph(*CONFIG["root_packages"], include_external_packages=True)
 
 
+def _reaches_ros(graph: grimp.ImportGraph, module: str) -> bool:
+    ros = CONTRACTS["cores"]["forbidden_modules"]
+    return any(graph.chain_exists(module, target, as_packages=True) for target in ros
+               if target in graph.modules and not target.startswith(module + "."))
+
+
 def test_every_module_that_reaches_no_ros_is_a_listed_core(graph):
     cores = set(CONTRACTS["cores"]["source_modules"])
-    ros = CONTRACTS["cores"]["forbidden_modules"]
-
-    def reaches_ros(module: str) -> bool:
-        return any(graph.chain_exists(module, target, as_packages=True) for target in ros
-                   if target in graph.modules and not target.startswith(module + "."))
+    reaches_ros = functools.partial(_reaches_ros, graph)
 
     modules = {m for package in NODE_PACKAGES for m in graph.find_descendants(package)
                if not m.startswith("mpd_common.ros")}
@@ -47,3 +51,22 @@ def test_every_module_that_reaches_no_ros_is_a_listed_core(graph):
     assert pure - cores == set(), "pure modules missing from the 'cores' contract"
     assert cores - modules == set(), "the 'cores' contract lists modules that do not exist"
     assert cores & {m for m in modules if reaches_ros(m)} == set()
+
+
+def _rig_parts(graph: grimp.ImportGraph) -> set[str]:
+    """mpd_rig's sub-packages and root modules (mpd_rig.cli, mpd_rig.timeseries, ...)."""
+    return {".".join(m.split(".")[:2]) for m in graph.find_descendants("mpd_rig")}
+
+
+def test_every_module_of_the_rig_is_in_a_layer(graph):
+    contract = CONTRACTS["rig-layers"]
+    layers = {f"{contract['containers'][0]}.{name.strip()}" for layer in contract["layers"]
+              for name in layer.split("|")}
+    assert _rig_parts(graph) - layers == set(), "mpd_rig modules outside every layer"
+    assert layers - _rig_parts(graph) == set(), "the layers name modules that do not exist"
+
+
+def test_the_rig_s_offline_side_is_every_part_that_reaches_no_ros(graph):
+    pure = {part for part in _rig_parts(graph)
+            if not any(_reaches_ros(graph, m) for m in graph.find_descendants(part) | {part})}
+    assert pure == set(CONTRACTS["rig-offline"]["source_modules"])
