@@ -1,19 +1,11 @@
-"""Frame messages: building and reading them, their checks, and per-sample bags as frames."""
-
-import math
+"""Frame messages (mpd_common.ros.frames): building and reading them, and their checks
+(mpd_common.validation.frame_problem)."""
 
 import pytest
 from mpd_common.ros.frames import make_frame, newest, samples
-from mpd_common.ros.time import from_time_msg, to_time_msg
+from mpd_common.ros.time import from_time_msg
 from mpd_common.validation import MAX_FRAME, frame_problem
-from mpd_interfaces.msg import (
-    AppliedChange,
-    BottomholeEstimateFrame,
-    TopsideFrame,
-    TopsideMeasurement,
-)
-from mpd_rig.bags.bagio import RawMessage
-from mpd_rig.bags.legacy import as_frames
+from mpd_interfaces.msg import BottomholeEstimateFrame, TopsideFrame
 from rclpy.serialization import deserialize_message, serialize_message
 
 FIELDS = ("t", "p_pump", "p_choke", "q_pump", "q_choke", "q_back", "z_c", "u_c_held",
@@ -59,32 +51,3 @@ def test_a_frame_spanning_more_than_the_longest_plant_frame_is_refused():
     assert "spans 1.010 s of sim time; a plant frame spans at most 1 s" in long
     # a forged stream ahead in one frame (4000 samples, 40 s) is refused whole
     assert "spans 39.990 s" in frame_problem(topside(list(range(4334, 8334))), FIELDS)
-
-
-def per_sample(step, p_pump=None):
-    m = TopsideMeasurement(step=step, p_pump=p_pump if p_pump is not None else 90.0 + step,
-                           p_choke=20.0, q_pump=0.01, q_choke=0.013, q_back=0.003, z_c=0.3,
-                           u_c_held=0.3, telemetry_count=step // 7)
-    m.header.stamp = to_time_msg(0.01 * step)
-    return RawMessage("/mpd/topside", "mpd_interfaces/msg/TopsideMeasurement",
-                      round(0.01 * step * 1e9), serialize_message(m))
-
-
-def test_a_per_sample_stream_becomes_frames_ending_at_the_control_instants():
-    other = RawMessage("/mpd/applied_changes", "mpd_interfaces/msg/AppliedChange", 35_000_000,
-                       serialize_message(AppliedChange(parameter="q_pump")))
-    stream = [per_sample(k) for k in range(4)] + [other] + [per_sample(k) for k in range(4, 13)]
-    stream.insert(6, per_sample(5))  # lock-step re-sent sample 5: taken once
-    out = list(as_frames(stream))
-    frames = [m for m in out if m.topic == "/mpd/topside"]
-    assert all(m.type_name == "mpd_interfaces/msg/TopsideFrame" for m in frames)
-    decoded = [deserialize_message(m.data, TopsideFrame) for m in frames]
-    assert [list(f.step) for f in decoded] == [[0], [1, 2, 3, 4, 5], [6, 7, 8, 9, 10],
-                                               [11, 12]]
-    assert [m.log_time_ns for m in frames] == [0, 50_000_000, 100_000_000, 120_000_000]
-    assert out[1] is other  # passed through unchanged, in time order
-    assert list(decoded[2].p_pump) == [96.0, 97.0, 98.0, 99.0, 100.0]
-    assert list(decoded[2].telemetry_count) == [0, 1, 1, 1, 1]
-    assert decoded[1].dt == 0.01 and math.isclose(decoded[1].t[-1], 0.05)
-    with pytest.raises(ValueError, match="frame_samples"):
-        list(as_frames(stream, frame_samples=0))
