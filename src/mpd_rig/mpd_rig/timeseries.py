@@ -1,4 +1,5 @@
-"""Reading and writing run time series as CSV (one header row, SI units as the paper)."""
+"""The run's time-series columns (:data:`COLUMNS`) and their CSV: one header row, SI units as the
+paper."""
 
 from __future__ import annotations
 
