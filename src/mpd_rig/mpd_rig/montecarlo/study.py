@@ -229,8 +229,8 @@ def metrics(t: np.ndarray, r: np.ndarray, p: np.ndarray, u: np.ndarray, bounds: 
     of the command u_c over the oscillation window at the end, whether the run meets the
     bounds (bounds_ok; over its first SHORT s only: short_ok) and whether it passes: the
     bounds and the oscillation bound (ok). With ``oscillation`` None a pass is the bounds
-    alone and the peak-to-peaks are NaN. IAE and the settling time are mpd_rig.analysis.kpi's (the one
-    definition: held samples, interpolated entry)."""
+    alone and the peak-to-peaks are NaN. IAE and the settling time are mpd_rig.analysis.kpi's
+    (the one definition: held samples, interpolated entry)."""
     if oscillation is not None and t[-1] - t[0] < oscillation.window:
         raise ValueError(f"the run ({t[-1] - t[0]:g} s) is shorter than the oscillation "
                          f"window ({oscillation.window:g} s)")
