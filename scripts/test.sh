@@ -3,10 +3,11 @@
 #   bash scripts/test.sh [pytest args...]     e.g. bash scripts/test.sh -k estimator -x
 #   bash scripts/test.sh --fast [pytest args...]
 #       the fast tier, for the inner loop: the same set-up and lint, then in one pytest process
-#       only the tests not marked ros (pyproject.toml), i.e. the pure cores and the offline
-#       runs: no rclpy, no ROS processes or rigs, no colcon workspace build (conftest.py marks
-#       a test taking a ROS domain and fails one that starts rclpy without the marker). An -m
-#       of your own replaces "not ros". Without --fast every test runs, as below.
+#       only the tests marked neither ros nor slow (pyproject.toml), i.e. the pure cores and the
+#       short offline runs: no rclpy, no ROS processes or rigs, no colcon workspace build
+#       (conftest.py marks a test taking a ROS domain and fails one that starts rclpy without
+#       the marker), no long offline study. An -m of your own replaces "not ros and not slow".
+#       Without --fast every test runs, as below.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -48,8 +49,8 @@ echo "[test] ruff check ${lint[*]}"
 ruff check "${lint[@]}"
 
 if [ "$fast" = 1 ]; then
-    echo "[test] fast tier: python -m pytest -m 'not ros' $*"
-    exec python -m pytest -m "not ros" "$@"
+    echo "[test] fast tier: python -m pytest -m 'not ros and not slow' $*"
+    exec python -m pytest -m "not ros and not slow" "$@"
 fi
 
 # Two phases. Phase 1 is every test but the wallclock ones (pyproject.toml's marker) on

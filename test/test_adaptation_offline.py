@@ -29,6 +29,7 @@ def _iae(name: str, frozen: str = "", plant: str = "nominal") -> float:
     return float(np.trapezoid(np.abs(res["p_bit"] - res["r"]), res["t"]))
 
 
+@pytest.mark.slow
 def test_frozen_omega_compensates_the_delay_worse_where_the_input_gain_is_off():
     # ω̂ carries the Smith-predictor correction ω̂ (u(t) − u(t − τ_0)) of Remark 2: where the
     # plant's input gain is far off ω_0 (1.69 x) a frozen ω̂ leaves it wrong and the 1 s
@@ -37,6 +38,7 @@ def test_frozen_omega_compensates_the_delay_worse_where_the_input_gain_is_off():
     assert frozen > 1.5 * _iae("paper_delay_compensated", plant="strong")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("frozen", ["gamma_theta", "gamma_sigma"])
 @pytest.mark.parametrize("name", ["kick", "loss"])
 def test_frozen_theta_or_sigma_rejects_a_reservoir_flow_worse(name, frozen):
@@ -47,6 +49,7 @@ def test_frozen_theta_or_sigma_rejects_a_reservoir_flow_worse(name, frozen):
     assert _iae(name, frozen, plant="strong") > 1.2 * _iae(name, plant="strong")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("a_r", "largest"), [(-0.25, 0.85), (-0.4, None)])
 def test_reference_trajectory_pole_trades_speed_for_overshoot_on_downward_steps(a_r, largest):
     # gentle (aggressive_9 overshoots 0.09 bar at its a_r = -0.396, test below)
@@ -66,6 +69,7 @@ def test_reference_trajectory_pole_trades_speed_for_overshoot_on_downward_steps(
 PAPER = PAPER_DESIGN
 
 
+@pytest.mark.slow
 def test_omega_learns_a_choke_plugging_only_with_the_actuator_model_in_the_predictor():
     # aggressive_9 (F̂ u_c in the predictor, Γ_ω = 13): 26.5 % in 120 s (measured; gentle
     # 16.1 %); the paper's command-fed predictor learns the actuator lag instead: 3.1 %
@@ -74,6 +78,7 @@ def test_omega_learns_a_choke_plugging_only_with_the_actuator_model_in_the_predi
     assert plugging_fraction(PAPER) < 0.05
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["kick", "loss"])
 def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name):
     # eq. (7) at the two steady states; aggressive_9: kick 0.94, loss 0.97 (measured); the
@@ -90,6 +95,7 @@ def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name
         assert lumped_ratio(name, PAPER) > 1.3
 
 
+@pytest.mark.slow
 def test_aggressive_9_keeps_the_step_and_the_delay_claims():
     from mpd_rig.analysis.kpi import compute_kpis
     from mpd_rig.analysis.paper_claims import check, settle_time

@@ -109,6 +109,7 @@ def run_cli(*args):
                           timeout=1500)
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_offline_report_side_by_side(tmp_path):
     out = run_cli("--controller", "l1", "--controller", "pi", "--tests", "T2,T6",

@@ -61,6 +61,7 @@ def test_the_paper_structure_with_a_lead_meets_condition_9_but_its_sampled_loop_
     assert np.ptp(res["p_bit"][late]) > 1.0  # why it is not the default
 
 
+@pytest.mark.slow
 def test_gentle_with_the_gain_of_condition_9_misses_the_robustness_target():
     # more gain through a smaller lead meets (9) (measured 0.90) but, over 200 Monte Carlo
     # plants, passes the paper_integrated bounds on 89 % (aggressive_9: 99.5 %; target 99 %)
@@ -74,6 +75,7 @@ def test_gentle_with_the_gain_of_condition_9_misses_the_robustness_target():
     assert passed["lead"] < 0.95 and passed["aggressive_9"] >= 0.99
 
 
+@pytest.mark.slow
 def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the_choke_on_a_kick():
     # the search's best: (9) 0.54 / 0.69 / 0.96 over the envelope, +20 bar to ±1 bar in
     # 14.6 s, Monte Carlo pass 99.5 % / 99.5 % and IAE win 69 % / 100 % (N = 1000, seed 1).
@@ -101,6 +103,7 @@ def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the
     assert abs(gentle.lumped_ratio - 1.0) <= 0.2
 
 
+@pytest.mark.slow
 def test_the_scaled_input_narrows_the_gain_spread_and_meets_condition_9_but_not_the_kick_target():
     # the opening's gain moves 3.4x over the envelope (with p_choke); v = z_c sqrt(dp/dp_ref)
     # moves only with β_a (±30 %), so one loop gain kω fits every plant
@@ -124,6 +127,7 @@ def test_the_scaled_input_narrows_the_gain_spread_and_meets_condition_9_but_not_
     assert (kick.lowest, kick.highest) == (0.0, 1.0) and kick.lumped_ratio > 1.5
 
 
+@pytest.mark.slow
 def test_aggressive_9_meets_the_step_adaptation_and_delay_targets_with_the_gain_of_omega_hat():
     # aggressive_9 is search_l1_designs.py's SCALED_9 (--scaled --damping --hold, then
     # --polish) with Γ_ω raised from 8.38 to 13: +20 bar to ±1 bar in 14.84 s (overshoot

@@ -41,6 +41,7 @@ def test_an_unmodified_1_s_delay_is_stable():
     assert loop_poles(controller_params(DESIGN).replace(tau_0=0.0), 1.0).radius < 1.0
 
 
+@pytest.mark.slow
 def test_paper_integrated_with_an_unmodified_1_s_delay_settles():
     # paper_delay_unmodified: paper_integrated with τ = 1 s and τ_0 = 0, 600 s
     run = simulate(get_scenario("paper_delay_unmodified"), {"controller": DESIGN})
@@ -54,6 +55,7 @@ def test_step_of_20_bar():
     assert overshoot <= 0.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["kick", "loss"])
 def test_kick_and_loss_move_the_choke_little_and_beat_the_pi(scenario):
     l1 = disturbance(DESIGN, scenario)
@@ -62,6 +64,7 @@ def test_kick_and_loss_move_the_choke_little_and_beat_the_pi(scenario):
     assert l1["peak_error"] <= pi["peak_error"], (l1, pi)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["kick", "loss"])
 def test_kick_and_loss_keep_the_command_off_the_choke_limits(scenario):
     l1 = disturbance(DESIGN, scenario)
@@ -73,6 +76,7 @@ def _plants():
     return {k: np.asarray(v)[list(HARD_PLANTS)] for k, v in drawn.items()}
 
 
+@pytest.mark.slow
 def test_monte_carlo_envelope_is_stable_in_the_linearised_loop():
     plants = _plants()
     zero = envelope(DESIGN, plants, tau_0_error=False, points=300, tau_max=0.5)

@@ -5,6 +5,7 @@ its profiles and ``mpd-benchmark --plant`` takes the models."""
 import dataclasses
 
 import numpy as np
+import pytest
 from mpd_rig.cli import sim
 from mpd_rig.montecarlo.study import RANGES, controller_batch, draw_plants, run_batch
 from mpd_rig.offline.simulation import Rig, simulate
@@ -27,6 +28,7 @@ def test_one_segment_closed_loop_is_the_kaasa_plant():
     np.testing.assert_allclose(one["u_c"], lumped["u_c"], rtol=0, atol=1e-10)
 
 
+@pytest.mark.slow
 def test_monte_carlo_batch_runs_each_plant_as_alone():
     """run_batch on the distributed plant (N = 10): each run is the single offline run."""
     scenario = _short("paper_integrated", 15.0)
@@ -42,6 +44,7 @@ def test_monte_carlo_batch_runs_each_plant_as_alone():
     assert np.ptp(p) > 5.0
 
 
+@pytest.mark.slow
 def test_mpd_sim_writes_the_profiles(tmp_path, capsys):
     """--set plant.model=distributed: profiles.npz (p_bit at the bit end) and profiles.png."""
     code = sim.main(["paper_integrated", "--duration", "5", "--out", str(tmp_path),

@@ -59,6 +59,7 @@ def pi_case(case: str):
             analytic_response(scenario, dense, ov))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_identified_pi_margins_are_within_10_percent_of_the_analytic_loop(case):
     # the criterion: GM (dB), PM (deg) and the delay margin within 10 % of the
@@ -77,6 +78,7 @@ def test_identified_pi_margins_are_within_10_percent_of_the_analytic_loop(case):
         assert m.s_max == pytest.approx(a.s_max, rel=0.10), (m, a)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_identified_loop_transfer_matches_the_analytic_one_at_every_line(case):
     # tighter than the margins: a dropped ZOH (9 deg at 1 Hz) or a sample's shift of the
@@ -140,6 +142,7 @@ def test_the_plant_adds_the_excitation_to_the_command_before_the_delay():
     assert moved > 1e-3
 
 
+@pytest.mark.slow
 def test_the_chirp_identifies_the_same_margins():
     # the benchmark's signal: a linear sweep, analysed in one window with the decay after it
     scenario = get_scenario(T6)

@@ -24,6 +24,7 @@ def single_run(scenario, plants, i, controller_type, controller=()):
     return simulate(scenario, {"plant": plant, "controller": controller})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, controller_type", [
     ("paper_integrated", "l1"), ("paper_integrated", "pi"),
     ("paper_pump_drop", "l1"),  # a plant event (pump drop) in the batch
@@ -42,6 +43,7 @@ def test_batch_runs_equal_single_runs(name, controller_type):
         assert np.max(np.abs(u[:, i] - single["u_c"])) < 1e-12
 
 
+@pytest.mark.slow
 def test_batch_runs_with_the_scaled_input_equal_single_runs():
     # input_scaling: sqrt_dp scales each run's input by its own p_choke (an array per sample)
     scenario, design = get_scenario("paper_pump_drop"), {"input_scaling": "sqrt_dp"}
@@ -102,6 +104,7 @@ def test_bad_study_sizes_and_seeds_are_refused():
     assert mc.chunk_sizes(2500) == [1000, 1000, 500]
 
 
+@pytest.mark.slow
 def test_statistics_repeat_with_the_seed_and_change_without_it(tmp_path):
     scenario = get_scenario("paper_integrated")
     scenario = type(scenario)(**{**scenario.__dict__, "duration": 40.0})
@@ -152,6 +155,7 @@ def test_the_event_share_of_the_iae_starts_at_the_event():
     assert mc.win_rate(np.array([1.0, 2.0, 3.0, 4.0]), np.array([2.0, 2.0, 1.0, 5.0])) == 0.625
 
 
+@pytest.mark.slow
 def test_settings_change_every_run_and_are_part_of_the_study(tmp_path, scenario_file):
     # mpd-montecarlo --set: an L1 design for the whole study, as the scenario's initial values
     import json
@@ -193,6 +197,7 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path, scenario_
     assert bad.returncode == 2 and "unknown node 'pump'" in bad.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "passing", "winning"), [("paper_integrated", 0.99, 0.5),
                                                           ("paper_pump_drop", 0.95, 0.9)])
 def test_aggressive_9_meets_the_former_monte_carlo_targets(name, passing, winning):
@@ -251,6 +256,7 @@ def slow_oscillation():
     return plants, runs, traces
 
 
+@pytest.mark.slow
 def test_a_slowly_growing_oscillation_fails_the_study_and_the_linear_loop_sees_it(
         slow_oscillation):
     _, runs, _ = slow_oscillation
@@ -264,6 +270,7 @@ def test_a_slowly_growing_oscillation_fails_the_study_and_the_linear_loop_sees_i
     assert runs["pi"]["ok"].all() and (runs["pi"]["radius"] < 1.0).all()
 
 
+@pytest.mark.slow
 def test_the_oscillation_grows_at_the_unstable_pole_s_frequency(slow_oscillation):
     # p_bit's peak-to-peak over 200-300 s is more than twice that over 100-200 s (measured
     # 0.51 → 1.93 bar), at the frequency of the pole S_max sits on (0.1396 Hz; the clipped

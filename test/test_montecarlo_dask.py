@@ -32,6 +32,7 @@ def cluster(workers):
                         dashboard_address=":0")
 
 
+@pytest.mark.slow
 def test_a_seed_gives_the_same_results_in_process_and_on_1_or_2_workers(tmp_path):
     scenario = short_scenario()
 
@@ -48,6 +49,7 @@ def test_a_seed_gives_the_same_results_in_process_and_on_1_or_2_workers(tmp_path
     assert len(reference["plants"]["tau"]) == 7
 
 
+@pytest.mark.slow
 def test_the_command_line_runs_on_local_workers_and_on_a_scheduler(tmp_path, capsys,
                                                                    scenario_file):
     args = [str(scenario_file), "-n", "3", "--seed", "4", "--no-plot", "--duration", "36",
@@ -92,6 +94,7 @@ def test_bad_workers_and_unusable_schedulers_exit_2_with_a_message(tmp_path, cap
         assert "Traceback" not in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_worker_with_other_code_or_a_failing_chunk_stops_the_study(tmp_path):
     scenario = short_scenario()
     with cluster(1) as running, Client(running) as client:

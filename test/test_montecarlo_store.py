@@ -36,6 +36,7 @@ def files(folder):
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
 
 
+@pytest.mark.slow
 def test_a_killed_study_resumes_where_it_stopped(tmp_path, scenario_file, capsys):
     killed, fresh = tmp_path / "killed", tmp_path / "fresh"
     # chunks of 3 plants (--chunk): 7 plants make three chunks, the last of one plant
@@ -76,6 +77,7 @@ def test_a_killed_study_resumes_where_it_stopped(tmp_path, scenario_file, capsys
         assert a[key] == b[key], key
 
 
+@pytest.mark.slow
 def test_a_resume_refuses_another_study(tmp_path, monkeypatch, capsys):
     folder = tmp_path / "chunks"
     scenario = short_scenario()
@@ -105,6 +107,7 @@ def test_a_resume_refuses_another_study(tmp_path, monkeypatch, capsys):
 
 
 
+@pytest.mark.slow
 def test_the_command_line_refuses_another_study_or_a_corrupt_chunk(tmp_path, scenario_file,
                                                                     capsys):
     out = tmp_path / "study"
@@ -129,6 +132,7 @@ def test_the_command_line_refuses_another_study_or_a_corrupt_chunk(tmp_path, sce
     assert "need at least one plant per chunk, got 0" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_corrupt_or_foreign_chunk_files_are_refused(tmp_path):
     folder = tmp_path / "chunks"
     scenario = short_scenario()

@@ -15,12 +15,18 @@ def run(name, **plant):
     return simulate(get_scenario(name), {"plant": dict(plant)} if plant else None)
 
 
-@pytest.mark.parametrize("name", sorted(CHECKS))
+#: the claims whose runs take the longest (the 1 s input delay): in the full suite only
+SLOW_CLAIMS = ("paper_delay_compensated", "paper_delay_unmodified")
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_CLAIMS
+                                  else n for n in sorted(CHECKS)])
 def test_paper_claims_hold_offline(name):
     claims = check(name, run(name).data)
     assert claims and all(c.holds for c in claims), "\n".join(map(str, claims))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CHECKS))
 def test_paper_claims_hold_at_four_times_the_duration(name):
     # a claim about stability, not about a window: it must not depend on when the run stops
@@ -88,6 +94,7 @@ def test_all_scenarios_start_at_320_steady_state():
         assert run(name)["p_bit"][0] == pytest.approx(320.0, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_telemetry_correction_removes_drill_string_bias_offline():
     corrected = run("telemetry_bias")
     raw = run("telemetry_bias_uncorrected")

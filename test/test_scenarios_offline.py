@@ -14,6 +14,7 @@ def run(name):
     return simulate(get_scenario(name)).data
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, max_error", [
     ("flow_ramps", 1.5), ("connection", 1.5), ("pump_shutdown", 2.5), ("kick", 2.5),
     ("loss", 2.5)])
@@ -25,6 +26,7 @@ def test_disturbances_are_rejected(name, max_error):
     assert np.all((d["u_c"] >= 0.0) & (d["u_c"] <= 1.0))
 
 
+@pytest.mark.slow
 def test_connection_loses_flow_and_telemetry_and_recovers():
     d = run("connection")
     off = (d["t"] > 135.0) & (d["t"] < 245.0)
@@ -35,6 +37,7 @@ def test_connection_loses_flow_and_telemetry_and_recovers():
     assert d["q_pump"][-1] == pytest.approx(0.01)
 
 
+@pytest.mark.slow
 def test_setpoint_steps_each_settle_within_their_window():
     d = run("setpoint_steps")
     t, p, r = d["t"], d["p_bit"], d["r"]
@@ -43,6 +46,7 @@ def test_setpoint_steps_each_settle_within_their_window():
         assert np.max(np.abs(p[window] - r[window])) < 0.1, start
 
 
+@pytest.mark.slow
 def test_mud_density_change_is_absorbed_with_telemetry():
     d = run("mud_density_change")
     late = d["t"] >= 350.0

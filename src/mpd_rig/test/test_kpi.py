@@ -223,6 +223,7 @@ def test_segments_split_at_events_and_merge_close_boundaries():
 
 # ------------------------------------------------------------------ the offline rig
 
+@pytest.mark.slow
 def test_setpoint_steps_scenario_segments_and_settling():
     scenario = get_scenario("setpoint_steps")
     data = simulate(scenario).data

@@ -27,6 +27,7 @@ def test_a_fast_design_is_unstable_with_the_unmodified_delay_only(design, tau, t
     assert poles.neutral == 2  # u δω̂ + p δθ̂ + δσ̂ = 0 leaves the loop unchanged
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("design", "faster"), [("aggressive_9", 1.08), ("gentle", 1.0)])
 def test_unstable_pole_is_the_simulated_limit_cycle(design, faster):
     # the pole outside the unit circle has the frequency of the oscillation the rig shows:
@@ -50,6 +51,7 @@ def test_estimator_in_the_loop_lowers_the_delay_margin():
     assert loop_poles(fast, 1.0, estimator=None).radius < loop_poles(fast, 1.0).radius
 
 
+@pytest.mark.slow
 def test_a_delay_between_periods_is_the_plant_s_delay_line():
     # τ = 0.33 s is 33 plant samples (6 periods and 3 samples): identified from a T6 run with
     # that delay, the loop transfer equals the linearised one at every line (as the whole-period
