@@ -92,6 +92,7 @@ def test_identified_loop_transfer_matches_the_analytic_one_at_every_line(case):
     assert np.min(identified.coherence) > 0.99
 
 
+@pytest.mark.slow
 def test_the_excitation_is_injected_and_the_loop_is_negative_feedback():
     scenario, _, result = run("T6")
     t, d, p = result["t"], result["u_exc"], result["p_bit"]
@@ -107,6 +108,7 @@ def test_the_excitation_is_injected_and_the_loop_is_negative_feedback():
     np.testing.assert_allclose(1.0 / (1.0 + L), s_measured, rtol=1e-9)  # S = U/D
 
 
+@pytest.mark.slow
 def test_the_excitation_enters_the_actuator_before_the_input_delay():
     # Z_c/U from the records equals F(s) (ZOH at the plant step) times e^{-j 2 pi f tau}: the
     # excitation is added to the command before the 1 s delay, sample for sample

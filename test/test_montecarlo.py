@@ -286,6 +286,7 @@ def test_the_oscillation_grows_at_the_unstable_pole_s_frequency(slow_oscillation
     assert f_sim / runs["l1"]["f_s_max"][1] == pytest.approx(1.05, abs=0.03)
 
 
+@pytest.mark.slow
 def test_results_list_the_worst_plants_and_the_pass_definition(slow_oscillation):
     plants, runs, _ = slow_oscillation
     result = mc.study_result("paper_integrated", 1, mc.bounds_for("paper_integrated"),

@@ -89,6 +89,7 @@ def test_robust_to_annulus_uncertainty():
     assert p.max() - 340.0 <= 3.0
 
 
+@pytest.mark.slow
 def test_all_scenarios_start_at_320_steady_state():
     for name in CHECKS:
         assert run(name)["p_bit"][0] == pytest.approx(320.0, abs=1e-9)
