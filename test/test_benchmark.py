@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mpd_rig import benchmark as bench
+from mpd_rig.analysis import benchmark as bench
+from mpd_rig.analysis.margins import CRITERIA, MarginCriteria, Margins
 from mpd_rig.cli.benchmark import contender
-from mpd_rig.launcher import executable
-from mpd_rig.margins import CRITERIA, MarginCriteria, Margins
+from mpd_rig.processes.launcher import executable
 from mpd_rig.scenarios import get_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -109,6 +109,7 @@ def run_cli(*args):
                           timeout=1500)
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_offline_report_side_by_side(tmp_path):
     out = run_cli("--controller", "l1", "--controller", "pi", "--tests", "T2,T6",

@@ -19,12 +19,12 @@ from mpd_l1_controller.designs import (
 )
 from mpd_l1_controller.params import L1Params
 from mpd_l1_controller.runtime import ControllerRuntime
-from mpd_rig.adaptation import plugging_fraction, reservoir_step
-from mpd_rig.design import envelope, envelope_condition_9
-from mpd_rig.montecarlo import RANGES, bounds_for, draw_plants, metrics, run_batch
-from mpd_rig.paper_claims import check, settle_time
+from mpd_rig.analysis.paper_claims import check, settle_time
+from mpd_rig.design.adaptation import plugging_fraction, reservoir_step
+from mpd_rig.design.envelope import envelope, envelope_condition_9
+from mpd_rig.montecarlo.study import RANGES, bounds_for, draw_plants, metrics, run_batch
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import config_dir, get_scenario, node_parameters
-from mpd_rig.simulation import simulate
 
 #: the paper's structure with a lead that meets (9) over the plant envelope
 PAPER_LEAD = PAPER_DESIGN | {"lead_tau": 0.3, "k": -0.163}
@@ -67,6 +67,7 @@ def test_the_paper_structure_with_a_lead_meets_condition_9_but_its_sampled_loop_
     assert np.ptp(res["p_bit"][late]) > 1.0  # why it is not the default
 
 
+@pytest.mark.slow
 def test_gentle_with_the_gain_of_condition_9_misses_the_robustness_target():
     # more gain through a smaller lead meets (9) (measured 0.90) but, over 200 Monte Carlo
     # plants, passes the paper_integrated bounds on 89 % (aggressive_9: 99.5 %; target 99 %)
@@ -80,6 +81,7 @@ def test_gentle_with_the_gain_of_condition_9_misses_the_robustness_target():
     assert passed["lead"] < 0.95 and passed["aggressive_9"] >= 0.99
 
 
+@pytest.mark.slow
 def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the_choke_on_a_kick():
     # the search's best: (9) 0.54 / 0.69 / 0.96 over the envelope, +20 bar to ±1 bar in
     # 14.6 s, Monte Carlo pass 99.5 % / 99.5 % and IAE win 69 % / 100 % (N = 1000, seed 1).
@@ -107,6 +109,7 @@ def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the
     assert abs(gentle.lumped_ratio - 1.0) <= 0.2
 
 
+@pytest.mark.slow
 def test_the_scaled_input_narrows_the_gain_spread_and_meets_condition_9_but_not_the_kick_target():
     # the opening's gain moves 3.4x over the envelope (with p_choke); v = z_c sqrt(dp/dp_ref)
     # moves only with β_a (±30 %), so one loop gain kω fits every plant
@@ -130,6 +133,7 @@ def test_the_scaled_input_narrows_the_gain_spread_and_meets_condition_9_but_not_
     assert (kick.lowest, kick.highest) == (0.0, 1.0) and kick.lumped_ratio > 1.5
 
 
+@pytest.mark.slow
 def test_aggressive_9_meets_the_step_adaptation_and_delay_targets_with_the_gain_of_omega_hat():
     # aggressive_9 is search_l1_designs.py's SCALED_9 (--scaled --damping --hold, then
     # --polish) with Γ_ω raised from 8.38 to 13: +20 bar to ±1 bar in 14.84 s (overshoot

@@ -1,14 +1,15 @@
 """The default design (mpd_l1_controller.designs) meets its targets
-(mpd_rig.design_front.TARGETS): T6/T7 margins of the linearised loop on 2000 frequencies,
+(mpd_rig.design.front.TARGETS): T6/T7 margins of the linearised loop on 2000 frequencies,
 the delay margin with τ_0 = 0, the +20 bar step, kick and loss (command range, travel, peak
 error against the SIMC PI) and, over Monte Carlo plants in the linearised loop, no unstable
 plant and S_max ≤ 2.5 where the delay is known to 0.2 s (the front of ``mpd-design-front``,
-benchmarks/results/design_front/, has the whole 150-plant envelope)."""
+perf/results/design_front/, has the whole 150-plant envelope)."""
 
 import numpy as np
 import pytest
 from mpd_l1_controller.designs import DESIGNS
-from mpd_rig.design_front import (
+from mpd_rig.analysis.linear_loop import loop_poles
+from mpd_rig.design.front import (
     controller_params,
     disturbance,
     envelope,
@@ -16,9 +17,8 @@ from mpd_rig.design_front import (
     loop_margins,
     step,
 )
-from mpd_rig.linear_loop import loop_poles
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 DESIGN = dict(DESIGNS["default"].values)
 #: plants of envelope_plants(150, 1): the first three drawn, the largest S_max for the default
@@ -41,6 +41,7 @@ def test_an_unmodified_1_s_delay_is_stable():
     assert loop_poles(controller_params(DESIGN).replace(tau_0=0.0), 1.0).radius < 1.0
 
 
+@pytest.mark.slow
 def test_paper_integrated_with_an_unmodified_1_s_delay_settles():
     # paper_delay_unmodified: paper_integrated with τ = 1 s and τ_0 = 0, 600 s
     run = simulate(get_scenario("paper_delay_unmodified"), {"controller": DESIGN})
@@ -54,6 +55,7 @@ def test_step_of_20_bar():
     assert overshoot <= 0.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["kick", "loss"])
 def test_kick_and_loss_move_the_choke_little_and_beat_the_pi(scenario):
     l1 = disturbance(DESIGN, scenario)
@@ -62,6 +64,7 @@ def test_kick_and_loss_move_the_choke_little_and_beat_the_pi(scenario):
     assert l1["peak_error"] <= pi["peak_error"], (l1, pi)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["kick", "loss"])
 def test_kick_and_loss_keep_the_command_off_the_choke_limits(scenario):
     l1 = disturbance(DESIGN, scenario)
@@ -73,6 +76,7 @@ def _plants():
     return {k: np.asarray(v)[list(HARD_PLANTS)] for k, v in drawn.items()}
 
 
+@pytest.mark.slow
 def test_monte_carlo_envelope_is_stable_in_the_linearised_loop():
     plants = _plants()
     zero = envelope(DESIGN, plants, tau_0_error=False, points=300, tau_max=0.5)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mpd_rig.launcher import executable
+from mpd_rig.processes.launcher import executable
 from mpd_rig.timeseries import read_csv
 
 ROOT = Path(__file__).resolve().parent.parent

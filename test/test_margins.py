@@ -1,5 +1,5 @@
-"""Stability margins (benchmark T6/T7, mpd_rig.margins): identified from offline runs with the
-excitation at the plant input, against the linearised loop of the same parameters (PI)."""
+"""Stability margins (benchmark T6/T7, mpd_rig.analysis.margins): identified from offline runs
+with the excitation at the plant input, against the linearised loop of the same parameters (PI)."""
 
 import dataclasses
 import functools
@@ -15,16 +15,16 @@ from mpd_l1_controller.pi import PIParams
 from mpd_plant_sim.params import Inputs, PlantParams
 from mpd_plant_sim.plant import Plant
 from mpd_plant_sim.runtime import PlantRuntime
-from mpd_rig.linear_loop import loop_poles, loop_transfer
-from mpd_rig.margins import (
+from mpd_rig.analysis.linear_loop import loop_poles, loop_transfer
+from mpd_rig.analysis.margins import (
     LoopResponse,
     analytic_response,
     identify_run,
     margins,
     response,
 )
+from mpd_rig.offline.simulation import Rig, simulate
 from mpd_rig.scenarios import NODE_SPECS, get_scenario
-from mpd_rig.simulation import Rig, simulate
 from scipy.optimize import brentq
 
 T6, T7 = "bench_t6_margins_nominal", "bench_t7_margins_connection"
@@ -59,6 +59,7 @@ def pi_case(case: str):
             analytic_response(scenario, dense, ov))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_identified_pi_margins_are_within_10_percent_of_the_analytic_loop(case):
     # the issue's criterion: GM (dB), PM (deg) and the delay margin within 10 % of the
@@ -77,6 +78,7 @@ def test_identified_pi_margins_are_within_10_percent_of_the_analytic_loop(case):
         assert m.s_max == pytest.approx(a.s_max, rel=0.10), (m, a)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_identified_loop_transfer_matches_the_analytic_one_at_every_line(case):
     # tighter than the margins: a dropped ZOH (9 deg at 1 Hz) or a sample's shift of the
@@ -90,6 +92,7 @@ def test_identified_loop_transfer_matches_the_analytic_one_at_every_line(case):
     assert np.min(identified.coherence) > 0.99
 
 
+@pytest.mark.slow
 def test_the_excitation_is_injected_and_the_loop_is_negative_feedback():
     scenario, _, result = run("T6")
     t, d, p = result["t"], result["u_exc"], result["p_bit"]
@@ -105,6 +108,7 @@ def test_the_excitation_is_injected_and_the_loop_is_negative_feedback():
     np.testing.assert_allclose(1.0 / (1.0 + L), s_measured, rtol=1e-9)  # S = U/D
 
 
+@pytest.mark.slow
 def test_the_excitation_enters_the_actuator_before_the_input_delay():
     # Z_c/U from the records equals F(s) (ZOH at the plant step) times e^{-j 2 pi f tau}: the
     # excitation is added to the command before the 1 s delay, sample for sample
@@ -140,6 +144,7 @@ def test_the_plant_adds_the_excitation_to_the_command_before_the_delay():
     assert moved > 1e-3
 
 
+@pytest.mark.slow
 def test_the_chirp_identifies_the_same_margins():
     # the benchmark's signal: a linear sweep, analysed in one window with the decay after it
     scenario = get_scenario(T6)

@@ -5,11 +5,11 @@ import dataclasses
 
 import numpy as np
 import pytest
-from mpd_rig import montecarlo as mc
-from mpd_rig import nominal
+from mpd_rig.montecarlo import study as mc
+from mpd_rig.montecarlo.workers import InProcess, Study
+from mpd_rig.offline import nominal
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
-from mpd_rig.study_workers import InProcess, Study
 
 #: a short study's settings (the tests' scenarios last 36-40 s)
 SHORT = mc.Settings(duration=40.0, oscillation=mc.Oscillation(window=4.0))
@@ -24,6 +24,7 @@ def single_run(scenario, plants, i, controller_type, controller=()):
     return simulate(scenario, {"plant": plant, "controller": controller})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, controller_type", [
     ("paper_integrated", "l1"), ("paper_integrated", "pi"),
     ("paper_pump_drop", "l1"),  # a plant event (pump drop) in the batch
@@ -42,6 +43,7 @@ def test_batch_runs_equal_single_runs(name, controller_type):
         assert np.max(np.abs(u[:, i] - single["u_c"])) < 1e-12
 
 
+@pytest.mark.slow
 def test_batch_runs_with_the_scaled_input_equal_single_runs():
     # input_scaling: sqrt_dp scales each run's input by its own p_choke (an array per sample)
     scenario, design = get_scenario("paper_pump_drop"), {"input_scaling": "sqrt_dp"}
@@ -102,6 +104,7 @@ def test_bad_study_sizes_and_seeds_are_refused():
     assert mc.chunk_sizes(2500) == [1000, 1000, 500]
 
 
+@pytest.mark.slow
 def test_statistics_repeat_with_the_seed_and_change_without_it(tmp_path):
     scenario = get_scenario("paper_integrated")
     scenario = type(scenario)(**{**scenario.__dict__, "duration": 40.0})
@@ -124,8 +127,8 @@ def test_metrics_on_a_known_response():
     p = np.column_stack([340.0 - 20.0 * np.exp(-t / 5.0), np.full_like(t, 342.0)])
     u = np.full_like(p, 0.3)
     m = mc.metrics(t, r, p, u, mc.BOUNDS["paper_integrated"], mc.Oscillation(window=10.0))
-    # ∫20 e^{-t/5} dt over held samples (mpd_rig.kpi): the geometric left sum, 0.1 % above the
-    # integral 100 (1 − e^{-10}) at dt = 10 ms
+    # ∫20 e^{-t/5} dt over held samples (mpd_rig.analysis.kpi): the geometric left sum, 0.1 %
+    # above the integral 100 (1 − e^{-10}) at dt = 10 ms
     q = np.exp(-0.01 / 5.0)
     assert m["iae"][0] == pytest.approx(20.0 * 0.01 * (1 - q ** 5000) / (1 - q), rel=1e-9)
     assert m["iae"][0] == pytest.approx(100.0 * (1 - np.exp(-10.0)), rel=2e-3)
@@ -152,13 +155,14 @@ def test_the_event_share_of_the_iae_starts_at_the_event():
     assert mc.win_rate(np.array([1.0, 2.0, 3.0, 4.0]), np.array([2.0, 2.0, 1.0, 5.0])) == 0.625
 
 
+@pytest.mark.slow
 def test_settings_change_every_run_and_are_part_of_the_study(tmp_path, scenario_file):
     # mpd-montecarlo --set: an L1 design for the whole study, as the scenario's initial values
     import json
     import subprocess
 
     from mpd_rig.cli.montecarlo import with_settings
-    from mpd_rig.launcher import executable
+    from mpd_rig.processes.launcher import executable
 
     design = {"controller": {"gamma_omega": 1.157, "predictor_input": "command",
                              "predictor_gain": 0.0}}
@@ -193,6 +197,7 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path, scenario_
     assert bad.returncode == 2 and "unknown node 'pump'" in bad.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "passing", "winning"), [("paper_integrated", 0.99, 0.5),
                                                           ("paper_pump_drop", 0.95, 0.9)])
 def test_aggressive_9_meets_the_former_monte_carlo_targets(name, passing, winning):
@@ -251,6 +256,7 @@ def slow_oscillation():
     return plants, runs, traces
 
 
+@pytest.mark.slow
 def test_a_slowly_growing_oscillation_fails_the_study_and_the_linear_loop_sees_it(
         slow_oscillation):
     _, runs, _ = slow_oscillation
@@ -264,6 +270,7 @@ def test_a_slowly_growing_oscillation_fails_the_study_and_the_linear_loop_sees_i
     assert runs["pi"]["ok"].all() and (runs["pi"]["radius"] < 1.0).all()
 
 
+@pytest.mark.slow
 def test_the_oscillation_grows_at_the_unstable_pole_s_frequency(slow_oscillation):
     # p_bit's peak-to-peak over 200-300 s is more than twice that over 100-200 s (measured
     # 0.51 → 1.93 bar), at the frequency of the pole S_max sits on (0.1396 Hz; the clipped
@@ -279,6 +286,7 @@ def test_the_oscillation_grows_at_the_unstable_pole_s_frequency(slow_oscillation
     assert f_sim / runs["l1"]["f_s_max"][1] == pytest.approx(1.05, abs=0.03)
 
 
+@pytest.mark.slow
 def test_results_list_the_worst_plants_and_the_pass_definition(slow_oscillation):
     plants, runs, _ = slow_oscillation
     result = mc.study_result("paper_integrated", 1, mc.bounds_for("paper_integrated"),

@@ -5,9 +5,9 @@ import functools
 
 import numpy as np
 import pytest
-from mpd_rig.paper_claims import CHECKS, check, settle_time
+from mpd_rig.analysis.paper_claims import CHECKS, check, settle_time
+from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 
 
 @functools.cache
@@ -15,12 +15,18 @@ def run(name, **plant):
     return simulate(get_scenario(name), {"plant": dict(plant)} if plant else None)
 
 
-@pytest.mark.parametrize("name", sorted(CHECKS))
+#: the claims whose runs take the longest (the 1 s input delay): in the full suite only
+SLOW_CLAIMS = ("paper_delay_compensated", "paper_delay_unmodified")
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_CLAIMS
+                                  else n for n in sorted(CHECKS)])
 def test_paper_claims_hold_offline(name):
     claims = check(name, run(name).data)
     assert claims and all(c.holds for c in claims), "\n".join(map(str, claims))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CHECKS))
 def test_paper_claims_hold_at_four_times_the_duration(name):
     # a claim about stability, not about a window: it must not depend on when the run stops
@@ -83,11 +89,13 @@ def test_robust_to_annulus_uncertainty():
     assert p.max() - 340.0 <= 3.0
 
 
+@pytest.mark.slow
 def test_all_scenarios_start_at_320_steady_state():
     for name in CHECKS:
         assert run(name)["p_bit"][0] == pytest.approx(320.0, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_telemetry_correction_removes_drill_string_bias_offline():
     corrected = run("telemetry_bias")
     raw = run("telemetry_bias_uncorrected")

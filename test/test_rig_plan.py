@@ -1,5 +1,5 @@
-"""The rig's one table of processes (mpd_rig.rig_plan): run_rig.sh, the launch file and the
-tests' launcher start from it."""
+"""The rig's one table of processes (mpd_rig.processes.rig_plan): run_rig.sh, the launch file
+and the tests' launcher start from it."""
 
 import ast
 import re
@@ -9,8 +9,8 @@ from datetime import datetime
 from pathlib import Path
 
 import pytest
-from mpd_rig.launcher import executable
-from mpd_rig.rig_plan import (
+from mpd_rig.processes.launcher import executable
+from mpd_rig.processes.rig_plan import (
     END_WAIT,
     NODES,
     ProcessDiedError,

@@ -3,11 +3,11 @@
 [controller:=CMD] [design:=NAME]``: the whole rig.
 
 For users on a full ROS 2 install (launch and launch_ros); ``scripts/run_rig.sh`` stays the
-primary start. Both start what :mod:`mpd_rig.rig_plan` lists, in its order and with its
+primary start. Both start what :mod:`mpd_rig.processes.rig_plan` lists, in its order and with its
 arguments (one table of nodes, parameter files and start order), so the two cannot drift.
 Each node is a launch_ros ``Node`` of its package (``lib/<package>/<executable>``); the
 arguments carry the parameter files, the scenario and the namespace remappings. As with
-``run_rig.sh`` (:class:`mpd_rig.rig_plan.RunWatch` holds its rules), the launch ends with
+``run_rig.sh`` (:class:`mpd_rig.processes.rig_plan.RunWatch` holds its rules), the launch ends with
 the run: once the monitor has written the end of the run (or, without one, the plant has
 exited) every other process is stopped; when a process dies, the others are stopped (the
 bag closed) and ``ros2 launch`` exits 1, naming it. Without ``out:=`` each launch writes a
@@ -34,7 +34,7 @@ from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from mpd_l1_controller.designs import DESIGNS
-from mpd_rig.rig_plan import END_WAIT, RunWatch, launch_run
+from mpd_rig.processes.rig_plan import END_WAIT, RunWatch, launch_run
 from mpd_rig.scenarios import DEFAULT_SCENARIO
 
 ARGUMENTS = {

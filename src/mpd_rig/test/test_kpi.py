@@ -1,4 +1,5 @@
-"""Benchmark-style KPIs (mpd_rig.kpi) against hand-computed values; the mpd-kpi, mpd-plot CLIs."""
+"""Benchmark-style KPIs (mpd_rig.analysis.kpi) against hand-computed values; the mpd-kpi,
+mpd-plot CLIs."""
 
 import json
 import math
@@ -7,12 +8,12 @@ import subprocess
 
 import numpy as np
 import pytest
+from mpd_rig.analysis.kpi import SKIP_GROUPS, compute_kpis, infer_command_period, segment_starts
 from mpd_rig.cli import kpi as kpi_cli
 from mpd_rig.cli import plot as plot_cli
-from mpd_rig.kpi import SKIP_GROUPS, compute_kpis, infer_command_period, segment_starts
-from mpd_rig.launcher import executable
+from mpd_rig.offline.simulation import simulate
+from mpd_rig.processes.launcher import executable
 from mpd_rig.scenarios import get_scenario
-from mpd_rig.simulation import simulate
 from mpd_rig.timeseries import write_csv
 
 DT = 0.01  # s, the plant's sample time
@@ -222,6 +223,7 @@ def test_segments_split_at_events_and_merge_close_boundaries():
 
 # ------------------------------------------------------------------ the offline rig
 
+@pytest.mark.slow
 def test_setpoint_steps_scenario_segments_and_settling():
     scenario = get_scenario("setpoint_steps")
     data = simulate(scenario).data

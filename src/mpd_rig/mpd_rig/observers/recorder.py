@@ -1,0 +1,169 @@
+"""The recorder node: every rig topic, /clock and parameter events into a rosbag2 MCAP bag.
+
+Raw subscriptions: the CDR bytes are written as they arrive, never decoded and re-encoded.
+Log times are sim time: the rig's messages' own stamps; messages stamped by other clocks
+(parameter events) get the latest sim time seen. A channel is registered with the QoS its
+publishers offer when its first message arrives. The file is flushed every second (wall), so
+a SIGKILL loses at most that; SIGINT and SIGTERM close the bag completely
+(``mpd-bag recover`` repairs a killed one).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from mpd_common.ros import topics
+from mpd_common.ros.main import run
+from mpd_interfaces.msg import TopsideFrame
+from rclpy.node import Node
+from rclpy.qos import qos_profile_parameter_events
+from rclpy.serialization import deserialize_message
+
+from ..bags.bagio import BagWriter, qos_dicts, stamp_ns
+from ..bags.msgdefs import message_class
+from .lost_messages import LostMessages
+from .readiness import AS_OFFERED, NO_STATE_OPTION, ProgressReporter, TopsideGate, required
+
+PARAMETER_EVENTS = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent")
+
+
+class Recorder(Node):
+    """Records the given topics (default: all of the rig's, /clock and parameter events)."""
+
+    def __init__(self, bag: Path, names: Sequence[str] | None = None, name: str = "recorder",
+                 flush_period: float = 1.0, max_duration: float = 0.0, max_size: int = 0,
+                 controller_state: bool = True) -> None:
+        super().__init__(name)
+        self.writer = BagWriter(bag, flush_period=flush_period,
+                                max_duration_ns=round(max_duration * 1e9), max_size=max_size)
+        wanted = [(t.name, t.type_name, t.qos) for t in topics.ALL]
+        wanted.append((*PARAMETER_EVENTS, qos_profile_parameter_events))
+        if names:
+            known = {n.lstrip("/"): (n, ty, q) for n, ty, q in wanted}
+            missing = [n for n in names if n.lstrip("/") not in known]
+            if missing:
+                raise ValueError(f"unknown topics {missing}; known: {sorted(known)}")
+            wanted = [known[n.lstrip("/")] for n in names]
+        self._types: dict[str, str] = {}
+        self.lost = LostMessages(self)
+        self._received = 0
+        self._latest = 0  # the latest sim time (ns) seen in a sim-stamped message
+        self._sim_stamped = {self.resolve_topic_name(t.name) for t in topics.ALL}
+        subs = {}
+        as_offered = {}  # truth, estimate, command, state: the gate subscribes to them
+        offered = {t.name for t in AS_OFFERED}
+        gated = None
+        for topic, type_name, qos in wanted:
+            resolved = self.resolve_topic_name(topic)
+            self._types[resolved] = type_name
+            if topic == topics.TOPSIDE.name:
+                gated = (topic, type_name, qos, resolved)
+            elif topic in offered:
+                as_offered[resolved] = self._subscriber(topic, type_name, resolved)
+            else:
+                subs[resolved] = self._subscribe(topic, type_name, qos, resolved)
+        self.progress_reporter = ProgressReporter(self)
+        self._topside = self.resolve_topic_name(topics.TOPSIDE.name)
+        if gated is not None:
+            TopsideGate(self, subs, lambda: self._subscribe(*gated),
+                        awaited=required(controller_state), as_offered=as_offered)
+        else:  # no top-side stream to hold back: the offered streams now, volatile
+            for spec in AS_OFFERED:
+                make = as_offered.get(self.resolve_topic_name(spec.name))
+                if make is not None:
+                    make(spec.live_qos)
+        self.create_timer(flush_period, self._flush)
+        self.get_logger().info(f"recording {len(self._types)} topics to {self.writer.path}")
+
+    def _subscribe(self, topic: str, type_name: str, qos, resolved: str):
+        return self.create_subscription(message_class(type_name), topic,
+                                        lambda data: self._on_message(resolved, data), qos,
+                                        event_callbacks=self.lost.callbacks(resolved),
+                                        raw=True)
+
+    def _subscriber(self, topic: str, type_name: str, resolved: str):
+        """A function subscribing to ``topic`` with a given profile."""
+        return lambda qos: self._subscribe(topic, type_name, qos, resolved)
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        self._received += 1
+        if topic not in self.writer.topics:
+            offered = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+            self.writer.add_topic(topic, self._types[topic], qos_dicts(offered))
+        log_time = stamp_ns(data) if topic in self._sim_stamped else None
+        if log_time is None:  # e.g. parameter events, stamped by each node's own clock
+            log_time = self._latest
+        self._latest = max(self._latest, log_time)
+        self.writer.write(topic, data, log_time)
+        if topic == self._topside:
+            m = deserialize_message(data, TopsideFrame)
+            if m.step:
+                self.progress_reporter.saw(m.step[-1], m.header.stamp, self._received)
+
+    def _flush(self) -> None:
+        if self.writer.topics:
+            self.writer.flush()
+
+    def drain(self, executor, quiet: float = 0.3, limit: float = 10.0) -> None:
+        """Take what is still queued (until `quiet` s without a message, at most `limit` s)."""
+        start = last = time.monotonic()
+        count = self._received
+        while time.monotonic() - last < quiet and time.monotonic() - start < limit:
+            executor.spin_once(timeout_sec=0.05)
+            if self._received != count:
+                count, last = self._received, time.monotonic()
+
+    def close(self) -> None:
+        """Complete the bag: summary, metadata record, metadata.yaml."""
+        self.writer.close()
+        counts = {t.name: t.count for t in self.writer.topics.values()}
+        lost = self.lost.summary()
+        print(f"mpd-record: {sum(counts.values())} messages on {len(counts)} topics in "
+              f"{self.writer.path}" + (f"; {lost} (DDS reported them lost)" if lost else ""),
+              flush=True)
+
+
+def _non_negative(kind: type, unit: str):
+    """An argparse type: a finite number >= 0 of ``kind``."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number of {unit}") from None
+        if not 0 <= value < float("inf"):
+            raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number of {unit} "
+                                             f">= 0 (0: no split)")
+        return value
+    return parse
+
+
+def add_split_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--max-bag-duration`` and ``--max-bag-size``, as ``ros2 bag record`` has them."""
+    parser.add_argument("--max-bag-duration", type=_non_negative(float, "seconds"), default=0.0,
+                        metavar="SECONDS", help="start a new file when the current one spans "
+                        "more than this (sim time, s); 0 (default): no split")
+    parser.add_argument("--max-bag-size", type=_non_negative(int, "bytes"), default=0,
+                        metavar="BYTES", help="start a new file when the current one reaches "
+                        "this size (bytes); 0 (default): no split")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``mpd-record BAG [--topics T ...] [--max-bag-duration S] [--max-bag-size B]``: record
+    until SIGINT/SIGTERM, splitting the bag into several files like ``ros2 bag record``."""
+    parser = argparse.ArgumentParser(prog="mpd-record", description=__doc__)
+    parser.add_argument("bag", type=Path, help="bag folder to create (must not exist)")
+    parser.add_argument("--topics", nargs="+", help="only these topics")
+    parser.add_argument("--name", default="recorder", help="node name")
+    add_split_arguments(parser)
+    parser.add_argument(NO_STATE_OPTION, action="store_true", help="the controller publishes "
+                        "no ControllerState (one of your own): do not wait for it")
+    args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
+    return run(lambda: Recorder(args.bag, args.topics, args.name,
+                                max_duration=args.max_bag_duration,
+                                max_size=args.max_bag_size,
+                                controller_state=not args.no_controller_state),
+               [sys.argv[0], *ros_args])
