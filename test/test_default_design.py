@@ -3,7 +3,7 @@
 the delay margin with τ_0 = 0, the +20 bar step, kick and loss (command range, travel, peak
 error against the SIMC PI) and, over Monte Carlo plants in the linearised loop, no unstable
 plant and S_max ≤ 2.5 where the delay is known to 0.2 s (the front of ``mpd-design-front``,
-perf/results/design_front/, has the whole 150-plant envelope)."""
+docs/results/design_front/, has the whole 150-plant envelope)."""
 
 import numpy as np
 import pytest
