@@ -174,20 +174,28 @@ def test_settings_change_every_run_and_are_part_of_the_study(tmp_path, scenario_
         with pytest.raises((KeyError, ValueError)):
             with_settings(scenario, bad)
 
-    def run(out, *sets):
+    def run(out, *sets, extra=()):
         argv = [executable("mpd-montecarlo"), str(scenario_file), "-n", "6", "--no-plot",
-                "--duration", "36", "--oscillation-window", "1", "--out", str(out)]
+                "--duration", "36", "--oscillation-window", "1", "--out", str(out), *extra]
         return subprocess.run(argv + [x for s in sets for x in ("--set", s)], capture_output=True,
                               text=True, timeout=300)
 
     sets = [f"controller.{k}={v}" for k, v in design["controller"].items()]
-    done = run(tmp_path / "a", *sets)
+    done = run(tmp_path / "a", *sets, extra=("--summary", str(tmp_path / "s" / "a.json")))
     assert done.returncode == 0, done.stderr
     assert "settings: controller.gamma_omega=1.157" in done.stdout
     plain = run(tmp_path / "b")
     assert plain.returncode == 0, plain.stderr
     a, b = (json.loads((tmp_path / x / "results.json").read_text()) for x in ("a", "b"))
     assert a["settings"] == design and b["settings"] == {}
+    # the summary: the study without its per-plant arrays, with where it comes from
+    kept = json.loads((tmp_path / "s" / "a.json").read_text())
+    assert "per_run" not in kept and "plants" not in kept and "per_run" in a
+    assert kept["summary"] == a["summary"] and kept["worst"] == a["worst"]
+    assert kept["provenance"] == a["provenance"]
+    assert {"commit", "machine", "date"} <= set(kept["provenance"])
+    assert "--summary" in kept["provenance"]["command"]
+    assert kept["provenance"]["command"].startswith("mpd-montecarlo ")
     assert a["per_run"]["l1"]["iae"] != b["per_run"]["l1"]["iae"]  # the design changed the runs
     assert a["per_run"]["pi"]["iae"] == b["per_run"]["pi"]["iae"]  # and not the PI's
     # a stored study resumes only with the same settings

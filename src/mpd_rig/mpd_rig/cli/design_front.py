@@ -31,11 +31,11 @@ from ..design.front import (
     misses,
     pi_peaks,
     plot,
-    provenance,
     pump_drop_metrics,
     write_results,
 )
 from ..montecarlo.study import draw_plants
+from ..provenance import provenance
 from .pipes import pipe_safe
 
 #: designs by name for --base and --mark: the named designs (mpd_l1_controller.designs)

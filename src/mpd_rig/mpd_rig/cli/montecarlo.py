@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import shlex
 import sys
 import time
 from collections.abc import Mapping
@@ -31,9 +32,11 @@ from ..montecarlo.study import (
     Settings,
     format_table,
     plot,
+    summary,
 )
 from ..montecarlo.workers import Study, WorkersError, open_workers
 from ..offline.simulation import Rig
+from ..provenance import provenance
 from ..scenarios import DEFAULT_SCENARIO, get_scenario
 from .overrides import add_arguments, command_line, listed
 from .pipes import pipe_safe
@@ -125,6 +128,9 @@ def main(argv: list[str] | None = None) -> int:
                              f"({Oscillation.window:g})")
     parser.add_argument("--out", type=Path, help="output folder (default runs/montecarlo_<name>)")
     parser.add_argument("--no-plot", action="store_true", help="skip the PNG")
+    parser.add_argument("--summary", type=Path, metavar="FILE",
+                        help="also write the study without its per-plant arrays (the summary, "
+                             "win rates, worst plants, settings, provenance) to FILE")
     add_arguments(parser)
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N",
@@ -161,9 +167,14 @@ def main(argv: list[str] | None = None) -> int:
               "the same command resumes the study" if out else ""), file=sys.stderr)
         return 130
     chunks = len(study.sizes)
+    command = shlex.join(["mpd-montecarlo", *(sys.argv[1:] if argv is None else argv)])
     result |= {"wall_seconds": wall, "where": workers.description,
-               "resumed_chunks": study.resumed, "settings": overrides}
+               "resumed_chunks": study.resumed, "settings": overrides,
+               "provenance": {**provenance(), "command": command}}
     (out / "results.json").write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+    if args.summary:
+        args.summary.parent.mkdir(parents=True, exist_ok=True)
+        args.summary.write_text(json.dumps(summary(result), indent=1) + "\n", encoding="utf-8")
     if not args.no_plot:
         plot(out / "distributions.png", result)
     b = result["bounds"]
@@ -178,7 +189,8 @@ def main(argv: list[str] | None = None) -> int:
                                        overrides.items() for name, value in values.items()))
     print(format_table(result))
     print(f"wrote {out / 'results.json'}" + ("" if args.no_plot else
-                                              f" and {out / 'distributions.png'}"))
+                                              f" and {out / 'distributions.png'}")
+          + (f", the summary {args.summary}" if args.summary else ""))
     return 0
 
 

@@ -30,11 +30,8 @@ import dataclasses
 import itertools
 import json
 import math
-import platform
-import subprocess
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -298,19 +295,6 @@ def front(records: Sequence[Mapping[str, object]]) -> list[int]:
     return [i for i, a in enumerate(keys)
             if not any(all(b_k <= a_k for a_k, b_k in zip(a, b, strict=True)) and b != a
                        for b in keys)]
-
-
-def provenance() -> dict[str, str]:
-    """The commit (git, from the working directory; 'unknown' outside a checkout), the
-    machine and the date (UTC) of a result."""
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                                check=True, timeout=10).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = "unknown"
-    return {"commit": commit, "machine": f"{platform.node()} ({platform.machine()}, "
-            f"{platform.python_implementation()} {platform.python_version()})",
-            "date": datetime.now(UTC).isoformat(timespec="seconds")}
 
 
 def write_results(directory: Path, records: Sequence[Mapping[str, object]],

@@ -414,6 +414,12 @@ def study_result(scenario_name: str, seed: int, bounds: Bounds,
             "per_run": {c: {k: v.tolist() for k, v in m.items()} for c, m in runs.items()}}
 
 
+def summary(result: Mapping) -> dict:
+    """The study without its per-plant arrays (``plants``, ``per_run``): what a results file
+    of the documentation keeps."""
+    return {k: v for k, v in result.items() if k not in ("plants", "per_run")}
+
+
 def format_table(result: Mapping) -> str:
     """The study as text: the pass definition; per controller the pass rate and its failures,
     p5/p50/p95 of IAE, overshoot and settling time, the linearised loops (unstable plants,
