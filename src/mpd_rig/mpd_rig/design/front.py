@@ -326,7 +326,7 @@ def plot(path: Path, records: Sequence[Mapping[str, object]],
     envelope's S_max where |τ − τ_0| ≤ 0.2 s against the command's lowest value on kick and
     loss, coloured by the worse T7 phase margin (the three targets that pull apart); with
     pump-drop figures, a last panel: the share of Monte Carlo pump-drop plants where the L1
-    beats the PI on IAE (whole run and from the drop on) against S_max."""
+    beats the PI on IAE (whole run and from the drop on) against the worse phase margin."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -378,18 +378,19 @@ def plot(path: Path, records: Sequence[Mapping[str, object]],
         cx.legend(fontsize=8)
     if fourth:
         dx = axes[-1]
+        pm = np.array([min(r["t6_pm_deg"], r["t7_pm_deg"]) for r in records])
         for key, marker, text in (("pump_drop_win", "o", "whole run"),
                                   ("pump_drop_win_event", "^", "from the drop on")):
-            dx.scatter(s[fourth], [100 * records[i][key] for i in fourth], marker=marker,
-                       c=dm[fourth], cmap="plasma", s=22, label=f"IAE {text}")
+            dx.scatter(pm[fourth], [100 * records[i][key] for i in fourth], marker=marker,
+                       c=s[fourth], cmap="viridis", s=26, label=f"IAE {text}")
         for i, label in marked:
             if i in fourth:
-                dx.plot(s[i], 100 * records[i]["pump_drop_win"], "r*", ms=14)
-                dx.annotate(label, (s[i], 100 * records[i]["pump_drop_win"]),
+                dx.plot(pm[i], 100 * records[i]["pump_drop_win"], "r*", ms=14)
+                dx.annotate(label, (pm[i], 100 * records[i]["pump_drop_win"]),
                             textcoords="offset points", xytext=(6, 6))
         dx.axhline(90.0, color="r", ls="--", lw=0.8, label="lower IAE on ≥ 90 %")
-        dx.axvline(2.0, color="r", ls=":", lw=0.8, label="S_max ≤ 2.0")
-        dx.set_xlabel("S_max, worst of T6 and T7")
+        dx.axvline(35.0, color="r", ls=":", lw=0.8, label="PM ≥ 35°")
+        dx.set_xlabel("phase margin, worse of T6 and T7 (°); colour: S_max")
         dx.set_ylabel("Monte Carlo pump drop: plants with lower IAE than the PI (%)")
         dx.legend(fontsize=8)
     ax.legend(fontsize=8)
