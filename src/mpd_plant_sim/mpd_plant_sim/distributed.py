@@ -89,6 +89,21 @@ class Profiles(NamedTuple):
     q_a: np.ndarray
 
 
+class _Fused(NamedTuple):
+    """One run's rates as one matrix product, and the buffers of its RK4 step."""
+
+    a: np.ndarray  #: (4N + 2, 6N + 5): the rates per feature
+    phi: np.ndarray  #: the features
+    x: np.ndarray  #: view of phi: the state at which the rates are taken
+    q: np.ndarray  #: view of phi: the cells' flows
+    qq: np.ndarray  #: view of phi: the cells' q|q|
+    n2: int  #: index of q_bit
+    fa: int  #: index of the bit cell's annulus q|q|
+    qc: int  #: index of q_choke
+    u: int  #: index of the actuator input
+    k: np.ndarray  #: (4, 4N + 2): the four stages' rates
+
+
 class DistributedHydraulics:
     """The grid's coefficients for one set of parameters and inputs, its RK4 step, p_bit and
     the profiles. State X: the chain (4N − 1), then z_c, ż_c and the volume V_out (m³) that
@@ -134,27 +149,48 @@ class DistributedHydraulics:
         self.in_top = i.q_back - i.Va_dot  # flows into the top annulus node besides the choke
         wn = p.actuator_wn
         self.wn2, self.two_zeta_wn = wn * wn, 2.0 * p.actuator_zeta * wn
-        self._linear = self._linear_part() if ones.shape == () else None
+        n2, ca, cd = 2 * n - 1, p.M_d / p.M, p.M_a / p.M  # eq. (6): the bit cell's weights
+        self._bit = (ca, cd, ca * p.F_a / n, cd * p.F_d / n,
+                     (ca * p.rho_a + cd * p.rho_d) * gh)
+        self._one = self._fused_part(n2) if ones.shape == () else None
 
-    def _linear_part(self) -> tuple[np.ndarray, np.ndarray]:
-        """One run: (J, b) of the rates' affine part J x + b (the chain's coupling, the pump,
-        the top node's other inflows, the heads, the reservoir flow, the actuator without u):
-        one matrix product in place of the chain's slices (the same terms; the batch keeps
-        the slices, each run with its own coefficients)."""
-        m, w = self.size, self.w
-        jac = np.zeros((m + 3, m + 3))
+    def _fused_part(self, n2: int) -> _Fused:
+        """One run: the rates as one product A φ of the features φ = [x, q|q| of every cell,
+        (q_bit + q_res)|q_bit + q_res|, q_choke, u, 1] (the same terms as the batch's slices,
+        whose runs each have their own coefficients), with the buffers of an RK4 step."""
+        m, w, n = self.size, self.w, self.n
+        size, cells = m + 3, 2 * n - 1
+        fa, qc, u, one = size + cells, size + cells + 1, size + cells + 2, size + cells + 3
+        a = np.zeros((size, one + 1))
         i = np.arange(m)
-        jac[i[1:], i[1:] - 1] = w[1:]
-        jac[i[:-1], i[:-1] + 1] = -w[:-1]
-        jac[m, m + 1] = 1.0
-        jac[m + 1, m] = -self.wn2
-        jac[m + 1, m + 1] = -self.two_zeta_wn
-        b = np.zeros(m + 3)
-        b[1:m:2] = self.wg
-        b[0] += w[0] * self.q_pump
-        b[m - 1] += w[m - 1] * self.in_top
-        b[2 * self.n] += self.res
-        return jac, b
+        a[i[1:], i[1:] - 1] = w[1:]  # the chain's coupling w_i (X_{i−1} − X_{i+1})
+        a[i[:-1], i[:-1] + 1] = -w[:-1]
+        a[1:m:2, one] = self.wg  # the constant rates: heads, pump, top inflows, reservoir
+        a[0, one] += w[0] * self.q_pump
+        a[m - 1, one] += w[m - 1] * self.in_top
+        a[2 * n, one] += self.res  # N = 1: the top annulus node too
+        a[m - 1, qc] = -w[m - 1]
+        a[i[1:m:2], size + np.arange(cells)] = -self.wf
+        a[n2, fa] = -self.wf_bit
+        a[m, m + 1] = 1.0  # F(s)
+        a[m + 1, m] = -self.wn2
+        a[m + 1, m + 1] = -self.two_zeta_wn
+        a[m + 1, u] = self.wn2
+        a[m + 2, qc] = 1.0  # the volume out through the choke
+        phi = np.zeros(one + 1)
+        phi[one] = 1.0
+        return _Fused(a, phi, phi[:size], phi[1:m:2], phi[size:fa], n2, fa, qc, u,
+                      np.empty((4, size)))
+
+    def _fused_rates(self, f: _Fused, out: np.ndarray) -> None:
+        """One run: the rates at the state held in f.x into ``out``, with the u of f.phi."""
+        phi, m = f.phi, self.size
+        np.abs(f.q, out=f.qq)
+        np.multiply(f.qq, f.q, out=f.qq)
+        q_ann = phi[f.n2] + self.q_res
+        phi[f.fa] = q_ann * abs(q_ann)
+        phi[f.qc] = self.K_c * clip(phi[m], 0.0, 1.0) * orifice_root(phi[m - 1] - self.p_0)  # (1e)
+        np.dot(f.a, phi, out=out)
 
     def lift(self, p_pump, p_choke, q_bit, z_c, z_c_dot) -> np.ndarray:
         """A state from the lumped one: pressures linear in the cell index between p_pump,
@@ -177,6 +213,13 @@ class DistributedHydraulics:
 
     def rates(self, x: np.ndarray, u) -> np.ndarray:
         """dX/dt at state x with the actuator input u (opening)."""
+        f = self._one
+        if f is not None:
+            f.x[:] = x
+            f.phi[f.u] = u
+            d = np.empty(self.size + 3)
+            self._fused_rates(f, d)
+            return d
         m, n2 = self.size, 2 * self.n - 1
         z, z_dot = x[m], x[m + 1]
         q_choke = self.K_c * clip(z, 0.0, 1.0) * orifice_root(x[m - 1] - self.p_0)  # (1e)
@@ -185,16 +228,6 @@ class DistributedHydraulics:
         loss *= flows
         loss *= self.wf
         q_ann = x[n2] + self.q_res
-        if self._linear is not None:
-            jac, b = self._linear
-            d = jac @ x
-            d += b
-            d[1:m:2] -= loss
-            d[n2] -= self.wf_bit * q_ann * abs(q_ann)
-            d[m - 1] -= self.w[m - 1] * q_choke
-            d[m + 1] += self.wn2 * u
-            d[m + 2] = q_choke
-            return d
         d = np.empty_like(x)
         chain = d[:m]
         np.subtract(x[:m - 2], x[2:m], out=chain[1:-1])
@@ -213,6 +246,25 @@ class DistributedHydraulics:
     def advance(self, x: np.ndarray, u, h: float, steps: int) -> np.ndarray:
         """x after ``steps`` RK4 steps of h (s) with the input u held."""
         h2, h6 = 0.5 * h, h / 6.0
+        f = self._one
+        if f is not None:  # one run: four products per step, into the same buffers
+            k, y, rates = f.k, f.x, self._fused_rates
+            f.phi[f.u] = u
+            weights = np.array([h6, 2.0 * h6, 2.0 * h6, h6])
+            for _ in range(steps):
+                y[:] = x
+                rates(f, k[0])
+                np.multiply(k[0], h2, out=y)
+                y += x
+                rates(f, k[1])
+                np.multiply(k[1], h2, out=y)
+                y += x
+                rates(f, k[2])
+                np.multiply(k[2], h, out=y)
+                y += x
+                rates(f, k[3])
+                x = x + weights @ k
+            return x
         f = self.rates
         for _ in range(steps):
             a = f(x, u)
@@ -224,12 +276,12 @@ class DistributedHydraulics:
 
     def p_bit(self, x: np.ndarray):
         """Bottomhole pressure (bar): eq. (6) on the bit cell, between its two nodes."""
-        p, n = self.params, self.n
+        n = self.n
+        ca, cd, fa, fd, head = self._bit
         q_bit = x[2 * n - 1]
-        q_ann = q_bit + self.inputs.q_res
-        gh = p.g * p.h_bit / n
-        return (p.M_d * (x[2 * n] + p.F_a / n * q_ann * abs(q_ann) + p.rho_a * gh)
-                + p.M_a * (x[2 * n - 2] - p.F_d / n * q_bit * abs(q_bit) + p.rho_d * gh)) / p.M
+        q_ann = q_bit + self.q_res
+        return (ca * x[2 * n] + cd * x[2 * n - 2] + fa * q_ann * abs(q_ann)
+                - fd * q_bit * abs(q_bit) + head)
 
     def stored(self, x: np.ndarray):
         """Σ compliance × pressure over the nodes (m³·bar/bar = m³): the mud the grid holds
