@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mpd_rig import benchmark as bench
+from mpd_rig.cli import benchmark as cli
 from mpd_rig.cli.benchmark import contender
 from mpd_rig.launcher import executable
 from mpd_rig.margins import CRITERIA, MarginCriteria, Margins
@@ -55,6 +56,20 @@ def test_the_trapped_error_of_t5_is_read_at_100_plus_4_t_r():
                       scenario)
     assert out["trapped_error"] == 2.0 and out["recovery_error"] == -3.0
     assert out["max_error"] == -3.0
+
+
+def test_the_estimator_error_is_scored_and_reported():
+    # p̄_bit off the true p_bit by a 0.3 bar bump at 100 s and −0.7 bar at 200 s: the worst 0.7
+    scenario = get_scenario("pump_shutdown")
+    t = np.arange(0.0, 350.0 + 1e-9, 0.01)
+    p = np.full_like(t, 340.0)
+    est = p + np.where(np.abs(t - 100.0) < 1.0, 0.3, 0.0) - np.where(t > 200.0, 0.7, 0.0)
+    out = bench.score(bench.BY_CODE["T5"], {"t": t, "p_bit": p, "p_bit_est": est,
+                                            "z_c": np.zeros_like(t)}, scenario)
+    assert out["estimator_error"] == pytest.approx(0.7, abs=1e-12)
+    about = {"l1": {"regulates": "p_bit", "run": "offline", "command": "l1"}}
+    report = bench.markdown({"l1": {"T5": out}}, about)
+    assert "| estimator error, max |p̄_bit − p_bit| (bar) | 0.7 |" in report
 
 
 def margins_of(gm_db, pm_deg, s_max, delay_margin):
@@ -104,6 +119,34 @@ def test_controllers_are_named_and_described():
     assert contender("python /x/my_ctrl.py", {}).name == "my_ctrl"
 
 
+def test_several_designs_give_a_column_each(capsys):
+    """--design A,B: our L1 once per design, named l1:A, l1:B; one design keeps the name l1;
+    a repeated, empty or unknown design, or several without l1, is refused."""
+    assert cli.designs("gentle") == ("gentle",)
+    assert cli.designs("default, paper") == ("default", "paper")
+    who = cli.contenders(["pi", "l1", "mine=python c.py"], {"l1": "p_bit"},
+                         cli.designs("default,gentle,paper"))
+    assert [(w.name, w.law, w.design) for w in who] == [
+        ("pi", "pi", ""), ("l1:default", "l1", "default"), ("l1:gentle", "l1", "gentle"),
+        ("l1:paper", "l1", "paper"), ("mine", "", "")]
+    assert who[1].params == {"controller_type": "l1", "design": "default"}
+    assert who[2].regulates == "p_bit" and who[2].describe(False)["command"] == (
+        "controller_type=l1, design=gentle")
+    assert [(w.name, w.design) for w in cli.contenders(["l1", "pi"], {}, ("gentle",))] == [
+        ("l1", "gentle"), ("pi", "")]
+    for bad in ("gentle,gentle", "gentle,", "list,paper"):
+        with pytest.raises(SystemExit):
+            cli.main(["--controller", "l1", "--out", "/nonexistent/x", "--design", bad])
+        assert "distinct designs" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["--controller", "l1", "--out", "/nonexistent/x", "--design", "default,bold"])
+    assert "unknown design 'bold'" in capsys.readouterr().err
+    assert cli.main(["--controller", "pi", "--out", "/nonexistent/x", "--design",
+                     "default,gentle"]) == 2
+    assert "several designs need --controller l1" in capsys.readouterr().err
+    assert cli.main(["--design", "list"]) == 0 and "aggressive_9" in capsys.readouterr().out
+
+
 def run_cli(*args):
     return subprocess.run([executable("mpd-benchmark"), *args], capture_output=True, text=True,
                           timeout=1500)
@@ -116,9 +159,13 @@ def test_offline_report_side_by_side(tmp_path):
     assert out.returncode == 0, out.stderr
     report = (tmp_path / "report.md").read_text()
     assert "| test | KPI | l1 | pi |" in report and "offline (mpd-sim)" in report
-    results = json.loads((tmp_path / "results.json").read_text())["results"]
+    written = json.loads((tmp_path / "results.json").read_text())
+    assert set(written["meta"]) == {"commit", "machine", "date", "command"}
+    assert written["meta"]["command"].startswith("mpd-benchmark --controller l1")
+    results = written["results"]
     for name in ("l1", "pi"):
         assert results[name]["T2"]["rmse"] > 0.0
+        assert 0.0 < results[name]["T2"]["estimator_error"] < 5.0
         t6 = results[name]["T6"]
         assert t6["gain_margin_db"] > 0 and 0 < t6["phase_margin_deg"] < 90
         assert t6["excitation_amplitude"] == 0.005

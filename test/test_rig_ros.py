@@ -122,6 +122,16 @@ def test_lockstep_pi_baseline_matches_offline(rig):
     assert np.max(np.abs(ros["p_bit"][ros["t"] >= 60.0] - 340.0)) < 0.1
 
 
+def test_lockstep_on_the_distributed_plant_matches_offline(rig):
+    """The ROS plant node with model distributed steps the same core as the offline run."""
+    plant = {"model": "distributed", "segments": 20}
+    ros, _ = ros_run(rig, "paper_integrated", params={"plant": plant})
+    offline = simulate(get_scenario("paper_integrated"), {"plant": plant}).data
+    assert_identical(ros, offline)
+    lumped = simulate(get_scenario("paper_integrated")).data
+    assert np.max(np.abs(offline["p_bit"] - lumped["p_bit"])) > 1.0  # another plant
+
+
 def test_lockstep_run_with_an_excitation_matches_offline(rig, tmp_path):
     # the plant node applies the scenario's excitation (benchmark T6/T7) before the input
     # delay, as the offline rig does; the margins come from the recorded u_c and d(t)

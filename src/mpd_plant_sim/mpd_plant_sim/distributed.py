@@ -46,6 +46,8 @@ from .params import Inputs, PlantParams
 
 #: the Courant number c h/Δx above which RK4 on the staggered grid is unstable
 COURANT_LIMIT = math.sqrt(2.0)
+#: RK4's weights of the stage sums h/2 k_1, h/2 k_2, h k_3, h k_4
+_RK4_WEIGHTS = np.array([1.0 / 3.0, 2.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0])
 
 
 def path_geometry(M, V, rho):
@@ -89,19 +91,70 @@ class Profiles(NamedTuple):
     q_a: np.ndarray
 
 
-class _Fused(NamedTuple):
-    """One run's rates as one matrix product, and the buffers of its RK4 step."""
+class _OneRun:
+    """One run's rates as one product A φ of the features φ = [x, q|q| of every cell,
+    (q_bit + q_res)|q_bit + q_res|, q_choke (1e), u, 1], and its RK4 step on preallocated
+    buffers: each stage's product is taken with A scaled by the stage's step, so that the
+    next stage's state is one sum."""
 
-    a: np.ndarray  #: (4N + 2, 6N + 5): the rates per feature
-    phi: np.ndarray  #: the features
-    x: np.ndarray  #: view of phi: the state at which the rates are taken
-    q: np.ndarray  #: view of phi: the cells' flows
-    qq: np.ndarray  #: view of phi: the cells' q|q|
-    n2: int  #: index of q_bit
-    fa: int  #: index of the bit cell's annulus q|q|
-    qc: int  #: index of q_choke
-    u: int  #: index of the actuator input
-    k: np.ndarray  #: (4, 4N + 2): the four stages' rates
+    def __init__(self, a: np.ndarray, m: int, n2: int, q_res, K_c, p_0) -> None:
+        self.a = a
+        size = m + 3
+        self.phi = np.zeros(a.shape[1])
+        self.phi[-1] = 1.0
+        self.x = self.phi[:size]  # the state at which the rates are taken
+        self.q = self.phi[1:m:2]  # the cells' flows
+        self.qq = self.phi[size:size + n2]  # their q|q|
+        self.i_bit, self.i_ann, self.i_choke, self.i_u = n2, size + n2, size + n2 + 1, \
+            size + n2 + 2  # q_bit, the bit cell's annulus q|q|, q_choke, u in φ
+        self.i_p_choke, self.i_z = m - 1, m
+        self.q_res, self.K_c, self.p_0 = q_res, K_c, p_0
+        self.s = np.empty((4, size))  # the stages' rates times their steps
+        self.s_rows = tuple(self.s)
+        self.h = math.nan
+        self.a_half = self.a_full = a
+
+    def _features(self) -> None:
+        """φ's nonlinear entries from its state part."""
+        phi = self.phi
+        np.abs(self.q, out=self.qq)
+        np.multiply(self.qq, self.q, out=self.qq)
+        q_ann = phi.item(self.i_bit) + self.q_res
+        phi[self.i_ann] = q_ann * abs(q_ann)
+        phi[self.i_choke] = self.K_c * clip(phi.item(self.i_z), 0.0, 1.0) * orifice_root(
+            phi.item(self.i_p_choke) - self.p_0)  # (1e)
+
+    def rates(self, x: np.ndarray, u) -> np.ndarray:
+        """dX/dt at x with the actuator input u."""
+        self.x[:] = x
+        self.phi[self.i_u] = u
+        self._features()
+        return self.a @ self.phi
+
+    def advance(self, x: np.ndarray, u, h: float, steps: int) -> np.ndarray:
+        """x after ``steps`` RK4 steps of h (s) with u held: the stage sums h/2 k_1, h/2 k_2,
+        h k_3, h k_4 and x + (s_1 + 2 s_2 + s_3)/3 + s_4/6."""
+        if h != self.h:
+            self.h, self.a_half, self.a_full = h, 0.5 * h * self.a, h * self.a
+        y, phi, a_half, a_full, features = self.x, self.phi, self.a_half, self.a_full, \
+            self._features
+        s1, s2, s3, s4 = self.s_rows
+        phi[self.i_u] = u
+        for _ in range(steps):
+            y[:] = x
+            features()
+            np.dot(a_half, phi, out=s1)
+            np.add(x, s1, out=y)
+            features()
+            np.dot(a_half, phi, out=s2)
+            np.add(x, s2, out=y)
+            features()
+            np.dot(a_full, phi, out=s3)
+            np.add(x, s3, out=y)
+            features()
+            np.dot(a_full, phi, out=s4)
+            x = x + np.dot(_RK4_WEIGHTS, self.s)
+        return x
 
 
 class DistributedHydraulics:
@@ -154,10 +207,9 @@ class DistributedHydraulics:
                      (ca * p.rho_a + cd * p.rho_d) * gh)
         self._one = self._fused_part(n2) if ones.shape == () else None
 
-    def _fused_part(self, n2: int) -> _Fused:
-        """One run: the rates as one product A φ of the features φ = [x, q|q| of every cell,
-        (q_bit + q_res)|q_bit + q_res|, q_choke, u, 1] (the same terms as the batch's slices,
-        whose runs each have their own coefficients), with the buffers of an RK4 step."""
+    def _fused_part(self, n2: int) -> _OneRun:
+        """One run: the rates' matrix over the features (:class:`_OneRun`), the same terms as
+        the batch's slices (whose runs each have their own coefficients)."""
         m, w, n = self.size, self.w, self.n
         size, cells = m + 3, 2 * n - 1
         fa, qc, u, one = size + cells, size + cells + 1, size + cells + 2, size + cells + 3
@@ -177,20 +229,7 @@ class DistributedHydraulics:
         a[m + 1, m + 1] = -self.two_zeta_wn
         a[m + 1, u] = self.wn2
         a[m + 2, qc] = 1.0  # the volume out through the choke
-        phi = np.zeros(one + 1)
-        phi[one] = 1.0
-        return _Fused(a, phi, phi[:size], phi[1:m:2], phi[size:fa], n2, fa, qc, u,
-                      np.empty((4, size)))
-
-    def _fused_rates(self, f: _Fused, out: np.ndarray) -> None:
-        """One run: the rates at the state held in f.x into ``out``, with the u of f.phi."""
-        phi, m = f.phi, self.size
-        np.abs(f.q, out=f.qq)
-        np.multiply(f.qq, f.q, out=f.qq)
-        q_ann = phi[f.n2] + self.q_res
-        phi[f.fa] = q_ann * abs(q_ann)
-        phi[f.qc] = self.K_c * clip(phi[m], 0.0, 1.0) * orifice_root(phi[m - 1] - self.p_0)  # (1e)
-        np.dot(f.a, phi, out=out)
+        return _OneRun(a, m, n2, self.q_res, self.K_c, self.p_0)
 
     def lift(self, p_pump, p_choke, q_bit, z_c, z_c_dot) -> np.ndarray:
         """A state from the lumped one: pressures linear in the cell index between p_pump,
@@ -213,13 +252,8 @@ class DistributedHydraulics:
 
     def rates(self, x: np.ndarray, u) -> np.ndarray:
         """dX/dt at state x with the actuator input u (opening)."""
-        f = self._one
-        if f is not None:
-            f.x[:] = x
-            f.phi[f.u] = u
-            d = np.empty(self.size + 3)
-            self._fused_rates(f, d)
-            return d
+        if self._one is not None:
+            return self._one.rates(x, u)
         m, n2 = self.size, 2 * self.n - 1
         z, z_dot = x[m], x[m + 1]
         q_choke = self.K_c * clip(z, 0.0, 1.0) * orifice_root(x[m - 1] - self.p_0)  # (1e)
@@ -246,25 +280,8 @@ class DistributedHydraulics:
     def advance(self, x: np.ndarray, u, h: float, steps: int) -> np.ndarray:
         """x after ``steps`` RK4 steps of h (s) with the input u held."""
         h2, h6 = 0.5 * h, h / 6.0
-        f = self._one
-        if f is not None:  # one run: four products per step, into the same buffers
-            k, y, rates = f.k, f.x, self._fused_rates
-            f.phi[f.u] = u
-            weights = np.array([h6, 2.0 * h6, 2.0 * h6, h6])
-            for _ in range(steps):
-                y[:] = x
-                rates(f, k[0])
-                np.multiply(k[0], h2, out=y)
-                y += x
-                rates(f, k[1])
-                np.multiply(k[1], h2, out=y)
-                y += x
-                rates(f, k[2])
-                np.multiply(k[2], h, out=y)
-                y += x
-                rates(f, k[3])
-                x = x + weights @ k
-            return x
+        if self._one is not None:
+            return self._one.advance(x, u, h, steps)
         f = self.rates
         for _ in range(steps):
             a = f(x, u)

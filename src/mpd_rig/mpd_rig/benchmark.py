@@ -66,7 +66,8 @@ TABLE_ROWS = {
               ("delay_margin", f"delay margin (s), > {CRITERIA.delay_margin:g}"),
               ("margin_verdict", "margin criteria")),
 }
-EFFORT_ROWS = (("iaw", "IAW ∫|dz_c/dt| dt"), ("iaa", "IAA ∫|d²z_c/dt²| dt (1/s)"))
+EFFORT_ROWS = (("iaw", "IAW ∫|dz_c/dt| dt"), ("iaa", "IAA ∫|d²z_c/dt²| dt (1/s)"),
+               ("estimator_error", "estimator error, max |p̄_bit − p_bit| (bar)"))
 
 
 def tests(codes: Sequence[str] | None = None) -> list[BenchTest]:
@@ -109,7 +110,8 @@ def score(test: BenchTest, data: Mapping[str, np.ndarray], scenario: Scenario,
     total = run.total
     out: dict[str, object] = {"rmse": total.rmse, "max_error": total.max_error,
                               "iae": total.iae, "ise": total.ise,
-                              "iaw": total.z_c_travel, "iaa": total.z_c_effort}
+                              "iaw": total.z_c_travel, "iaa": total.z_c_effort,
+                              "estimator_error": total.max_p_est_error}
     if test.kind == STEPS:
         steps = run.steps
         out["steps"] = [{"t": s.t_start, "from": s.r_before, "to": s.r_target,

@@ -14,11 +14,15 @@ ROS rig in lock-step in place of ours (README, "Bring your own controller"). Wri
 ``--plant kaasa,distributed`` runs every controller on each plant model (``--segments`` cells
 per path for the distributed one) and reports them side by side, a column per controller and
 plant (``l1@distributed``); the estimator and the controllers keep their lumped models.
+``--design default,gentle`` runs our L1 once per named design (columns ``l1:default``,
+``l1:gentle``; with one design the column is ``l1``). results.json holds the commit, the
+machine and the date of the run.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import shlex
@@ -31,15 +35,17 @@ from pathlib import Path
 
 import numpy as np
 from mpd_common.scenario import ScenarioError
+from mpd_l1_controller.designs import listing
 from mpd_plant_sim.params import MODELS, PlantParams
 
 from .. import benchmark as bench
+from ..design_front import provenance
 from ..kpi import jsonable
 from ..margins import identify_run, margins
 from ..scenarios import config_parameters, get_scenario
 from ..simulation import Rig, simulate
 from ..timeseries import read_csv, write_csv
-from .overrides import listed, parse_design
+from .overrides import LIST, parse_design
 
 OURS = ("l1", "pi")
 RUN_TIMEOUT = 1800.0  #: wall seconds for one lock-step test run
@@ -84,6 +90,32 @@ def contender(text: str, regulates: dict[str, str], design: str = "") -> Contend
     if not argv:
         raise ValueError(f"empty controller command in {text!r}")
     return Contender(name, command=argv, regulates=regulates.get(name, "p_bit (estimate)"))
+
+
+def designs(text: str) -> tuple[str, ...]:
+    """``--design``'s comma-separated named designs of our L1 (distinct), or ``list``; the
+    argparse ``type``."""
+    names = tuple(n.strip() for n in text.split(","))
+    if len(names) > 1 and (LIST in names or "" in names or len(set(names)) < len(names)):
+        raise argparse.ArgumentTypeError(f"--design takes a design or distinct designs, "
+                                         f"comma-separated, got {text!r}")
+    return tuple(parse_design(n) for n in names)
+
+
+def contenders(texts: list[str], regulates: dict[str, str],
+               names: tuple[str, ...] = ()) -> list[Contender]:
+    """The controllers of ``--controller``: our ``l1`` once per named design of ``names``
+    (named ``l1:DESIGN`` when there are several), the others as :func:`contender`."""
+    if len(names) < 2:
+        return [contender(t, regulates, names[0] if names else "") for t in texts]
+    who = []
+    for t in texts:
+        if t == "l1":
+            who += [dataclasses.replace(contender(t, regulates, d), name=f"l1:{d}")
+                    for d in names]
+        else:
+            who.append(contender(t, regulates))
+    return who
 
 
 def run_ros(test: bench.BenchTest, who: Contender, workdir: Path,
@@ -201,9 +233,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="l1, pi, or a controller node's command line (NAME=CMD names it); "
                         "repeat to compare (required)")
     parser.add_argument("--out", type=Path, help="report folder (required)")
-    parser.add_argument("--design", type=parse_design, metavar="NAME",
+    parser.add_argument("--design", type=designs, metavar="NAMES",
                         help="named design of our l1 (default: each test scenario's, else "
-                        "default); 'list' describes them")
+                        "default), or several, comma-separated: a column each; 'list' "
+                        "describes them")
     parser.add_argument("--tests", help="comma-separated subset, e.g. T1,T6 (default: all)")
     parser.add_argument("--ros", action="store_true", help="run ours in the ROS rig too")
     parser.add_argument("--regulates", action="append", default=[], metavar="NAME=WHAT",
@@ -215,7 +248,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--segments", type=int, default=20,
                         help="cells per flow path of the distributed plant (20)")
     args = parser.parse_args(argv)
-    if listed(args):
+    if args.design == (LIST,):
+        print(listing())
         return 0
     for name in ("controller", "out"):
         if not getattr(args, name):
@@ -226,7 +260,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         chosen = bench.tests(args.tests.split(",") if args.tests else None)
         regulates = dict(x.split("=", 1) for x in args.regulates)
-        who = [contender(c, regulates, args.design or "") for c in args.controller]
+        if args.design and len(args.design) > 1 and "l1" not in args.controller:
+            raise ValueError("several designs need --controller l1")
+        who = contenders(args.controller, regulates, args.design or ())
         if len({w.name for w in who}) < len(who):
             raise ValueError("two controllers with one name: use NAME=CMD")
         plants = plant_models(args.plant, args.segments)
@@ -268,7 +304,9 @@ def main(argv: list[str] | None = None) -> int:
             about[name]["run"] += f", plant {model}" + (
                 f" ({args.segments} segments)" if model == "distributed" else "")
     (args.out / "results.json").write_text(json.dumps(jsonable(
-        {"controllers": about, "results": results}), indent=1))
+        {"meta": {**provenance(), "command": shlex.join(["mpd-benchmark", *(
+            sys.argv[1:] if argv is None else argv)])},
+         "controllers": about, "results": results}), indent=1))
     report = bench.markdown(results, about)
     (args.out / "report.md").write_text(report)
     table_png(args.out / "report.png", results, [name for name, _, _ in columns])
