@@ -292,12 +292,14 @@ class DistributedHydraulics:
         return x
 
     def p_bit(self, x: np.ndarray):
-        """Bottomhole pressure (bar): eq. (6) on the bit cell, between its two nodes."""
+        """Bottomhole pressure (bar): eq. (6) on the bit cell, between its two nodes (one run:
+        a Python float)."""
         n = self.n
         ca, cd, fa, fd, head = self._bit
-        q_bit = x[2 * n - 1]
+        at = x.item if x.ndim == 1 else x.__getitem__
+        q_bit = at(2 * n - 1)
         q_ann = q_bit + self.q_res
-        return (ca * x[2 * n] + cd * x[2 * n - 2] + fa * q_ann * abs(q_ann)
+        return (ca * at(2 * n) + cd * at(2 * n - 2) + fa * q_ann * abs(q_ann)
                 - fd * q_bit * abs(q_bit) + head)
 
     def stored(self, x: np.ndarray):

@@ -123,9 +123,10 @@ class Plant:
     def _hydraulics(self, params: PlantParams, inputs: Inputs) -> DistributedHydraulics:
         return DistributedHydraulics(params, inputs, self.dt / self.substeps, self._shape)
 
-    def _out(self, values):
-        """Distributed model: one run's values as Python floats (a batch's as they are)."""
-        return tuple(map(float, values)) if self._shape == () else values
+    def _at(self, i: int):
+        """Distributed model: entry i of the state, a Python float for one run (a batch's
+        row as it is)."""
+        return self._x.item(i) if self._shape == () else self._x[i]
 
     @property
     def grid(self) -> DistributedHydraulics | None:
@@ -136,9 +137,8 @@ class Plant:
     def state(self) -> PlantState:
         """Current state (distributed: its p_pump, p_choke, q_bit and the actuator's)."""
         if self._grid is not None:
-            x, m = self._x, self._grid.size
-            return PlantState(*self._out((x[0], x[m - 1], x[2 * self._grid.n - 1], x[m],
-                                          x[m + 1])))
+            m, at = self._grid.size, self._at
+            return PlantState(at(0), at(m - 1), at(2 * self._grid.n - 1), at(m), at(m + 1))
         return PlantState(*self._x)
 
     def state_vector(self) -> np.ndarray:
@@ -263,23 +263,24 @@ class Plant:
         """Actual choke opening z_c clamped to the valve's travel [0, 1]."""
         if self._grid is None:
             return clip(self._x[3], 0.0, 1.0)
-        return clip(self._out((self._x[self._grid.size],))[0], 0.0, 1.0)
+        return clip(self._at(self._grid.size), 0.0, 1.0)
 
     def topside(self) -> Topside:
         """Top-side measurements at the current time."""
         if self._grid is None:
             p_pump, p_choke = self._x[0], self._x[1]
         else:
-            p_pump, p_choke = self._out((self._x[0], self._x[self._grid.size - 1]))
-        q_choke = choke_flow(self.opening, p_choke, self.params)
-        return Topside(p_pump, p_choke, self.inputs.q_pump, q_choke, self.inputs.q_back,
-                       self.opening)
+            p_pump, p_choke = self._at(0), self._at(self._grid.size - 1)
+        z_c = self.opening
+        i = self._inputs
+        return Topside(p_pump, p_choke, i.q_pump, choke_flow(z_c, p_choke, self._params),
+                       i.q_back, z_c)
 
     @property
     def q_bit(self) -> float:
         """Flow through the bit (m³/s)."""
         if self._grid is not None:
-            return self._out((self._x[2 * self._grid.n - 1],))[0]
+            return self._at(2 * self._grid.n - 1)
         return self._x[2]
 
     @property
@@ -287,7 +288,7 @@ class Plant:
         """Bottomhole pressure (bar), eq. (6) (distributed: on the bit cell)."""
         x = self._x
         if self._grid is not None:
-            return self._out((self._grid.p_bit(x),))[0]
+            return self._grid.p_bit(x)
         return p_bit_algebraic(x[0], x[1], x[2], self.inputs.q_res, self.params)
 
     def profiles(self) -> Profiles:

@@ -278,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"mpd-benchmark: error: {exc}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
+    meta = {**provenance(), "command": shlex.join(["mpd-benchmark", *(
+        sys.argv[1:] if argv is None else argv)])}
     columns = [(w.name if len(plants) == 1 else f"{w.name}@{model}", w, model)
                for w in who for model in plants]
     results: dict[str, dict[str, dict]] = {name: {} for name, _, _ in columns}
@@ -304,9 +306,7 @@ def main(argv: list[str] | None = None) -> int:
             about[name]["run"] += f", plant {model}" + (
                 f" ({args.segments} segments)" if model == "distributed" else "")
     (args.out / "results.json").write_text(json.dumps(jsonable(
-        {"meta": {**provenance(), "command": shlex.join(["mpd-benchmark", *(
-            sys.argv[1:] if argv is None else argv)])},
-         "controllers": about, "results": results}), indent=1))
+        {"meta": meta, "controllers": about, "results": results}), indent=1))
     report = bench.markdown(results, about)
     (args.out / "report.md").write_text(report)
     table_png(args.out / "report.png", results, [name for name, _, _ in columns])
