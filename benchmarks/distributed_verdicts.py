@@ -8,11 +8,14 @@ runs, offline (the estimator and the controllers keep their lumped internal mode
 * ``mpd-benchmark`` T1-T7 (T6/T7: margins identified from the excited runs) for every named L1
   design and the PI, a column per controller and plant (``l1:default@distributed``), the
   estimator's error of each run among the KPIs;
-* ``mpd-montecarlo paper_integrated -n 200`` with the default L1 and the PI on each plant.
+* ``mpd-montecarlo paper_integrated -n 200`` with the default L1 and the PI on each plant;
+* the paper's scenarios and their claims (``mpd-sim NAME --set plant.model=...``).
 
 Writes ``benchmark.json`` (mpd-benchmark's results.json, its commit, machine, date and command
-inside), ``report.md`` (its side-by-side table) and ``montecarlo.json`` (per plant: the
-command, the study's summary and its linearised loops' verdict; commit, machine and date).
+inside), ``report.md`` (its side-by-side table), ``montecarlo.json`` (per plant: the
+command, the study's summary and its linearised loops' verdict) and ``paper_claims.json``
+(per plant and scenario: each claim, measured, its limit, whether it holds), the last two
+with commit, machine and date.
 A step whose output is in ``--work`` from the same command is not run again (the Monte Carlo
 resumes its stored chunks), so a stopped run continues where it stopped.
 """
@@ -67,6 +70,24 @@ def run_montecarlo(work: Path, model: str, runs: int) -> dict:
         "summary", "l1_win_rate_iae", "code_version", "wall_seconds")}}
 
 
+def paper_claims() -> dict:
+    """Each paper scenario's claims, offline, on each plant."""
+    from mpd_rig.paper_claims import CHECKS, check
+    from mpd_rig.scenarios import get_scenario
+    from mpd_rig.simulation import simulate
+
+    claims: dict = {}
+    for model in MODELS:
+        plant = {"model": model} | ({"segments": SEGMENTS} if model == "distributed" else {})
+        print(f"paper claims on the {model} plant ...", flush=True)
+        claims[model] = {name: [{"text": c.text, "measured": c.measured, "limit": c.limit,
+                                 "holds": c.holds}
+                                for c in check(name, simulate(get_scenario(name),
+                                                              {"plant": plant}).data)]
+                         for name in sorted(CHECKS)}
+    return claims
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--work", type=Path, default=Path("runs"),
@@ -83,7 +104,9 @@ def main(argv: list[str] | None = None) -> int:
         (args.work / "distributed" / "report.md").read_text())
     (args.out / "montecarlo.json").write_text(json.dumps(
         {"meta": provenance(), "plants": studies}, indent=1) + "\n")
-    print(f"wrote {args.out}/benchmark.json, report.md, montecarlo.json")
+    (args.out / "paper_claims.json").write_text(json.dumps(
+        {"meta": provenance(), "plants": paper_claims()}, indent=1) + "\n")
+    print(f"wrote {args.out}/benchmark.json, report.md, montecarlo.json, paper_claims.json")
     return 0
 
 
