@@ -46,6 +46,8 @@ from .params import Inputs, PlantParams
 
 #: the Courant number c h/Δx above which RK4 on the staggered grid is unstable
 COURANT_LIMIT = math.sqrt(2.0)
+#: RK4's weights of the stage sums h/2 k_1, h/2 k_2, h k_3, h k_4
+_RK4_WEIGHTS = np.array([1.0 / 3.0, 2.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0])
 
 
 def path_geometry(M, V, rho):
@@ -87,6 +89,72 @@ class Profiles(NamedTuple):
     p_a: np.ndarray
     x_q_a: np.ndarray
     q_a: np.ndarray
+
+
+class _OneRun:
+    """One run's rates as one product A φ of the features φ = [x, q|q| of every cell,
+    (q_bit + q_res)|q_bit + q_res|, q_choke (1e), u, 1], and its RK4 step on preallocated
+    buffers: each stage's product is taken with A scaled by the stage's step, so that the
+    next stage's state is one sum."""
+
+    def __init__(self, a: np.ndarray, m: int, n2: int, q_res, K_c, p_0) -> None:
+        self.a = a
+        size = m + 3
+        self.phi = np.zeros(a.shape[1])
+        self.phi[-1] = 1.0
+        self.x = self.phi[:size]  # the state at which the rates are taken
+        self.q = self.phi[1:m:2]  # the cells' flows
+        self.qq = self.phi[size:size + n2]  # their q|q|
+        self.i_bit, self.i_ann, self.i_choke, self.i_u = n2, size + n2, size + n2 + 1, \
+            size + n2 + 2  # q_bit, the bit cell's annulus q|q|, q_choke, u in φ
+        self.i_p_choke, self.i_z = m - 1, m
+        self.q_res, self.K_c, self.p_0 = q_res, K_c, p_0
+        self.s = np.empty((4, size))  # the stages' rates times their steps
+        self.s_rows = tuple(self.s)
+        self.h = math.nan
+        self.a_half = self.a_full = a
+
+    def _features(self) -> None:
+        """φ's nonlinear entries from its state part."""
+        phi = self.phi
+        np.abs(self.q, out=self.qq)
+        np.multiply(self.qq, self.q, out=self.qq)
+        q_ann = phi.item(self.i_bit) + self.q_res
+        phi[self.i_ann] = q_ann * abs(q_ann)
+        phi[self.i_choke] = self.K_c * clip(phi.item(self.i_z), 0.0, 1.0) * orifice_root(
+            phi.item(self.i_p_choke) - self.p_0)  # (1e)
+
+    def rates(self, x: np.ndarray, u) -> np.ndarray:
+        """dX/dt at x with the actuator input u."""
+        self.x[:] = x
+        self.phi[self.i_u] = u
+        self._features()
+        return self.a @ self.phi
+
+    def advance(self, x: np.ndarray, u, h: float, steps: int) -> np.ndarray:
+        """x after ``steps`` RK4 steps of h (s) with u held: the stage sums h/2 k_1, h/2 k_2,
+        h k_3, h k_4 and x + (s_1 + 2 s_2 + s_3)/3 + s_4/6."""
+        if h != self.h:
+            self.h, self.a_half, self.a_full = h, 0.5 * h * self.a, h * self.a
+        y, phi, a_half, a_full, features = self.x, self.phi, self.a_half, self.a_full, \
+            self._features
+        s1, s2, s3, s4 = self.s_rows
+        phi[self.i_u] = u
+        for _ in range(steps):
+            y[:] = x
+            features()
+            np.dot(a_half, phi, out=s1)
+            np.add(x, s1, out=y)
+            features()
+            np.dot(a_half, phi, out=s2)
+            np.add(x, s2, out=y)
+            features()
+            np.dot(a_full, phi, out=s3)
+            np.add(x, s3, out=y)
+            features()
+            np.dot(a_full, phi, out=s4)
+            x = x + np.dot(_RK4_WEIGHTS, self.s)
+        return x
 
 
 class DistributedHydraulics:
@@ -134,27 +202,34 @@ class DistributedHydraulics:
         self.in_top = i.q_back - i.Va_dot  # flows into the top annulus node besides the choke
         wn = p.actuator_wn
         self.wn2, self.two_zeta_wn = wn * wn, 2.0 * p.actuator_zeta * wn
-        self._linear = self._linear_part() if ones.shape == () else None
+        n2, ca, cd = 2 * n - 1, p.M_d / p.M, p.M_a / p.M  # eq. (6): the bit cell's weights
+        self._bit = (ca, cd, ca * p.F_a / n, cd * p.F_d / n,
+                     (ca * p.rho_a + cd * p.rho_d) * gh)
+        self._one = self._fused_part(n2) if ones.shape == () else None
 
-    def _linear_part(self) -> tuple[np.ndarray, np.ndarray]:
-        """One run: (J, b) of the rates' affine part J x + b (the chain's coupling, the pump,
-        the top node's other inflows, the heads, the reservoir flow, the actuator without u):
-        one matrix product in place of the chain's slices (the same terms; the batch keeps
-        the slices, each run with its own coefficients)."""
-        m, w = self.size, self.w
-        jac = np.zeros((m + 3, m + 3))
+    def _fused_part(self, n2: int) -> _OneRun:
+        """One run: the rates' matrix over the features (:class:`_OneRun`), the same terms as
+        the batch's slices (whose runs each have their own coefficients)."""
+        m, w, n = self.size, self.w, self.n
+        size, cells = m + 3, 2 * n - 1
+        fa, qc, u, one = size + cells, size + cells + 1, size + cells + 2, size + cells + 3
+        a = np.zeros((size, one + 1))
         i = np.arange(m)
-        jac[i[1:], i[1:] - 1] = w[1:]
-        jac[i[:-1], i[:-1] + 1] = -w[:-1]
-        jac[m, m + 1] = 1.0
-        jac[m + 1, m] = -self.wn2
-        jac[m + 1, m + 1] = -self.two_zeta_wn
-        b = np.zeros(m + 3)
-        b[1:m:2] = self.wg
-        b[0] += w[0] * self.q_pump
-        b[m - 1] += w[m - 1] * self.in_top
-        b[2 * self.n] += self.res
-        return jac, b
+        a[i[1:], i[1:] - 1] = w[1:]  # the chain's coupling w_i (X_{i−1} − X_{i+1})
+        a[i[:-1], i[:-1] + 1] = -w[:-1]
+        a[1:m:2, one] = self.wg  # the constant rates: heads, pump, top inflows, reservoir
+        a[0, one] += w[0] * self.q_pump
+        a[m - 1, one] += w[m - 1] * self.in_top
+        a[2 * n, one] += self.res  # N = 1: the top annulus node too
+        a[m - 1, qc] = -w[m - 1]
+        a[i[1:m:2], size + np.arange(cells)] = -self.wf
+        a[n2, fa] = -self.wf_bit
+        a[m, m + 1] = 1.0  # F(s)
+        a[m + 1, m] = -self.wn2
+        a[m + 1, m + 1] = -self.two_zeta_wn
+        a[m + 1, u] = self.wn2
+        a[m + 2, qc] = 1.0  # the volume out through the choke
+        return _OneRun(a, m, n2, self.q_res, self.K_c, self.p_0)
 
     def lift(self, p_pump, p_choke, q_bit, z_c, z_c_dot) -> np.ndarray:
         """A state from the lumped one: pressures linear in the cell index between p_pump,
@@ -177,6 +252,8 @@ class DistributedHydraulics:
 
     def rates(self, x: np.ndarray, u) -> np.ndarray:
         """dX/dt at state x with the actuator input u (opening)."""
+        if self._one is not None:
+            return self._one.rates(x, u)
         m, n2 = self.size, 2 * self.n - 1
         z, z_dot = x[m], x[m + 1]
         q_choke = self.K_c * clip(z, 0.0, 1.0) * orifice_root(x[m - 1] - self.p_0)  # (1e)
@@ -185,16 +262,6 @@ class DistributedHydraulics:
         loss *= flows
         loss *= self.wf
         q_ann = x[n2] + self.q_res
-        if self._linear is not None:
-            jac, b = self._linear
-            d = jac @ x
-            d += b
-            d[1:m:2] -= loss
-            d[n2] -= self.wf_bit * q_ann * abs(q_ann)
-            d[m - 1] -= self.w[m - 1] * q_choke
-            d[m + 1] += self.wn2 * u
-            d[m + 2] = q_choke
-            return d
         d = np.empty_like(x)
         chain = d[:m]
         np.subtract(x[:m - 2], x[2:m], out=chain[1:-1])
@@ -213,6 +280,8 @@ class DistributedHydraulics:
     def advance(self, x: np.ndarray, u, h: float, steps: int) -> np.ndarray:
         """x after ``steps`` RK4 steps of h (s) with the input u held."""
         h2, h6 = 0.5 * h, h / 6.0
+        if self._one is not None:
+            return self._one.advance(x, u, h, steps)
         f = self.rates
         for _ in range(steps):
             a = f(x, u)
@@ -223,13 +292,15 @@ class DistributedHydraulics:
         return x
 
     def p_bit(self, x: np.ndarray):
-        """Bottomhole pressure (bar): eq. (6) on the bit cell, between its two nodes."""
-        p, n = self.params, self.n
-        q_bit = x[2 * n - 1]
-        q_ann = q_bit + self.inputs.q_res
-        gh = p.g * p.h_bit / n
-        return (p.M_d * (x[2 * n] + p.F_a / n * q_ann * abs(q_ann) + p.rho_a * gh)
-                + p.M_a * (x[2 * n - 2] - p.F_d / n * q_bit * abs(q_bit) + p.rho_d * gh)) / p.M
+        """Bottomhole pressure (bar): eq. (6) on the bit cell, between its two nodes (one run:
+        a Python float)."""
+        n = self.n
+        ca, cd, fa, fd, head = self._bit
+        at = x.item if x.ndim == 1 else x.__getitem__
+        q_bit = at(2 * n - 1)
+        q_ann = q_bit + self.q_res
+        return (ca * at(2 * n) + cd * at(2 * n - 2) + fa * q_ann * abs(q_ann)
+                - fd * q_bit * abs(q_bit) + head)
 
     def stored(self, x: np.ndarray):
         """Σ compliance × pressure over the nodes (m³·bar/bar = m³): the mud the grid holds
