@@ -16,7 +16,10 @@ default), the two measured alternately, best of ``--repeats``:
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
+import shlex
+import sys
 import time
 
 from benchlib import emit, figure, log, parser
@@ -123,6 +126,13 @@ def main() -> int:
                    help="Monte Carlo scenario duration (100 s)")
     args = p.parse_args()
     emit(measure(args.segments, args.repeats, args.runs, args.duration), args.json)
+    if args.json is not None:  # where the figures come from, beside them
+        from mpd_rig.provenance import provenance
+
+        figs = json.loads(args.json.read_text(encoding="utf-8"))
+        meta = {**provenance(), "command": shlex.join(["python", *sys.argv])}
+        args.json.write_text(json.dumps({"meta": meta, **figs}, indent=2) + "\n",
+                             encoding="utf-8")
     return 0
 
 
