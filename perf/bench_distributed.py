@@ -125,12 +125,13 @@ def main() -> int:
     p.add_argument("--duration", type=float, default=100.0,
                    help="Monte Carlo scenario duration (100 s)")
     args = p.parse_args()
-    emit(measure(args.segments, args.repeats, args.runs, args.duration), args.json)
-    if args.json is not None:  # where the figures come from, beside them
+    figs = measure(args.segments, args.repeats, args.runs, args.duration)
+    emit(figs, None)
+    if args.json is not None:  # the figures with where they come from beside them
         from mpd_rig.provenance import provenance
 
-        figs = json.loads(args.json.read_text(encoding="utf-8"))
         meta = {**provenance(), "command": shlex.join(["python", *sys.argv])}
+        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"meta": meta, **figs}, indent=2) + "\n",
                              encoding="utf-8")
     return 0
