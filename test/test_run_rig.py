@@ -22,10 +22,17 @@ TIMEOUT = 240.0  # wall s for a short run on a loaded 2-core machine
 NODES = ("plant", "estimator", "controller", "monitor", "recorder")
 
 
+def _as_from_a_terminal() -> None:
+    """SIGINT at its default in the child, as in a command typed at a terminal: bash cannot trap
+    a signal ignored on its entry, and a pytest started as a background job of a shell without
+    job control (``pytest ... &`` in a script) has SIGINT ignored, which its children inherit."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(domain_id: int, out: Path, *args: str, env: dict | None = None) -> subprocess.Popen:
     return subprocess.Popen(["bash", str(RUN_RIG), "--domain", str(domain_id), "--out", str(out),
                              "--quiet", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, cwd=ROOT, env=env)
+                            text=True, cwd=ROOT, env=env, preexec_fn=_as_from_a_terminal)
 
 
 def _stand_ins(folder: Path, scripts: dict[str, str]) -> dict[str, str]:
