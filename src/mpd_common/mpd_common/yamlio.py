@@ -17,7 +17,12 @@ _FLOAT_12 = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?(?:[eE][-+]?[0
     |\.(?:nan|NaN|NAN))$""", re.X)
 
 
-class Loader(yaml.SafeLoader):
+#: libyaml's parser where PyYAML has it (about ten times faster); the resolution below is
+#: PyYAML's own Python code on either parser
+_SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class Loader(_SafeLoader):
     """Safe loader whose floats follow YAML 1.2 (``1e9`` is 1000000000.0, ``340`` stays int)."""
 
 
