@@ -55,6 +55,28 @@ _mpd_setup_env() (
         set -e
         return "$rc"
     }
+    # pip's configured package sources (pip config: files and PIP_* variables) as uv options:
+    # index-url, extra-index-url and find-links, without local folders that do not exist
+    # (pip warns about those and goes on; uv would stop)
+    uv_index_args() {
+        local key opt value src
+        for key in index-url extra-index-url find-links; do
+            case "$key" in
+                index-url) opt=--index-url ;;
+                extra-index-url) opt=--extra-index-url ;;
+                find-links) opt=--find-links ;;
+            esac
+            value="$("$VENV/bin/python" -m pip config list 2>/dev/null \
+                | sed -n "s/^[^.]*\.$key='\(.*\)'\$/\1/p" | tail -n 1)"
+            for src in $value; do
+                case "$src" in
+                    file://*) [ -d "${src#file://}" ] || continue ;;
+                    /*) [ -e "$src" ] || continue ;;
+                esac
+                printf '%s\n%s\n' "$opt" "$src"
+            done
+        done
+    }
     # Hash of a file tree (paths + contents), without build products and tests.
     tree_hash() {
         local dir
@@ -119,8 +141,26 @@ _mpd_setup_env() (
         local pip_pin
         pip_pin="$(grep -iE '^pip==' "$REQ" || true)"
         if [ -n "$pip_pin" ]; then vpip install -q "$pip_pin"; fi
-        log "installing $(grep -cvE '^\s*(#|$)' "$REQ") pinned packages from requirements/requirements.txt (about 30 s) ..."
-        vpip install -q --no-deps -r "$REQ"
+        # uv (pinned in the lock) installs the lock several times faster than pip: it downloads
+        # in parallel. It is given pip's configured indexes and wheel folders; if it is
+        # unavailable or fails, pip installs the same lock.
+        local n_pins uv_pin installed=0 uv_args=()
+        mapfile -t uv_args < <(uv_index_args)
+        n_pins="$(grep -cvE '^\s*(#|$)' "$REQ")"
+        uv_pin="$(grep -iE '^uv==' "$REQ" || true)"
+        if [ -n "$uv_pin" ] && vpip install -q "$uv_pin"; then
+            log "installing $n_pins pinned packages from requirements/requirements.txt with uv (about 30 s) ..."
+            if "$VENV/bin/uv" pip install --python "$VENV/bin/python" --no-deps --compile-bytecode \
+                    --quiet "${uv_args[@]}" -r "$REQ"; then
+                installed=1
+            else
+                log "uv could not install the lock (above): installing it with pip instead"
+            fi
+        fi
+        if [ "$installed" = 0 ]; then
+            log "installing $n_pins pinned packages from requirements/requirements.txt with pip (about 2 min) ..."
+            vpip install -q --no-deps -r "$REQ"
+        fi
         vpip check >/dev/null || { vpip check || true; die "the lock is inconsistent (pip check above): regenerate it with scripts/freeze_requirements.sh"; }
         stamp_set location "$VENV"
         stamp_set requirements "$REQ_HASH"
