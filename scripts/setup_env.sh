@@ -142,8 +142,9 @@ _mpd_setup_env() (
         pip_pin="$(grep -iE '^pip==' "$REQ" || true)"
         if [ -n "$pip_pin" ]; then vpip install -q "$pip_pin"; fi
         # uv (pinned in the lock) installs the lock several times faster than pip: it downloads
-        # in parallel. It is given pip's configured indexes and wheel folders; if it is
-        # unavailable or fails, pip installs the same lock.
+        # in parallel. It is given pip's configured indexes and wheel folders, all searched for
+        # each pin as pip does (uv's default takes a package from the first index that has
+        # it); if it is unavailable or fails, pip installs the same lock.
         local n_pins uv_pin installed=0 uv_args=()
         mapfile -t uv_args < <(uv_index_args)
         n_pins="$(grep -cvE '^\s*(#|$)' "$REQ")"
@@ -151,7 +152,7 @@ _mpd_setup_env() (
         if [ -n "$uv_pin" ] && vpip install -q "$uv_pin"; then
             log "installing $n_pins pinned packages from requirements/requirements.txt with uv (about 30 s) ..."
             if "$VENV/bin/uv" pip install --python "$VENV/bin/python" --no-deps --compile-bytecode \
-                    --quiet "${uv_args[@]}" -r "$REQ"; then
+                    --index-strategy unsafe-best-match --quiet "${uv_args[@]}" -r "$REQ"; then
                 installed=1
             else
                 log "uv could not install the lock (above): installing it with pip instead"
