@@ -272,12 +272,14 @@ def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros
             forks.kill()
             pytest.fail(f"stock publisher {i} exited {code}: {forks.stderr.read()}")
         sent.append((f"stock-{i}", node))
+        # the next one once this one's refusal is in, as a user sends a command after the
+        # reply to the last one (a lost event waits its 15 s and is counted below)
+        deadline = time.monotonic() + 15.0
+        while f"stock-{i}" not in {c.source for c in tester.changes} \
+                and time.monotonic() < deadline:
+            tester.executor.spin_once(timeout_sec=0.05)
     forks.stdin.close()
     assert forks.wait(30.0) == 0, forks.stderr.read()
-    deadline = time.monotonic() + 30.0
-    while not {c.source for c in tester.changes} >= {s for s, _ in sent} \
-            and time.monotonic() < deadline:
-        tester.executor.spin_once(timeout_sec=0.05)
     lost = [s for s, _ in sent if s not in {c.source for c in tester.changes}]
     assert not lost, f"{len(lost)} of 50 events did not reach their node: {lost}"
     for source, node in sent:
