@@ -25,6 +25,10 @@
 #   --observers-together   record in the monitor's process (one process for both observers:
 #                          lock-step 15-20 % faster; docs/performance.md); its log is the
 #                          monitor's
+#   --live [[HOST:]PORT]   serve the run to Foxglove as it goes: a Foxglove WebSocket server
+#                          in the monitor on HOST:PORT (default 127.0.0.1:8765; PORT 0: a free
+#                          one, in the monitor's log); open ws://HOST:PORT in Foxglove with
+#                          the layout config/foxglove_layout.json
 #   --quiet                no progress lines
 # Ctrl-C stops every process cleanly. Exit status: 0 when the run completed, 1 when a node
 # died (the message names it; its log is in the run folder), 2 on bad arguments. A process
@@ -48,6 +52,7 @@ TOGETHER=()
 WELL="$ROOT/config/well.yaml"
 CONTROLLER=""
 CONTROLLER_PARAMS=""
+LIVE=""
 declare -A PARAMS=([plant]="$ROOT/config/plant.yaml" [estimator]="$ROOT/config/estimator.yaml"
                    [controller]="$ROOT/config/controller.yaml")
 
@@ -69,6 +74,7 @@ while [[ $# -gt 0 ]]; do
         --controller) CONTROLLER="${2:?}"; shift 2 ;;
         --well) WELL="${2:?}"; shift 2 ;;
         --quiet) QUIET=--quiet; shift ;;
+        --live) if [[ $# -gt 1 && "$2" != -* ]]; then LIVE="$2"; shift 2; else LIVE=8765; shift; fi ;;
         --no-record) RECORD=0; shift ;;
         --max-bag-duration|--max-bag-size) SPLIT+=("$1" "${2:?}"); shift 2 ;;
         --observers-together) TOGETHER=(--observers-together); shift ;;
@@ -149,6 +155,7 @@ done
 PLAN+=(--well-file "$WELL")
 [[ -z "$CONTROLLER" ]] || PLAN+=(--controller "$CONTROLLER")
 [[ -z "$DESIGN" ]] || PLAN+=(--design "$DESIGN")
+[[ -z "$LIVE" ]] || PLAN+=(--live "$LIVE")
 PLAN_TEXT="$(mpd-rig-plan "${PLAN[@]}")" || die "could not plan the rig"
 while IFS=$'\t' read -r -a CMD; do
     start "${CMD[@]}"

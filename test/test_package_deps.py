@@ -15,10 +15,12 @@ KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yam
         "matplotlib": "python3-matplotlib", "mcap": "mcap-ros2-support",
         "mcap_ros2": "mcap-ros2-support", "hypothesis": "python3-hypothesis",
         "pytest": "python3-pytest", "rosbags": "python3-rosbags-pip",
-        "grimp": "python3-grimp-pip"}
+        "grimp": "python3-grimp-pip", "foxglove": "python3-foxglove-sdk-pip",
+        "tornado": "python3-tornado"}
 #: used without an import: pytest plugins the suite's configuration loads
 PLUGINS = {"python3-pytest-timeout"}
-LOCAL = {"test", "conftest", "benchlib", "netlab"}  # netlab: test/hosts/netlab.py
+LOCAL = {"test", "conftest", "benchlib", "netlab",  # netlab: test/hosts/netlab.py
+         "foxglove_client"}  # test/tools/foxglove_client.py
 
 
 def imported(paths) -> set[str]:

@@ -28,11 +28,15 @@
   <exec_depend>distributed</exec_depend>
   <!-- dask and distributed (mpd-montecarlo on Dask workers) have no rosdep key yet: the
        PyPI names, installed from requirements/requirements.txt -->
+  <!-- the live view's Foxglove WebSocket server (observers/live.py) -->
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>python3-grimp-pip</test_depend>
+  <!-- the WebSocket client of the live view's tests -->
+  <test_depend>python3-tornado</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
 
   <export>

@@ -1,6 +1,6 @@
 """``ros2 launch mpd_rig rig.launch.py [scenario:=NAME] [mode:=lockstep|free] [scale:=N]
 [namespace:=NS] [duration:=S] [record:=true|false] [out:=DIR] [well:=FILE]
-[controller:=CMD] [design:=NAME]``: the whole rig.
+[controller:=CMD] [design:=NAME] [live:=[HOST:]PORT]``: the whole rig.
 
 For users on a full ROS 2 install (launch and launch_ros); ``scripts/run_rig.sh`` stays the
 primary start. Both start what :mod:`mpd_rig.processes.rig_plan` lists, in its order and with its
@@ -51,6 +51,9 @@ ARGUMENTS = {
                    "ours (README: Bring your own controller)"),
     "design": ("", f"named design of our controller: {', '.join(DESIGNS)} (default: the "
                "scenario's, else default)"),
+    "live": ("", "serve the run to Foxglove as it goes, a Foxglove WebSocket server on "
+             "[HOST:]PORT (HOST default 127.0.0.1; config/foxglove_layout.json plots it; "
+             "default: no live view)"),
 }
 
 

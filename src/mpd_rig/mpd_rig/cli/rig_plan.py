@@ -36,6 +36,8 @@ def main(argv: list[str] | None = None) -> int:
                    "your own, started in place of ours")
     p.add_argument("--design", default="", help="named design of our controller "
                    "(default: the scenario's, else default)")
+    p.add_argument("--live", default="", metavar="[HOST:]PORT", help="the monitor serves the "
+                   "run to Foxglove on this address (mpd-monitor --live; default: no live view)")
     p.add_argument("--only", default="", help="comma-separated processes to print (the ones "
                    "of one host, docs/deployment.md, \"Across hosts\"; default: all)")
     p.add_argument("--shell", action="store_true", help="print each process as a shell "
@@ -50,7 +52,8 @@ def main(argv: list[str] | None = None) -> int:
                      {node: str(Path(f).resolve()) for node, f in args.params_file},
                      well_file=str(Path(args.well_file).resolve()) if args.well_file else None,
                      controller_command=shlex.split(args.controller),
-                     observers_together=args.observers_together, design=args.design)
+                     observers_together=args.observers_together, design=args.design,
+                     live=args.live)
     except ValueError as exc:
         print(f"mpd-rig-plan: error: {exc}", file=sys.stderr)
         return 2

@@ -38,6 +38,7 @@ from rclpy.node import Node
 
 from ..timeseries import COLUMNS, CsvWriter
 from .assembly import RunAssembler
+from .live import LiveView, parse_address
 from .readiness import NO_STATE_OPTION, ProgressReporter, TopsideGate, required
 
 _NAN = math.nan
@@ -90,9 +91,10 @@ class Monitor(Node):
 
     def __init__(self, name: str = "monitor", quiet: bool = False,
                  csv: Path | None = None, controller_state: bool = True,
-                 set_point: SetPoint | None = None) -> None:
+                 set_point: SetPoint | None = None, live: LiveView | None = None) -> None:
         """``set_point``: r for the progress line while no controller state has come
-        (default: the well's)."""
+        (default: the well's); ``live``: serves the final rows and the alarms as they come
+        (closed with the monitor)."""
         super().__init__(name)
         self.set_point = set_point or SetPoint()
         self.quiet = quiet
@@ -102,6 +104,7 @@ class Monitor(Node):
         self._seen = 0
         self.run = RunAssembler(controller_state=controller_state)
         self.writer = CsvWriter(csv, COLUMNS) if csv else None
+        self.live = live
         self._last_store = 0.0
         self.status: RigStatus | None = None
         self.plant_seen = False
@@ -150,6 +153,8 @@ class Monitor(Node):
         text = f": {m.message}" if m.active and m.message else ""
         print(f"t = {from_time_msg(m.header.stamp):8.2f} s  {state} {m.node}/{m.code}{text}",
               flush=True)
+        if self.live is not None:
+            self.live.alarm(from_time_msg(m.header.stamp), m.node, m.code, m.active, m.message)
 
     def _on_status(self, m: RigStatus) -> None:
         if not m.running and m.step > 0 and (self.status is None or self.status.running):
@@ -205,6 +210,8 @@ class Monitor(Node):
         rows = self.run.pop_final()
         if self.writer is not None:
             self.writer.append(rows)
+        if self.live is not None:
+            self.live.publish(rows)
 
     def spin_once(self, executor) -> None:
         """Main-loop body: collect, store, print progress; once the run ended, drain what is
@@ -230,6 +237,9 @@ class Monitor(Node):
     def close(self) -> None:
         """Append the remaining rows and close the CSV, if asked for; report late values."""
         rows = self.run.pop_all()
+        if self.live is not None:
+            self.live.publish(rows)
+            self.live.close()
         if self.writer is not None:
             self.writer.append(rows)
             self.writer.close()
@@ -264,21 +274,42 @@ def main(argv: list[str] | None = None) -> int:
                         "folder, as `mpd-record BAG` would, with a node named recorder in this "
                         "process (one process for both observers: the rig's publishers deliver "
                         "to one process less); the bag is closed when the monitor ends")
+    parser.add_argument("--live", metavar="[HOST:]PORT", help="serve the run to Foxglove as it "
+                        "goes: a Foxglove WebSocket server on HOST (default 127.0.0.1), PORT "
+                        "(0: a free one); config/foxglove_layout.json plots it")
     add_split_arguments(parser)
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
     if args.bag is None and (args.max_bag_duration or args.max_bag_size):
         parser.error("--max-bag-duration and --max-bag-size need --bag")
     state = not args.no_controller_state
     set_point = SetPoint(args.scenario, args.well)
+    try:
+        address = parse_address(args.live) if args.live is not None else None
+    except ValueError as exc:
+        parser.error(str(exc))
+
+    def monitor() -> Monitor:
+        """The monitor, with its live view if asked for (a port in use: OSError)."""
+        live = LiveView(*address, report=lambda text: print(
+            f"mpd-monitor: live view: {text}", flush=True)) if address else None
+        if live is not None:
+            print(f"mpd-monitor: live view on {live.url} (Foxglove: Open connection, "
+                  f"Foxglove WebSocket)", flush=True)
+        try:
+            return Monitor(args.name, args.quiet, args.csv, state, set_point, live)
+        except BaseException:
+            if live is not None:
+                live.close()
+            raise
 
     def nodes() -> list[Node]:
         if args.bag is None:
-            return [Monitor(args.name, args.quiet, args.csv, state, set_point)]
+            return [monitor()]
         # the recorder first: a bag folder it refuses leaves the CSV untouched
         recorder = Recorder(args.bag, max_duration=args.max_bag_duration,
                             max_size=args.max_bag_size, controller_state=state)
         try:
-            return [Monitor(args.name, args.quiet, args.csv, state, set_point), recorder]
+            return [monitor(), recorder]
         except BaseException:  # whatever stops the monitor: the bag is closed, then re-raised
             recorder.close()
             recorder.destroy_node()

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from mpd_l1_controller.designs import design_values
 
+from ..observers.live import parse_address
 from ..observers.readiness import NO_STATE_OPTION
 from ..scenarios import config_dir
 
@@ -86,6 +87,8 @@ class RigRun:
     #: with a monitor and a recorder: run the recorder as a second node of the monitor's
     #: process (``mpd-monitor --bag``), one process for both observers (faster lock-step)
     observers_together: bool = False
+    #: the monitor's live view, ``[HOST:]PORT`` (``mpd-monitor --live``; "": none)
+    live: str = ""
 
     def __post_init__(self) -> None:
         if self.mode is not None and self.mode not in MODES:
@@ -103,6 +106,10 @@ class RigRun:
                 raise ValueError("a design is for the rig's own controller, not for a "
                                  "controller command of your own")
             design_values(self.design)  # a ValueError names the known designs
+        if self.live:
+            parse_address(self.live)  # a ValueError says what an address is
+            if self.csv is None:
+                raise ValueError("the live view is served by the monitor: it needs one (a csv)")
 
     def started(self) -> list[RigNode]:
         """The processes of this run, in start order (an external controller as the
@@ -128,6 +135,7 @@ class RigRun:
                 args += ["--scenario", self.scenario_file] if self.scenario_file else []
             if self._recorder_in_monitor():
                 args += ["--bag", str(self.bag), *self.bag_split]
+            args += ["--live", self.live] if self.live else []
             return args + (["--ros-args", *ros] if ros else [])
         if node.name == "recorder":
             args = [str(self.bag), *self.bag_split, *no_state]
@@ -197,7 +205,8 @@ def launch_run(values: Mapping[str, str], now: datetime | None = None) -> RigRun
     """The run that ``launch/rig.launch.py`` starts, from its launch arguments (text):
     scenario, mode, scale, namespace, duration ("" = the scenario's), record, out ("" = a new
     folder, :func:`run_folder`), well ("" = the installed config's), controller ("" = ours,
-    else a command line) and design ("" = the scenario's, else the default)."""
+    else a command line), design ("" = the scenario's, else the default) and live ("" = no
+    live view, else ``[HOST:]PORT``)."""
     from ..scenarios import get_scenario, scenario_path
 
     scenario = scenario_path(values["scenario"]).resolve()
@@ -213,7 +222,7 @@ def launch_run(values: Mapping[str, str], now: datetime | None = None) -> RigRun
                   str(out / "bag") if record == "true" else None,
                   well_file=str(Path(well).resolve()) if well else None,
                   controller_command=shlex.split(values.get("controller", "")),
-                  design=values.get("design", ""))
+                  design=values.get("design", ""), live=values.get("live", ""))
 
 
 #: s: how long a process that ended by itself with exit 0 before the plant may wait for the

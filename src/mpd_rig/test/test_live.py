@@ -1,0 +1,168 @@
+"""The live view (mpd_rig.observers.live) with a Foxglove WebSocket client: the channels it
+advertises, the values it serves (exactly the rows given, NaN kept), the sim time, the alarms,
+a client that never reads, a port in use, and the layout file in config/."""
+
+from __future__ import annotations
+
+import json
+import math
+import socket
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mpd_rig.observers.live import (
+    ALARMS,
+    CHANNELS,
+    LAYOUT_FILE,
+    PLOTS,
+    LiveView,
+    LiveViewError,
+    layout_json,
+    parse_address,
+)
+from mpd_rig.timeseries import COLUMNS
+
+ROOT = Path(__file__).resolve().parents[3]
+sys.path.insert(0, str(ROOT / "test" / "tools"))
+from foxglove_client import FoxgloveClient  # noqa: E402
+
+
+def _rows(n: int, t0: float = 1.0) -> dict[str, np.ndarray]:
+    """n rows of every column, each value distinct (column index + step / 7), one NaN."""
+    steps = np.arange(n)
+    cols = {c: i + steps / 7.0 for i, c in enumerate(COLUMNS)}
+    cols["t"] = t0 + steps * 0.01
+    cols["r"][:1] = math.nan  # no controller state yet
+    return cols
+
+
+@pytest.fixture
+def view():
+    live = LiveView(port=0)
+    yield live
+    live.close()
+
+
+@pytest.fixture
+def client(view):
+    c = FoxgloveClient(view.url)
+    c.until(lambda: len(c.channels) == len(CHANNELS) + 1, 10.0, "the advertised channels")
+    yield c
+    c.close()
+
+
+def _subscribed(view: LiveView, topics) -> bool:
+    return all(view.samples[t].has_sinks() if t in view.samples else view.alarms.has_sinks()
+               for t in topics)
+
+
+def _subscribe(view: LiveView, client: FoxgloveClient, topics) -> None:
+    client.subscribe(topics)
+    client.until(lambda: _subscribed(view, topics), 10.0, "the subscriptions to arrive")
+
+
+def test_every_column_is_in_one_channel_and_the_channels_are_advertised(view, client):
+    assert sorted(c for cols in CHANNELS.values() for c in cols) == sorted(COLUMNS[1:])
+    assert set(client.channels) == {*CHANNELS, ALARMS}
+    assert "time" in client.server_info["capabilities"]  # the clock follows sim time
+    for topic, columns in CHANNELS.items():
+        channel = client.channels[topic]
+        assert (channel["encoding"], channel["schemaEncoding"]) == ("cdr", "ros2msg")
+        fields = [line.split()[1] for line in channel["schema"].splitlines()
+                  if line and not line.startswith("#")]
+        assert fields == ["t", *columns]
+
+
+def test_subscribed_channels_receive_every_row_exactly_at_its_sim_time(view, client):
+    rows = _rows(50)
+    topics = ["/mpd/live/bottomhole", "/mpd/live/adaptive"]
+    _subscribe(view, client, topics)
+    assert view.publish(rows) == 2 * 50  # the unsubscribed channels are not encoded
+    client.until(lambda: all(len(client.messages[t]) == 50 for t in topics) and client.times,
+                 10.0, "every row on both channels")
+    for topic in topics:
+        for i, got in enumerate(client.messages[topic]):
+            assert got.timestamp == round(rows["t"][i] * 1e9)
+            for c in ("t", *CHANNELS[topic]):
+                want, value = rows[c][i], getattr(got.value, c)
+                assert value == want or (math.isnan(want) and math.isnan(value)), (topic, i, c)
+    assert client.times[-1] == round(rows["t"][-1] * 1e9)
+    assert set(client.messages) == set(topics)
+
+
+def test_alarms_are_served_as_raised_and_cleared(view, client):
+    _subscribe(view, client, [ALARMS])
+    view.alarm(12.5, "controller", "safe_hold", True, "feedback stale")
+    view.alarm(14.0, "controller", "safe_hold", False, "")
+    client.until(lambda: len(client.messages[ALARMS]) == 2, 10.0, "two alarms")
+    raised, cleared = client.messages[ALARMS]
+    assert raised.timestamp == 12_500_000_000
+    assert raised.value == {"t": 12.5, "node": "controller", "code": "safe_hold",
+                            "active": True, "message": "feedback stale"}
+    assert cleared.value["active"] is False
+
+
+@pytest.mark.timeout(60)  # a publisher that waited for the client would hang here
+def test_a_client_that_never_reads_loses_the_oldest_messages_not_the_publisher():
+    view = LiveView(port=0, backlog=1000)
+    idle = FoxgloveClient(view.url)
+    try:
+        idle.until(lambda: len(idle.channels) == len(CHANNELS) + 1, 10.0, "the channels")
+        topic = "/mpd/live/choke"
+        _subscribe(view, idle, [topic])
+        for k in range(20):  # 20 000 messages while the client reads none
+            view.publish(_rows(1000, t0=10.0 * k))
+        assert view.published == 20_000
+        while idle.read(1.0):  # now what the server kept for it
+            pass
+        got = idle.messages[topic]
+        assert len(got) < 20_000  # dropped ...
+        assert got[-1].timestamp == round((190.0 + 999 * 0.01) * 1e9)  # ... the oldest
+    finally:
+        idle.close()
+        view.close()
+
+
+def test_bad_rows_and_alarm_times_are_refused(view):
+    rows = _rows(3)
+    with pytest.raises(ValueError, match="without the columns"):
+        view.publish({c: v for c, v in rows.items() if c != "z_c"})
+    for bad in (math.nan, -1.0):
+        with pytest.raises(ValueError, match="sim times"):
+            view.publish({**rows, "t": np.array([0.0, bad, 1.0])})
+        with pytest.raises(ValueError, match="sim time"):
+            view.alarm(bad, "plant", "x", True, "")
+    assert view.publish(_rows(0)) == 0
+
+
+def test_a_port_in_use_is_a_clear_error():
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(LiveViewError, match=f"cannot serve on 127.0.0.1:{port} .*in use"):
+            LiveView(port=port)
+
+
+def test_addresses_are_host_and_port_with_the_host_local_by_default():
+    assert parse_address("8765") == ("127.0.0.1", 8765)
+    assert parse_address("0.0.0.0:9000") == ("0.0.0.0", 9000)
+    assert parse_address("0") == ("127.0.0.1", 0)
+    for bad in ("", "x", "65536", ":80", "host:", "-1", "80.5"):
+        with pytest.raises(ValueError, match=r"\[HOST:\]PORT"):
+            parse_address(bad)
+
+
+def test_the_layout_file_is_the_layout_and_plots_served_fields():
+    path = ROOT / "config" / LAYOUT_FILE
+    assert path.read_text() == layout_json(), \
+        f"regenerate it: python -m mpd_rig.observers.live > config/{LAYOUT_FILE}"
+    text = json.dumps(json.loads(path.read_text()))
+    plotted = [c for cols in PLOTS.values() for c in cols]
+    assert sorted(plotted) == sorted(COLUMNS[1:])  # every served column is plotted once
+    for c in plotted:
+        topic = next(t for t, cols in CHANNELS.items() if c in cols)
+        assert f'"{topic}.{c}"' in text
+    assert f'"topicPath": "{ALARMS}"' in text
