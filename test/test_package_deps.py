@@ -50,7 +50,8 @@ def test_exec_and_test_dependencies_are_exactly_the_imports(pkg):
     tests = imported((ROOT / "src" / pkg / "test").rglob("*.py")) - {pkg} - exec_deps
     extra = test_deps - tests - PLUGINS
     if pkg == "mpd_rig":  # the composing package also declares what the suite in test/ needs
-        tests |= imported([*(ROOT / "test").glob("*.py"), ROOT / "conftest.py"]) - exec_deps \
+        tests |= imported([*(ROOT / "test").glob("*.py"), *(ROOT / "test" / "tools").glob("*.py"),
+                            ROOT / "conftest.py"]) - exec_deps \
             - set(PACKAGES) - {"mpd_interfaces"}
         extra = test_deps - tests - PLUGINS
     assert tests <= test_deps, f"tests import undeclared {sorted(tests - test_deps)}"

@@ -104,6 +104,23 @@ def test_a_design_is_our_controllers_parameter():
         (n.name, a) for n, a in RigRun().plan())["controller"])
 
 
+def test_the_live_view_is_the_monitors_option():
+    plan = dict((n.name, a) for n, a in RigRun(live="0.0.0.0:9000", namespace="rig2").plan())
+    monitor = plan["monitor"]
+    assert monitor[monitor.index("--live"):monitor.index("--ros-args")] == ["--live",
+                                                                             "0.0.0.0:9000"]
+    assert not any("--live" in argv for name, argv in plan.items() if name != "monitor")
+    assert "--live" not in dict((n.name, a) for n, a in RigRun().plan())["monitor"]
+    with pytest.raises(ValueError, match="served by the monitor"):
+        RigRun(csv=None, live="8765")
+    with pytest.raises(ValueError, match=r"\[HOST:\]PORT"):
+        RigRun(live="host:")
+    out = subprocess.run([executable("mpd-rig-plan"), "--csv", "t.csv", "--live", "8766"],
+                         capture_output=True, text=True, timeout=60, check=True).stdout
+    assert "\t--live\t8766" in next(line for line in out.splitlines()
+                                     if line.startswith("monitor"))
+
+
 def test_every_executable_is_a_console_script_of_its_package():
     for node in NODES:
         setup = (ROOT / "src" / node.package / "setup.py").read_text()
@@ -124,6 +141,7 @@ def test_the_launch_file_declares_what_launch_run_reads():
     assert run.scenario_file == str(scenario_path(DEFAULT_SCENARIO).resolve())
     assert defaults["scenario"] == DEFAULT_SCENARIO and run.design == ""
     assert launch_run({**defaults, "design": "gentle"}).design == "gentle"
+    assert run.live == "" and launch_run({**defaults, "live": "8765"}).live == "8765"
     assert run.duration > 0 and run.mode == "lockstep" and run.bag.endswith("bag")
     assert launch_run({**defaults, "record": "false", "duration": "30"}).bag is None
     with pytest.raises(ValueError, match="record"):

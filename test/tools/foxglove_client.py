@@ -17,6 +17,7 @@ from tornado.websocket import websocket_connect
 
 SUBPROTOCOL = "foxglove.sdk.v1"
 _MESSAGE_DATA, _TIME = 1, 2  # binary opcodes of the server
+_POLL = 0.1  # s: how often :meth:`FoxgloveClient.until` checks its condition without messages
 
 
 @dataclass
@@ -60,13 +61,16 @@ class FoxgloveClient:
         """Read until ``done()`` is true; TimeoutError naming ``what`` after ``timeout`` s,
         ConnectionError if the server closes the connection before."""
         async def take() -> None:
-            async with asyncio.timeout(timeout):
-                while not done():
-                    self._take(await self.conn.read_message())
-        try:
-            self.loop.run_until_complete(take())
-        except TimeoutError:
-            raise TimeoutError(f"timed out after {timeout} s waiting for {what}") from None
+            deadline = self.loop.time() + timeout
+            while not done():  # checked at least every _POLL s, messages or not
+                if self.loop.time() > deadline:
+                    raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
+                try:
+                    data = await asyncio.wait_for(self.conn.read_message(), _POLL)
+                except TimeoutError:
+                    continue
+                self._take(data)
+        self.loop.run_until_complete(take())
 
     def _take(self, data: str | bytes | None) -> None:
         """Dispatch one message of the server (None: the connection is closed)."""
