@@ -31,10 +31,18 @@ script's ``one_run`` under DIR's python, see benchlib.run_on), alternating this,
 run, so both share the machine's conditions; figures ``NAME.baseline``. The baseline is not
 profiled. ``--compare-executors`` adds, on each side, the runs without observers with every
 node under rclpy's SingleThreadedExecutor (st_node.py).
+
+Live view (``--live``, this checkout only): each repeat adds two runs with observers and the
+monitor's live view (``mpd-monitor --live``, as ``run_rig.sh --live``): one with no client
+(the server alone) and one with a Foxglove client subscribed to every channel before time
+starts (live_client.py, as Foxglove with the layout open; its CPU is counted apart), against
+the runs with observers of the same repeats: the live view's cost. The figures that state the
+targets are those of the runs without it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pstats
 import re
@@ -83,12 +91,37 @@ DRAIN_TIMEOUT = 60.0  # s wall for the monitor to finish after the plant
 PROFILE_TXT = RESULTS / "lockstep_profile.txt"
 
 
+def start_live(rig, client: bool) -> None:
+    """Start the rig with observers as ``start_rig`` does, the monitor with its live view on
+    a free port; with ``client``, live_client.py subscribed to every channel before the plant
+    starts."""
+    from mpd_rig.processes.launcher import executable, wait_until
+
+    plan = dataclasses.replace(rig.run_plan("timeseries.csv", "bag"), live="127.0.0.1:0")
+    *others, (plant, plant_args) = plan.plan()
+    for node, arguments in others:
+        rig.start(node.name, [executable(node.executable), *arguments])
+    if client:
+        wait_until(lambda: "live view on ws://" in rig.log("monitor"), 60.0,
+                   "the monitor's live view")
+        url = re.search(r"live view on (ws://\S+)", rig.log("monitor"))[1]
+        rig.start("live_client", [sys.executable, str(BENCH / "live_client.py"), url,
+                                  "--out", str(rig.workdir / "live_client.json")])
+        wait_until(lambda: rig.log("monitor").count("subscribed to /mpd/live/") == 6, 60.0,
+                   "the live client's subscriptions")
+    rig.start(plant.name, [executable(plant.executable), *plant_args])
+
+
 def start(rig, observers: bool, executor: str, profile: Path | None,
-          together: bool = False) -> None:
+          together: bool = False, live: str = "") -> None:
     """Start the rig's processes, the plant last: as ``RigProcesses.start_rig`` does (with
-    the recorder in the monitor's process if ``together``), or with the three nodes under
-    st_node.py (``executor='single'``, no observers), or with every process under cProfile
+    the recorder in the monitor's process if ``together``; with the monitor's live view,
+    ``live`` "idle", and a client of it, "client"), or with the three nodes under st_node.py
+    (``executor='single'``, no observers), or with every process under cProfile
     (``profile``: the folder of the profiles)."""
+    if live:
+        start_live(rig, live == "client")
+        return
     if executor == "events" and profile is None:
         if observers:  # estimator, controller, monitor --csv, recorder, plant
             rig.start_rig(bag="bag", observers_together=together)
@@ -114,10 +147,13 @@ def start(rig, observers: bool, executor: str, profile: Path | None,
 
 
 def one_run(tag: str, observers: bool, executor: str = "events", duration: float = DURATION,
-            profile: bool = False, probe: bool = False, together: bool = False) -> dict:
+            profile: bool = False, probe: bool = False, together: bool = False,
+            live: str = "") -> dict:
     """One lock-step run: steps/s, RTF, CPU shares, holds for observers (also seen by
     hold_probe.py if ``probe``), log issues; ``together``: the recorder in the monitor's
-    process (``mpd-monitor --bag``, its CPU counted as the monitor's)."""
+    process (``mpd-monitor --bag``, its CPU counted as the monitor's); ``live``: the
+    monitor's live view, "idle" (no client) or "client" (live_client.py, its CPU and the
+    messages it took in the result)."""
     from mpd_rig.processes.launcher import RigProcesses
 
     waits = ("estimator", "controller", *(OBSERVERS if observers else ()))
@@ -126,7 +162,8 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
                                          "observer_max_lag": MAX_LAG}})
     probe = probe and observers
     watched = ("monitor",) if together else OBSERVERS
-    names = (*NODES, *(watched if observers else ()), *(("hold_probe",) if probe else ()))
+    names = (*NODES, *(watched if observers else ()), *(("hold_probe",) if probe else ()),
+             *(("live_client",) if live == "client" else ()))
     drain = None
     with rig:
         if probe:  # first, so that it has matched the plant's /clock when time starts
@@ -134,7 +171,8 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
                                      str(rig.workdir / "hold_probe.json")])
         if profile:
             (rig.workdir / "profile").mkdir()
-        start(rig, observers, executor, rig.workdir / "profile" if profile else None, together)
+        start(rig, observers, executor, rig.workdir / "profile" if profile else None, together,
+              live)
         poller = CpuPoller(rig, names)
         check_exit(rig, "plant", poller.wait("plant", RUN_TIMEOUT))
         plant_end = time.monotonic()
@@ -150,6 +188,8 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
                 check_exit(rig, "recorder", rig.stop("recorder", signal.SIGTERM))
         if probe:
             check_exit(rig, "hold_probe", rig.stop("hold_probe", signal.SIGTERM))
+        if live == "client":  # it ends when the monitor's server closes the connection
+            check_exit(rig, "live_client", wait_or_dump(rig, "live_client", DRAIN_TIMEOUT))
         rig.stop_all()
         issues = log_issues(rig)
     plant_log = rig.log("plant")
@@ -162,7 +202,10 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
          "cpu": shares, "cpu_wall": cpu_wall, "issues": issues, "other": poller.other_load(),
          "drain": drain, "monitor_samples": int(wrote[1]) if wrote else None,
          "held_logged": float(held_log[1]) if held_log else None,
-         "dir": str(rig.workdir), "holds": None}
+         "dir": str(rig.workdir), "holds": None, "live_received": None}
+    if live == "client":
+        taken = json.loads((rig.workdir / "live_client.json").read_text())["received"]
+        r["live_received"] = sum(n for topic, n in taken.items() if "alarms" not in topic)
     if probe:
         r["holds"] = holds(json.loads((rig.workdir / "hold_probe.json").read_text()),
                            log_time(plant_log, "all nodes matched: starting time"),
@@ -260,8 +303,37 @@ def held(obs: list[dict]) -> tuple[float | None, str]:
             + (f"; PROBE MISSED THE START (first /clock at {late} s)" if late else ""))
 
 
+def live_figures(figs: Figures, obs: list[dict], idle: list[dict], client: list[dict],
+                 sfx: str) -> None:
+    """The live view's cost: its runs against those with observers of the same repeats."""
+    rtf = median([r["rtf"] for r in obs])
+    monitor = 100 * median([r["cpu"]["monitor"] for r in obs])
+    for kind, runs, what in (("live_idle", idle, "the monitor's live view with no client"),
+                             ("live", client, "the monitor's live view and a Foxglove "
+                              "client subscribed to every channel (live_client.py)")):
+        if not runs:
+            continue
+        k_rtf = median([r["rtf"] for r in runs])
+        note = (f"as lockstep.rtf with {what}; median of {len(runs)}: "
+                + ", ".join(f"x{r['rtf']:.1f}" for r in runs)
+                + f" against x{rtf:.1f} without it in the same repeats "
+                f"({100 * (k_rtf / rtf - 1):+.0f} %); monitor CPU "
+                f"{100 * median([r['cpu']['monitor'] for r in runs]):.0f} % core against "
+                f"{monitor:.0f} %; CPU of the median run {cpu_text(middle(runs))}")
+        if kind == "live":
+            sent = [r["steps"] * 5 for r in runs]
+            got = [r["live_received"] for r in runs]
+            note += ("; sample messages the client took: "
+                     + ", ".join(f"{g} of {n}" for g, n in zip(got, sent, strict=True)))
+        lost = [r["monitor_samples"] for r in runs if r["monitor_samples"] != r["steps"]]
+        note += (f"; MONITOR WROTE {lost} SAMPLES, not {runs[0]['steps']}" if lost else "")
+        figure(figs, f"lockstep.{kind}.rtf{sfx}", k_rtf, "x",
+               note + issues_note([i for r in runs for i in r["issues"]]))
+
+
 def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str,
-            together: list[dict] = ()) -> Figures:
+            together: list[dict] = (), live_idle: list[dict] = (),
+            live: list[dict] = ()) -> Figures:
     """The figures of one side's runs (names suffixed ``sfx``)."""
     figs: Figures = {}
     steps = median([r["steps_per_s"] for r in obs])
@@ -304,6 +376,7 @@ def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str,
                + ("met" if t_rtf >= TARGET_RTF else "TARGET MISSED")
                + (f"; MONITOR WROTE {lost} SAMPLES, not {together[0]['steps']}" if lost else "")
                + issues_note([i for r in together for i in r["issues"]]))
+    live_figures(figs, obs, live_idle, live, sfx)
     b_steps = median([r["steps_per_s"] for r in bare])
     figure(figs, f"lockstep.no_observers.steps_per_s{sfx}", b_steps, "steps/s",
            f"the same loop without monitor and recorder; median of {len(bare)}: "
@@ -322,18 +395,23 @@ def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str,
 
 
 def measure(repeats: int = 3, compare: bool = False, baseline: Path | None = None,
-            profile: bool = True, probe: bool = False) -> Figures:
-    runs = {s: {"obs": [], "bare": [], "single": [], "together": []} for s in sides(baseline)}
+            profile: bool = True, probe: bool = False, live: bool = False) -> Figures:
+    runs = {s: {"obs": [], "bare": [], "single": [], "together": [], "live_idle": [],
+                "live": []} for s in sides(baseline)}
     variants = [("obs", True, "events"), ("together", True, "events"),
                 ("bare", False, "events")]
     if compare:
         variants.append(("single", False, "single"))
+    if live:
+        variants += [("live_idle", True, "events"), ("live", True, "events")]
+    options = {"together": {"together": True}, "live_idle": {"live": "idle"},
+               "live": {"live": "client"}}
     for i in range(repeats):
         for kind, observers, executor in variants:
             for side in runs:
-                if kind == "together" and side.root is not None:
+                if kind in options and side.root is not None:
                     continue  # an option of this checkout (a baseline may not have it)
-                extra = {"together": True} if kind == "together" else {}
+                extra = options.get(kind, {})
                 r = run_on(side, one_run, tag=f"lockstep_{kind}_{i + 1}{side.suffix}",
                            observers=observers, executor=executor, probe=probe, **extra)
                 held = (f"; held {r['held_logged']:.2f} s (plant's log)"
@@ -348,7 +426,7 @@ def measure(repeats: int = 3, compare: bool = False, baseline: Path | None = Non
     figs: Figures = {}
     for side, by_kind in runs.items():
         figs.update(figures(by_kind["obs"], by_kind["bare"], by_kind["single"], side.suffix,
-                            by_kind["together"]))
+                            by_kind["together"], by_kind["live_idle"], by_kind["live"]))
     if profile:
         log(f"lock-step: profiled run ({PROFILE_DURATION:g} s sim) ...")
         path, first = profile_run()
@@ -367,11 +445,13 @@ def main() -> int:
     p.add_argument("--no-profile", action="store_true", help="skip the profiled run")
     p.add_argument("--hold-probe", action="store_true",
                    help="also measure the holds for observers from outside (hold_probe.py)")
+    p.add_argument("--live", action="store_true", help="also run with the monitor's live "
+                   "view, without and with a client (its cost)")
     args = p.parse_args()
     if args.call:
         return serve_call(args, globals())
     emit(measure(args.repeats, args.compare_executors, args.baseline, not args.no_profile,
-                 args.hold_probe), args.json)
+                 args.hold_probe, args.live), args.json)
     return 0
 
 

@@ -31,7 +31,9 @@ class Received:
 class FoxgloveClient:
     """Connects at once; :meth:`read` takes what the server sent; :meth:`close` at the end."""
 
-    def __init__(self, url: str, timeout: float = 10.0) -> None:
+    def __init__(self, url: str, timeout: float = 10.0, decode: bool = True) -> None:
+        """``decode`` False: keep each message's payload as bytes."""
+        self.decode = decode
         self.loop = asyncio.new_event_loop()
 
         async def connect():
@@ -81,7 +83,9 @@ class FoxgloveClient:
         elif data[0] == _MESSAGE_DATA:
             sub, stamp = struct.unpack_from("<IQ", data, 1)
             topic = self._subscribed[sub]
-            self.messages[topic].append(Received(stamp, self._decode(topic, data[13:])))
+            payload = data[13:]
+            self.messages[topic].append(
+                Received(stamp, self._decode(topic, payload) if self.decode else payload))
         elif data[0] == _TIME:
             self.times.append(struct.unpack_from("<Q", data, 1)[0])
 

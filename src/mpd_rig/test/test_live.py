@@ -92,6 +92,21 @@ def test_subscribed_channels_receive_every_row_exactly_at_its_sim_time(view, cli
     assert set(client.messages) == set(topics)
 
 
+def test_a_subscribed_client_takes_the_rows_published_just_before_the_close():
+    view = LiveView(port=0)
+    client = FoxgloveClient(view.url, decode=False)
+    try:
+        client.until(lambda: len(client.channels) == len(CHANNELS) + 1, 10.0, "the channels")
+        _subscribe(view, client, ["/mpd/live/bottomhole"])
+        view.publish(_rows(2000))  # the end of a run
+        view.close()
+        with pytest.raises(ConnectionError):
+            client.until(lambda: False, 30.0, "the server to close the connection")
+        assert len(client.messages["/mpd/live/bottomhole"]) == 2000
+    finally:
+        client.close()
+
+
 def test_alarms_are_served_as_raised_and_cleared(view, client):
     _subscribe(view, client, [ALARMS])
     view.alarm(12.5, "controller", "safe_hold", True, "feedback stale")
