@@ -9,6 +9,7 @@ import math
 import socket
 import sys
 from pathlib import Path
+from urllib.parse import quote
 
 import numpy as np
 import pytest
@@ -67,6 +68,7 @@ def test_every_column_is_in_one_channel_and_the_channels_are_advertised(view, cl
     assert sorted(c for cols in CHANNELS.values() for c in cols) == sorted(COLUMNS[1:])
     assert set(client.channels) == {*CHANNELS, ALARMS}
     assert "time" in client.server_info["capabilities"]  # the clock follows sim time
+    assert quote(view.url, safe="") in view.app_url  # the web app opens this server
     for topic, columns in CHANNELS.items():
         channel = client.channels[topic]
         assert (channel["encoding"], channel["schemaEncoding"]) == ("cdr", "ros2msg")
@@ -97,12 +99,12 @@ def test_a_subscribed_client_takes_the_rows_published_just_before_the_close():
     client = FoxgloveClient(view.url, decode=False)
     try:
         client.until(lambda: len(client.channels) == len(CHANNELS) + 1, 10.0, "the channels")
-        _subscribe(view, client, ["/mpd/live/bottomhole"])
-        view.publish(_rows(2000))  # the end of a run
+        _subscribe(view, client, list(CHANNELS))
+        view.publish(_rows(2000))  # the end of a run: 10 000 messages queued at the close
         view.close()
         with pytest.raises(ConnectionError):
-            client.until(lambda: False, 30.0, "the server to close the connection")
-        assert len(client.messages["/mpd/live/bottomhole"]) == 2000
+            client.until(lambda: False, 60.0, "the server to close the connection")
+        assert [len(client.messages[t]) for t in CHANNELS] == [2000] * len(CHANNELS)
     finally:
         client.close()
 
@@ -140,15 +142,23 @@ def test_a_client_that_never_reads_loses_the_oldest_messages_not_the_publisher()
         view.close()
 
 
-def test_bad_rows_and_alarm_times_are_refused(view):
+def test_rows_without_columns_are_refused_and_unstampable_ones_not_served(view, client):
     rows = _rows(3)
     with pytest.raises(ValueError, match="without the columns"):
         view.publish({c: v for c, v in rows.items() if c != "z_c"})
-    for bad in (math.nan, -1.0):
-        with pytest.raises(ValueError, match="sim times"):
-            view.publish({**rows, "t": np.array([0.0, bad, 1.0])})
-        with pytest.raises(ValueError, match="sim time"):
-            view.alarm(bad, "plant", "x", True, "")
+    topic = "/mpd/live/choke"
+    _subscribe(view, client, [topic, ALARMS])
+    assert view.publish({**rows, "t": np.array([math.nan, -1.0, 2.0])}) == 1
+    assert view.publish({**rows, "t": np.array([1e10, 3.0, math.inf])}) == 1
+    for bad in (math.nan, -1.0, 1e10):
+        view.alarm(bad, "plant", "x", True, "")
+    view.alarm(4.0, "plant", "x", False, "")
+    client.until(lambda: len(client.messages[topic]) == 2 and client.messages[ALARMS], 10.0,
+                 "the rows and the alarm with a usable sim time")
+    assert [m.value.t for m in client.messages[topic]] == [2.0, 3.0]
+    assert [m.value.z_c for m in client.messages[topic]] == [rows["z_c"][2], rows["z_c"][1]]
+    assert [m.value["t"] for m in client.messages[ALARMS]] == [4.0]
+    assert view.unstamped == 2 + 2 + 3
     assert view.publish(_rows(0)) == 0
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from collections.abc import Callable, Mapping
 
 import foxglove
@@ -35,6 +36,10 @@ DEFAULT_PORT = 8765
 #: every channel of a lock-step run at 5000 steps/s (the monitor publishes in bursts of its
 #: store period)
 BACKLOG = 65_536
+#: s wall: how long :meth:`LiveView.close` leaves subscribed clients to take what is queued
+#: for them (the server's stop drops it)
+LINGER = 1.0
+_MAX_T = 9e9  # s: the largest sim time whose stamp (ns) fits an int64
 #: the sample channels: topic -> the time series columns each message carries (after t)
 CHANNELS: dict[str, tuple[str, ...]] = {
     "/mpd/live/bottomhole": ("r", "p_bit", "p_bit_est", "q_bit", "q_bit_est"),
@@ -190,24 +195,36 @@ class LiveView:
                                                      data=sample_schema(topic).encode()))
                         for topic in CHANNELS}
         self.alarms = Channel(ALARMS, schema=_ALARM_SCHEMA, context=self.context)
+        self.report = report
         self.published = 0  #: sample messages logged to a subscribed channel so far
+        self.unstamped = 0  #: rows and alarms not served: no sim time in 0 .. 9e9 s
 
     @property
     def url(self) -> str:
         """The address a Foxglove client opens."""
         return f"ws://{self.host}:{self.port}"
 
+    @property
+    def app_url(self) -> str:
+        """The Foxglove web app's address that opens :attr:`url` as its data source."""
+        return self.server.app_url() or ""
+
     def publish(self, columns: Mapping[str, np.ndarray]) -> int:
         """Serve rows of the time series (columns of :data:`COLUMNS`, ``t`` in sim s): one
-        message per row on each subscribed channel; return how many messages."""
+        message per row on each subscribed channel; return how many messages. A row whose
+        ``t`` cannot be a stamp (NaN, negative: a forged frame's) is counted in
+        :attr:`unstamped`, not served."""
         missing = set(COLUMNS) - set(columns)
         if missing:
             raise ValueError(f"live view: rows without the columns {sorted(missing)}")
         t = np.asarray(columns["t"], dtype=float)
+        usable = np.isfinite(t) & (t >= 0.0) & (t <= _MAX_T)
+        if not usable.all():
+            self.unstamped += int((~usable).sum())
+            columns = {c: np.asarray(v)[usable] for c, v in columns.items()}
+            t = t[usable]
         if not len(t):
             return 0
-        if not (np.isfinite(t).all() and (t >= 0.0).all()):
-            raise ValueError("live view: sim times t must be finite and >= 0")
         stamps = np.rint(t * 1e9).astype(np.int64).tolist()  # sim time [ns]
         sent = 0
         for topic, channel in self.samples.items():
@@ -225,17 +242,25 @@ class LiveView:
         return sent
 
     def alarm(self, t: float, node: str, code: str, active: bool, message: str) -> None:
-        """Serve an alarm raised (``active``) or cleared at sim time ``t`` (s)."""
-        if not (math.isfinite(t) and t >= 0.0):
-            raise ValueError(f"live view: an alarm's sim time must be finite and >= 0, got {t}")
-        if self.alarms.has_sinks():
+        """Serve an alarm raised (``active``) or cleared at sim time ``t`` (s); one whose
+        ``t`` cannot be a stamp is counted in :attr:`unstamped`, not served."""
+        if not (math.isfinite(t) and 0.0 <= t <= _MAX_T):
+            self.unstamped += 1
+        elif self.alarms.has_sinks():
             text = json.dumps({"t": t, "node": node, "code": code, "active": bool(active),
                                "message": message})
             self.alarms.log(text, log_time=round(t * 1e9))
 
     def close(self) -> None:
-        """Stop the server (its clients are disconnected)."""
+        """Stop the server (its clients are disconnected); if a client is subscribed, after
+        :data:`LINGER` s, for it to take the end of the run."""
+        subscribed = any(c.has_sinks() for c in (*self.samples.values(), self.alarms))
+        if subscribed:
+            time.sleep(LINGER)
         self.server.stop()
+        if self.unstamped and self.report:
+            self.report(f"{self.unstamped} rows and alarms not served: no sim time in "
+                        f"0 .. {_MAX_T:g} s")
 
 
 def main() -> None:

@@ -294,7 +294,7 @@ def main(argv: list[str] | None = None) -> int:
             f"mpd-monitor: live view: {text}", flush=True)) if address else None
         if live is not None:
             print(f"mpd-monitor: live view on {live.url} (Foxglove: Open connection, "
-                  f"Foxglove WebSocket)", flush=True)
+                  f"Foxglove WebSocket; or {live.app_url})", flush=True)
         try:
             return Monitor(args.name, args.quiet, args.csv, state, set_point, live)
         except BaseException:
