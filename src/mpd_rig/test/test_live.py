@@ -180,14 +180,20 @@ def test_addresses_are_host_and_port_with_the_host_local_by_default():
             parse_address(bad)
 
 
+def _leaves(tree) -> list[str]:
+    return [tree] if isinstance(tree, str) else _leaves(tree["first"]) + _leaves(tree["second"])
+
+
 def test_the_layout_file_is_the_layout_and_plots_served_fields():
     path = ROOT / "config" / LAYOUT_FILE
     assert path.read_text() == layout_json(), \
         f"regenerate it: python -m mpd_rig.observers.live > config/{LAYOUT_FILE}"
-    text = json.dumps(json.loads(path.read_text()))
-    plotted = [c for cols in PLOTS.values() for c in cols]
-    assert sorted(plotted) == sorted(COLUMNS[1:])  # every served column is plotted once
-    for c in plotted:
-        topic = next(t for t, cols in CHANNELS.items() if c in cols)
-        assert f'"{topic}.{c}"' in text
-    assert f'"topicPath": "{ALARMS}"' in text
+    layout = json.loads(path.read_text())
+    panels = layout["configById"]
+    assert sorted(_leaves(layout["layout"])) == sorted(panels)  # every panel shown once
+    plotted = [p["value"] for k, c in panels.items() if k.startswith("Plot!")
+               for p in c["paths"]]
+    served = [f"{topic}.{c}" for topic, columns in CHANNELS.items() for c in columns]
+    assert sorted(plotted) == sorted(served)  # every served column plotted, once
+    assert sum(len(c) for c in PLOTS.values()) == len(served)
+    assert panels["RawMessages!alarms"]["topicPath"] == ALARMS

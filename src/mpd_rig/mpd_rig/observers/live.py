@@ -23,7 +23,6 @@ import time
 from collections.abc import Callable, Mapping
 
 import foxglove
-import foxglove.layouts as fl
 import numpy as np
 from foxglove import Channel, Context, Schema
 from foxglove.websocket import Capability, ChannelView, Client, ServerListener
@@ -131,27 +130,42 @@ def topic_of(column: str) -> str:
     return next(topic for topic, columns in CHANNELS.items() if column in columns)
 
 
-def layout() -> fl.Layout:
-    """The Foxglove layout of the live view: :data:`PLOTS` against sim time, beside the
-    alarms."""
-    plots = [fl.PlotPanel(title=title, config=fl.PlotConfig(
-        paths=[fl.PlotSeries(value=f"{topic_of(c)}.{c}", label=c,
-                             timestamp_method="receiveTime") for c in columns],
-        show_legend=True, legend_display="floating", is_synced=True, x_axis_val="timestamp",
-        x_axis_label="sim time [s]")) for title, columns in PLOTS.items()]
-    alarms = fl.RawMessagesPanel(title="Alarms", config=fl.RawMessagesConfig(
-        topic_path=ALARMS, expansion="all"))
-    columns = [fl.SplitContainer(direction="column",
-                                 items=[fl.SplitItem(content=p) for p in plots[i:i + 3]])
+def _split(items: list[tuple[float, object]], direction: str) -> object:
+    """Weighted panels (weight, id or tree) as a layout's binary split tree in ``direction``
+    ("row": side by side, "column": one above the other)."""
+    if len(items) == 1:
+        return items[0][1]
+    half = len(items) // 2
+    first, second = items[:half], items[half:]
+    share = sum(w for w, _ in first) / sum(w for w, _ in items)
+    return {"first": _split(first, direction), "second": _split(second, direction),
+            "direction": direction, "splitPercentage": round(100 * share, 3)}
+
+
+def layout() -> dict:
+    """The Foxglove layout of the live view (the format Foxglove exports and imports): the
+    :data:`PLOTS` against sim time, three columns of three, beside the alarms."""
+    config: dict[str, dict] = {}
+    for i, (title, columns) in enumerate(PLOTS.items()):
+        config[f"Plot!live{i}"] = {
+            "title": title,
+            "paths": [{"value": f"{topic_of(c)}.{c}", "label": c, "enabled": True,
+                       "timestampMethod": "receiveTime"} for c in columns],
+            "xAxisVal": "timestamp", "xAxisLabel": "sim time [s]", "showLegend": True,
+            "legendDisplay": "floating", "showXAxisLabels": True, "showYAxisLabels": True,
+            "isSynced": True}
+    config["RawMessages!alarms"] = {"topicPath": ALARMS, "expansion": "all"}
+    plots = list(config)[:-1]
+    columns = [(2.0, _split([(1.0, p) for p in plots[i:i + 3]], "column"))
                for i in range(0, len(plots), 3)]
-    return fl.Layout(content=fl.SplitContainer(direction="row", items=[
-        *(fl.SplitItem(proportion=2, content=c) for c in columns),
-        fl.SplitItem(proportion=1, content=alarms)]))
+    return {"configById": config, "globalVariables": {}, "userNodes": {},
+            "playbackConfig": {"speed": 1},
+            "layout": _split([*columns, (1.0, "RawMessages!alarms")], "row")}
 
 
 def layout_json() -> str:
     """:func:`layout` as the text of :data:`LAYOUT_FILE` (indented, with a final newline)."""
-    return json.dumps(json.loads(layout().to_json()), indent=2) + "\n"
+    return json.dumps(layout(), indent=2) + "\n"
 
 
 class _Listener(ServerListener):
