@@ -303,11 +303,17 @@ def held(obs: list[dict]) -> tuple[float | None, str]:
             + (f"; PROBE MISSED THE START (first /clock at {late} s)" if late else ""))
 
 
+def monitor_ms(r: dict) -> float:
+    """The monitor's CPU time per plant step of a run [ms]."""
+    return 1e3 * r["cpu"]["monitor"] / r["steps_per_s"]
+
+
 def live_figures(figs: Figures, obs: list[dict], idle: list[dict], client: list[dict],
                  sfx: str) -> None:
     """The live view's cost: its runs against those with observers of the same repeats."""
     rtf = median([r["rtf"] for r in obs])
     monitor = 100 * median([r["cpu"]["monitor"] for r in obs])
+    per_step = median([monitor_ms(r) for r in obs])
     for kind, runs, what in (("live_idle", idle, "the monitor's live view with no client"),
                              ("live", client, "the monitor's live view and a Foxglove "
                               "client subscribed to every channel (live_client.py)")):
@@ -329,6 +335,12 @@ def live_figures(figs: Figures, obs: list[dict], idle: list[dict], client: list[
         note += (f"; MONITOR WROTE {lost} SAMPLES, not {runs[0]['steps']}" if lost else "")
         figure(figs, f"lockstep.{kind}.rtf{sfx}", k_rtf, "x",
                note + issues_note([i for r in runs for i in r["issues"]]))
+        k_step = median([monitor_ms(r) for r in runs])
+        figure(figs, f"cpu.lockstep.{kind}.monitor_per_step{sfx}", k_step, "ms",
+               f"the monitor's CPU per plant step with {what} (CPU share / steps per s, "
+               f"median of {len(runs)}), against {per_step:.3f} ms without it in the same "
+               f"repeats: the live view's own cost, {1e3 * (k_step - per_step):+.0f} us per "
+               "step, less subject to the machine's other load than the throughput")
 
 
 def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str,
