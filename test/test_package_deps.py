@@ -15,10 +15,12 @@ KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "yaml": "python3-yam
         "matplotlib": "python3-matplotlib", "mcap": "mcap-ros2-support",
         "mcap_ros2": "mcap-ros2-support", "hypothesis": "python3-hypothesis",
         "pytest": "python3-pytest", "rosbags": "python3-rosbags-pip",
-        "grimp": "python3-grimp-pip"}
+        "grimp": "python3-grimp-pip", "foxglove": "python3-foxglove-sdk-pip",
+        "tornado": "python3-tornado"}
 #: used without an import: pytest plugins the suite's configuration loads
 PLUGINS = {"python3-pytest-timeout"}
-LOCAL = {"test", "conftest", "benchlib", "netlab"}  # netlab: test/hosts/netlab.py
+LOCAL = {"test", "conftest", "benchlib", "netlab",  # netlab: test/hosts/netlab.py
+         "foxglove_client"}  # test/tools/foxglove_client.py
 
 
 def imported(paths) -> set[str]:
@@ -48,7 +50,8 @@ def test_exec_and_test_dependencies_are_exactly_the_imports(pkg):
     tests = imported((ROOT / "src" / pkg / "test").rglob("*.py")) - {pkg} - exec_deps
     extra = test_deps - tests - PLUGINS
     if pkg == "mpd_rig":  # the composing package also declares what the suite in test/ needs
-        tests |= imported([*(ROOT / "test").glob("*.py"), ROOT / "conftest.py"]) - exec_deps \
+        tests |= imported([*(ROOT / "test").glob("*.py"), *(ROOT / "test" / "tools").glob("*.py"),
+                            ROOT / "conftest.py"]) - exec_deps \
             - set(PACKAGES) - {"mpd_interfaces"}
         extra = test_deps - tests - PLUGINS
     assert tests <= test_deps, f"tests import undeclared {sorted(tests - test_deps)}"
