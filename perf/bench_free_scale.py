@@ -1,17 +1,17 @@
 """Figure 3: the highest free-running time_scale at which the rig still matches offline.
 
 For each scale, paper_integrated (100 s, 100 Hz plant, 20 Hz controller) runs free-running
-with the monitor (``RigProcesses.start_rig()``, which writes timeseries.csv, one row per plant
-sample, also from frames); its p_bit is compared sample by sample (matched by sim time) with
-the offline ``simulate`` of the same installed code. A run passes when every one of the
-10001 samples is present and within 0.5 bar; a scale passes when each of its ``--repeats``
-runs (default 2; a failed run ends the repeats) passes, because one run is not enough on a
-shared machine (x10 gave anything from 0.03 to 3.9 bar). Every scale is tried (default 10,
-20, 30, 40, 50, 60, 80; on a loaded machine a higher one can pass where a lower one failed,
-which the note says). Also reported per scale: the real-time factor achieved (100.01 s over
-the plant's logged wall window), lost samples, and whether the plant logged "cannot keep
-time_scale".
-
+and recorded (``RigProcesses.start_rig(bag="bag")``: the run's observer records the bag and
+writes timeseries.csv, one row per plant sample; on code from before the one observer, a
+baseline, the monitor and the recorder); its p_bit is compared sample by sample (matched by
+sim time) with the offline ``simulate`` of the same installed code. A run passes when every
+one of the 10001 samples is present and within 0.5 bar; a scale passes when each of its
+``--repeats`` runs (default 2; a failed run ends the repeats) passes, because one run is not
+enough on a shared machine (x10 gave anything from 0.03 to 3.9 bar). Every scale is tried
+(default 10, 20, 30, 40, 50, 60, 80; on a loaded machine a higher one can pass where a lower
+one failed, which the note says). Also reported per scale: the real-time factor achieved
+(100.01 s over the plant's logged wall window), lost samples, and whether the plant logged
+"cannot keep time_scale".
 A/B (``--baseline DIR``): each run is also made on the baseline's rig (this script's
 ``one_scale`` under DIR's python, benchlib.run_on), alternating this, baseline; figures
 ``NAME.baseline``. ``--load N`` runs N busy loops (one core each) beside every run, on both
@@ -31,18 +31,19 @@ from benchlib import (
     check_alive,
     check_exit,
     emit,
+    end_observers,
     figure,
     issues_note,
     log,
     log_issues,
     next_domain,
     parser,
+    recorded_observers,
     run_dir,
     run_on,
     run_window,
     serve_call,
     sides,
-    wait_or_dump,
 )
 
 SCENARIO = "paper_integrated"
@@ -73,18 +74,18 @@ def one_scale(scale: float, run: int, suffix: str = "") -> dict:
                        scenario=SCENARIO,
                        params={"plant": {"time_mode": "free", "time_scale": scale,
                                          "duration": duration}})
+    observers = recorded_observers(rig)
+    rig.wait_for = ",".join(("estimator", "controller", *observers))
+    writer = observers[0]  # the observer that writes the time series
     with rig:
-        rig.start_rig()
-        poller = CpuPoller(rig, ("estimator", "controller", "monitor", "plant"))
+        rig.start_rig(bag="bag")
+        poller = CpuPoller(rig, ("estimator", "controller", *observers, "plant"))
         check_exit(rig, "plant", poller.wait("plant", 3 * duration / scale + 120.0))
-        code = wait_or_dump(rig, "monitor", 30.0)
+        hung = end_observers(rig, 30.0) is None
         check_alive(rig, ("estimator", "controller"))
-        hung = code is None
-        if hung and "wrote" not in rig.log("monitor"):
-            raise RuntimeError("monitor hung without writing its CSV; log tail:\n"
-                               + rig.log("monitor")[-2000:])
-        if not hung:
-            check_exit(rig, "monitor", code)
+        if hung and "wrote" not in rig.log(writer):
+            raise RuntimeError(f"{writer} hung without writing its CSV; log tail:\n"
+                               + rig.log(writer)[-2000:])
         rig.stop_all()
         plant_log = rig.log("plant")
         issues = log_issues(rig)
@@ -106,7 +107,8 @@ def one_scale(scale: float, run: int, suffix: str = "") -> dict:
             "samples": len(offline), "max_dev": max_dev, "worst_t": worst_t, "lost": lost,
             "rows": len(ros["t"]), "rtf": len(offline) * DT / wall, "gaps": gaps,
             "cannot_keep": "cannot keep time_scale" in plant_log, "issues": issues,
-            "monitor_hung": hung, "cpu": poller.shares()[0], "other": poller.other_load(),
+            "writer": writer, "writer_hung": hung, "cpu": poller.shares()[0],
+            "other": poller.other_load(),
             "passed": lost == 0 and max_dev <= TOLERANCE}
 
 
@@ -122,9 +124,9 @@ def run_notes(r: dict) -> list[str]:
         notes.append(f"LOST {r['lost']} of {r['samples']} samples ({r['rows']} rows)")
     if any(r["gaps"].values()):
         notes.append("GAPS " + ", ".join(f"{c} {n}" for c, n in r["gaps"].items() if n))
-    if r["monitor_hung"]:
-        notes.append(f"MONITOR HUNG after writing its CSV (killed; gdb stacks in "
-                     f"results/runs/{r['dir']}/monitor_hang_gdb.txt)")
+    if r["writer_hung"]:
+        notes.append(f"{r['writer'].upper()} HUNG after writing its CSV (killed; gdb stacks "
+                     f"in results/runs/{r['dir']}/{r['writer']}_hang_gdb.txt)")
     if r["cannot_keep"]:
         notes.append("plant logged 'cannot keep time_scale'")
     return notes
@@ -143,7 +145,7 @@ def figures(per_scale: list[tuple[float, list[dict]]], repeats: int, sfx: str,
                       for scale, _ in per_scale)
     figure(figs, f"free.highest_passing_scale{sfx}", best, "x",
            f"p_bit within {TOLERANCE} bar of offline at every sample, no sample lost, in each "
-           f"of {repeats} runs, with the monitor"
+           f"of {repeats} runs, recorded (bag and CSV)"
            + (f", {load} busy loop(s) beside each run" if load else "")
            + f"; tried {tried}; target >= {TARGET:g}x: "
            + ("met" if met else "TARGET MISSED")

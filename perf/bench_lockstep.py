@@ -1,15 +1,22 @@
 """Figure 2 (and the lock-step half of figure 5): the lock-step ROS rig with its observers.
 
 The rig of paper_integrated as it is used: plant (``time_mode=lockstep``, ``duration=400`` s
-sim, 40001 steps), estimator, controller, the monitor (``--csv``) and the recorder (a bag),
-each its own process, the plant waiting for all of them (``RigProcesses.start_rig``).
-Throughput is measured from the plant's own log timestamps, from "all nodes matched: starting
-time" to "duration 400 s reached", so process start-up and discovery are not counted (nor the
-observers' drain after the plant's end, reported in the note). Second figure: the same loop
-without the observers; third: with the recorder as a second node of the monitor's process
-(``--observers-together``, this checkout only). utime+stime of each process is polled from
-/proc every 0.2 s (CPU share over the running window). Each of ``--repeats`` repeats runs
-with, together, then without the observers; medians are reported.
+sim, 40001 steps), estimator, controller and the recorded run's observer (the recorder,
+writing the bag and the CSV; on code from before the one observer, a baseline: the monitor
+and the recorder), each its own process, the plant waiting for all of them
+(``RigProcesses.start_rig(bag=...)``). Throughput is measured from the plant's own log
+timestamps, from "all nodes matched: starting time" to "duration 400 s reached", so process
+start-up and discovery are not counted (nor the observers' drain after the plant's end,
+reported in the note). Second figure: the same loop without the observers. utime+stime of
+each process is polled from /proc every 0.2 s (CPU share over the running window; CPU per
+control period = the processes' CPU over the window / its control periods).
+
+The ceiling: the bare three-process loop with the rig's message types (ceiling_loop.py: one
+frame in and out per node and control period, nothing else) for as many control periods,
+run in the same repeats, interleaved with the rig's runs. Each of ``--repeats`` (default 5)
+repeats runs with, then without the observers (on each side), then the ceiling; medians are
+reported, and every throughput and CPU figure also as a ratio to the ceiling's median of the
+same invocation (``.to_ceiling``).
 
 Time held for observers: the plant holds time while the monitor or the recorder lags more than
 ``observer_max_lag`` steps (set explicitly to 2000, the plant's default). The figure is the
@@ -52,6 +59,7 @@ from benchlib import (
     check_alive,
     check_exit,
     emit,
+    end_observers,
     figure,
     issues_note,
     log,
@@ -61,12 +69,12 @@ from benchlib import (
     next_domain,
     node_argv,
     parser,
+    recorded_observers,
     run_dir,
     run_on,
     run_window,
     serve_call,
     sides,
-    wait_or_dump,
 )
 
 SCENARIO = "paper_integrated"
@@ -74,24 +82,25 @@ DURATION = 400.0  # s sim
 PROFILE_DURATION = 100.0  # s sim
 DT = 0.01  # s, plant sample period
 NODES = ("estimator", "controller", "plant")
-OBSERVERS = ("monitor", "recorder")
+PERIOD = 0.05  # s sim, control period
 MAX_LAG = 2000  # steps: the plant's observer_max_lag (its default, set explicitly)
 LAG_SLACK = 0.1  # s sim: observer reports are up to 100 steps old (ProgressReporter)
 TARGET_STEPS, TARGET_RTF = 5000.0, 50.0
+TARGET_TO_CEILING = 0.6  # lock-step with recording against the ceiling of the same run
+TARGET_CPU_MS = 1.5  # ms CPU per control period, every process together
+TARGET_P99_MS = 2.0  # ms, loop latency p99 (bench_latency.py; the ceiling's here)
 RUN_TIMEOUT = 300.0  # s wall
 DRAIN_TIMEOUT = 60.0  # s wall for the monitor to finish after the plant
 PROFILE_TXT = RESULTS / "lockstep_profile.txt"
 
 
-def start(rig, observers: bool, executor: str, profile: Path | None,
-          together: bool = False) -> None:
-    """Start the rig's processes, the plant last: as ``RigProcesses.start_rig`` does (with
-    the recorder in the monitor's process if ``together``), or with the three nodes under
-    st_node.py (``executor='single'``, no observers), or with every process under cProfile
-    (``profile``: the folder of the profiles)."""
+def start(rig, observers: bool, executor: str, profile: Path | None) -> None:
+    """Start the rig's processes, the plant last: as ``RigProcesses.start_rig`` does, or with
+    the three nodes under st_node.py (``executor='single'``, no observers), or with every
+    process under cProfile (``profile``: the folder of the profiles)."""
     if executor == "events" and profile is None:
-        if observers:  # estimator, controller, monitor --csv, recorder, plant
-            rig.start_rig(bag="bag", observers_together=together)
+        if observers:  # estimator, controller, the observer(s), plant
+            rig.start_rig(bag="bag")
         else:
             for node in NODES:
                 rig.start_node(node)
@@ -106,27 +115,25 @@ def start(rig, observers: bool, executor: str, profile: Path | None,
     rig.start("controller", argv("controller"))
     if observers:
         wrap = [sys.executable, str(BENCH / "profile_node.py")]
-        rig.start("monitor", [*wrap, str(profile / "monitor"), "monitor", "--quiet", "--csv",
-                              "timeseries.csv", *rig._observer_args()])
-        rig.start("recorder", [*wrap, str(profile / "recorder"), "recorder", "bag", "--name",
-                               "recorder", *rig._observer_args()])
+        for node, arguments in rig.run_plan("timeseries.csv", "bag").plan():
+            if node.observer:
+                rig.start(node.name, [*wrap, str(profile / node.name), node.name, *arguments])
     rig.start("plant", argv("plant"))
 
 
 def one_run(tag: str, observers: bool, executor: str = "events", duration: float = DURATION,
-            profile: bool = False, probe: bool = False, together: bool = False) -> dict:
+            profile: bool = False, probe: bool = False) -> dict:
     """One lock-step run: steps/s, RTF, CPU shares, holds for observers (also seen by
-    hold_probe.py if ``probe``), log issues; ``together``: the recorder in the monitor's
-    process (``mpd-monitor --bag``, its CPU counted as the monitor's)."""
+    hold_probe.py if ``probe``), log issues."""
     from mpd_rig.processes.launcher import RigProcesses
 
-    waits = ("estimator", "controller", *(OBSERVERS if observers else ()))
-    rig = RigProcesses(run_dir(tag), next_domain(), scenario=SCENARIO, wait_for=waits,
+    rig = RigProcesses(run_dir(tag), next_domain(), scenario=SCENARIO,
                        params={"plant": {"time_mode": "lockstep", "duration": duration,
                                          "observer_max_lag": MAX_LAG}})
+    watched = tuple(recorded_observers(rig)) if observers else ()
+    rig.wait_for = ",".join(("estimator", "controller", *watched))
     probe = probe and observers
-    watched = ("monitor",) if together else OBSERVERS
-    names = (*NODES, *(watched if observers else ()), *(("hold_probe",) if probe else ()))
+    names = (*NODES, *watched, *(("hold_probe",) if probe else ()))
     drain = None
     with rig:
         if probe:  # first, so that it has matched the plant's /clock when time starts
@@ -134,20 +141,16 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
                                      str(rig.workdir / "hold_probe.json")])
         if profile:
             (rig.workdir / "profile").mkdir()
-        start(rig, observers, executor, rig.workdir / "profile" if profile else None, together)
+        start(rig, observers, executor, rig.workdir / "profile" if profile else None)
         poller = CpuPoller(rig, names)
         check_exit(rig, "plant", poller.wait("plant", RUN_TIMEOUT))
         plant_end = time.monotonic()
         check_alive(rig, ("estimator", "controller"))
         if observers:
-            code = wait_or_dump(rig, "monitor", DRAIN_TIMEOUT)
-            if code is None:
-                raise RuntimeError(f"monitor still running {DRAIN_TIMEOUT:g} s after the "
-                                   f"plant's end; log tail:\n{rig.log('monitor')[-2000:]}")
-            check_exit(rig, "monitor", code)
+            if end_observers(rig, DRAIN_TIMEOUT) is None:
+                raise RuntimeError(f"{watched[0]} still running {DRAIN_TIMEOUT:g} s after the "
+                                   f"plant's end; log tail:\n{rig.log(watched[0])[-2000:]}")
             drain = time.monotonic() - plant_end
-            if not together:
-                check_exit(rig, "recorder", rig.stop("recorder", signal.SIGTERM))
         if probe:
             check_exit(rig, "hold_probe", rig.stop("hold_probe", signal.SIGTERM))
         rig.stop_all()
@@ -156,13 +159,14 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
     wall = run_window(plant_log)
     steps = int(round(duration / DT)) + 1  # samples 0..N, each integrated once
     shares, cpu_wall = poller.shares()
-    wrote = re.search(r"wrote (\d+) samples", rig.log("monitor")) if observers else None
+    # the observer that writes the time series: the first (the monitor beside a recorder)
+    wrote = re.search(r"wrote (\d+) samples", rig.log(watched[0])) if observers else None
     held_log = re.search(r"held time for lagging observers: ([\d.]+) s", plant_log)
     r = {"wall": wall, "steps": steps, "steps_per_s": steps / wall, "rtf": steps * DT / wall,
          "cpu": shares, "cpu_wall": cpu_wall, "issues": issues, "other": poller.other_load(),
          "drain": drain, "monitor_samples": int(wrote[1]) if wrote else None,
          "held_logged": float(held_log[1]) if held_log else None,
-         "dir": str(rig.workdir), "holds": None}
+         "dir": str(rig.workdir), "holds": None, "observers": list(watched)}
     if probe:
         r["holds"] = holds(json.loads((rig.workdir / "hold_probe.json").read_text()),
                            log_time(plant_log, "all nodes matched: starting time"),
@@ -188,14 +192,14 @@ def profile_run() -> tuple[Path, dict[str, str]]:
     each process's function with the most own time."""
     r = one_run("lockstep_profile", observers=True, duration=PROFILE_DURATION, profile=True)
     folder = Path(r["dir"]) / "profile"
-    lines = [f"Lock-step rig with monitor and recorder, {PROFILE_DURATION:g} s sim of "
+    lines = [f"Lock-step recorded rig ({', '.join(r['observers'])}), {PROFILE_DURATION:g} s sim of "
              f"{SCENARIO}, every process under cProfile (profile_node.py: CPU time of its main "
              "thread over its whole life, start-up included; blocked time does not count); "
              f"{r['steps_per_s']:.0f} steps/s under the profiler (not a throughput figure).",
              "Per process: the 5 functions with the most own CPU time. Full profiles: "
              f"{folder}/*.prof (pstats) and *.txt.", ""]
     first = {}
-    for name in (*NODES, *OBSERVERS):
+    for name in (*NODES, *r["observers"]):
         total, rows = top_functions(folder / f"{name}.prof")
         lines += [f"== {name}: {total:.2f} s CPU profiled", "   own s   share     calls  function",
                   *(f"{own:8.2f}  {100 * own / total:5.1f} %  {calls:8d}  {func}"
@@ -260,56 +264,96 @@ def held(obs: list[dict]) -> tuple[float | None, str]:
             + (f"; PROBE MISSED THE START (first /clock at {late} s)" if late else ""))
 
 
+def ceiling_run(tag: str, duration: float = DURATION) -> dict:
+    """One run of the bare loop (ceiling_loop.py) for the control periods of ``duration``:
+    steps/s and RTF as the rig's are timed (the plant's log lines), CPU shares, latency."""
+    from mpd_rig.processes.launcher import RigProcesses
+
+    periods = round(duration / PERIOD)
+    rig = RigProcesses(run_dir(tag), next_domain())
+    script = str(BENCH / "ceiling_loop.py")
+    with rig:
+        for role in ("estimator", "controller"):
+            rig.start(role, [sys.executable, script, role])
+        rig.start("plant", [sys.executable, script, "plant", "--periods", str(periods),
+                            "--out", str(rig.workdir / "ceiling.json")])
+        poller = CpuPoller(rig, NODES)
+        check_exit(rig, "plant", poller.wait("plant", RUN_TIMEOUT))
+        check_alive(rig, ("estimator", "controller"))
+        rig.stop_all()
+        issues = log_issues(rig)
+    wall = run_window(rig.log("plant"))
+    shares, cpu_wall = poller.shares()
+    result = json.loads((rig.workdir / "ceiling.json").read_text())
+    steps = periods * round(PERIOD / DT) + 1  # as the rig's: samples 0..N
+    return {"wall": wall, "steps": steps, "steps_per_s": steps / wall,
+            "rtf": periods * PERIOD / wall, "cpu": shares, "cpu_wall": cpu_wall,
+            "issues": issues, "other": poller.other_load(), "drain": None,
+            "p99_ms": result["latency_p99_ms"], "p50_ms": result["latency_p50_ms"]}
+
+
+def cpu_ms_per_period(r: dict) -> float:
+    """ms of CPU per control period, every process of the run together (the probe not)."""
+    total = sum(v for n, v in r["cpu"].items() if n != "hold_probe")
+    return 1e3 * total * PERIOD / r["rtf"]
+
+
 def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str,
-            together: list[dict] = ()) -> Figures:
-    """The figures of one side's runs (names suffixed ``sfx``)."""
+            ceiling: float) -> Figures:
+    """The figures of one side's runs (names suffixed ``sfx``); ``ceiling``: the median RTF
+    of the bare loop in the same invocation."""
     figs: Figures = {}
     steps = median([r["steps_per_s"] for r in obs])
     rtf = median([r["rtf"] for r in obs])
+    to_ceiling = rtf / ceiling
     verdict = "met" if steps >= TARGET_STEPS and rtf >= TARGET_RTF else "TARGET MISSED"
     lost = [r["monitor_samples"] for r in obs if r["monitor_samples"] != r["steps"]]
+    watched = obs[0]["observers"]
     figure(figs, f"lockstep.steps_per_s{sfx}", steps, "steps/s",
-           f"median of {len(obs)}: {each(obs)}; 100 Hz plant, 20 Hz control, with monitor "
-           f"(--csv) and recorder; target >= {TARGET_STEPS:g}: {verdict}; monitor done "
-           f"{median([r['drain'] for r in obs]):.1f} s after the plant; other load "
-           f"{median([r['other'] for r in obs]):.2f} cores"
-           + (f"; MONITOR WROTE {lost} SAMPLES, not {obs[0]['steps']}" if lost else "")
+           f"median of {len(obs)}: {each(obs)}; 100 Hz plant, 20 Hz control, recorded "
+           f"({' and '.join(watched)}: bag and CSV); target >= {TARGET_STEPS:g}: {verdict}; "
+           f"observer done {median([r['drain'] for r in obs]):.1f} s after the plant; other "
+           f"load {median([r['other'] for r in obs]):.2f} cores"
+           + (f"; CSV WROTE {lost} SAMPLES, not {obs[0]['steps']}" if lost else "")
            + issues_note([i for r in obs for i in r["issues"]]))
     figure(figs, f"lockstep.rtf{sfx}", rtf, "x",
            f"sim s per wall s ({DURATION:g} s sim / wall from 'starting time' to 'duration "
-           f"... reached'), with observers; target >= {TARGET_RTF:g}x: {verdict}")
+           f"... reached'), recorded; " + ", ".join(f"x{r['rtf']:.1f}" for r in obs)
+           + f"; target >= {TARGET_RTF:g}x: {verdict}")
+    figure(figs, f"lockstep.rtf.to_ceiling{sfx}", to_ceiling, "",
+           f"lockstep.rtf / the bare loop's median RTF in this invocation (x{ceiling:.1f}); "
+           f"target >= {TARGET_TO_CEILING:g}: "
+           + ("met" if to_ceiling >= TARGET_TO_CEILING else "TARGET MISSED"))
     figure(figs, f"lockstep.wall_{DURATION:g}s{sfx}", median([r["wall"] for r in obs]), "s",
-           "median wall time of the run with observers (start-up and discovery excluded)")
+           "median wall time of the recorded run (start-up and discovery excluded)")
     value, note = held(obs)
     figure(figs, f"lockstep.observer_hold{sfx}", value, "s", note)
-    for node in (*NODES, *OBSERVERS):
+    for node in (*NODES, *watched):
         vals = [r["cpu"][node] for r in obs]
         figure(figs, f"cpu.lockstep.{node}{sfx}", 100 * median(vals), "% core",
                f"utime+stime / wall over the running window (~{obs[0]['cpu_wall']:.0f} s); "
-               f"median of the {len(obs)} runs with observers: "
+               f"median of the {len(obs)} recorded runs: "
                + ", ".join(f"{100 * v:.0f}" for v in vals))
-    total = sum(100 * median([r["cpu"][x] for r in obs]) for x in (*NODES, *OBSERVERS))
+    total = sum(100 * median([r["cpu"][x] for r in obs]) for x in (*NODES, *watched))
     figure(figs, f"cpu.lockstep.total{sfx}", total, "% core",
-           "sum of the five processes above (of 200 % on this 2-core machine)")
-
-    if together:
-        t_rtf = median([r["rtf"] for r in together])
-        lost = [r["monitor_samples"] for r in together if r["monitor_samples"] != r["steps"]]
-        figure(figs, f"lockstep.observers_together.rtf{sfx}", t_rtf, "x",
-               f"as lockstep.rtf, the recorder a second node of the monitor's process "
-               f"(run_rig.sh --observers-together); median of {len(together)}: "
-               + ", ".join(f"x{r['rtf']:.1f}" for r in together)
-               + f" against x{rtf:.1f} in two processes in the same runs; CPU of the median "
-               f"run {cpu_text(middle(together))}; target >= {TARGET_RTF:g}x: "
-               + ("met" if t_rtf >= TARGET_RTF else "TARGET MISSED")
-               + (f"; MONITOR WROTE {lost} SAMPLES, not {together[0]['steps']}" if lost else "")
-               + issues_note([i for r in together for i in r["issues"]]))
+           f"sum of the {len(NODES) + len(watched)} processes above (of 200 % on this 2-core "
+           "machine)")
+    per_period = median([cpu_ms_per_period(r) for r in obs])
+    figure(figs, f"cpu.lockstep.ms_per_period{sfx}", per_period, "ms",
+           f"CPU of every process together per control period (50 ms sim), recorded; median "
+           f"of {len(obs)}: " + ", ".join(f"{cpu_ms_per_period(r):.2f}" for r in obs)
+           + f"; target <= {TARGET_CPU_MS:g} ms: "
+           + ("met" if per_period <= TARGET_CPU_MS else "TARGET MISSED"))
     b_steps = median([r["steps_per_s"] for r in bare])
+    b_rtf = median([r["rtf"] for r in bare])
     figure(figs, f"lockstep.no_observers.steps_per_s{sfx}", b_steps, "steps/s",
-           f"the same loop without monitor and recorder; median of {len(bare)}: "
-           f"{each(bare)}; x{median([r['rtf'] for r in bare]):.1f}; CPU of the median run "
-           f"{cpu_text(middle(bare))}; other load {median([r['other'] for r in bare]):.2f} "
-           "cores" + issues_note([i for r in bare for i in r["issues"]]))
+           f"the same loop without observers; median of {len(bare)}: "
+           f"{each(bare)}; x{b_rtf:.1f}, {b_rtf / ceiling:.2f} of the ceiling; CPU of the "
+           f"median run {cpu_text(middle(bare))}; other load "
+           f"{median([r['other'] for r in bare]):.2f} cores"
+           + issues_note([i for r in bare for i in r["issues"]]))
+    figure(figs, f"lockstep.no_observers.rtf.to_ceiling{sfx}", b_rtf / ceiling, "",
+           f"x{b_rtf:.1f} without observers / the bare loop's x{ceiling:.1f}")
     if single:
         s_steps = median([r["steps_per_s"] for r in single])
         figure(figs, f"lockstep.no_observers.single_threaded.steps_per_s{sfx}", s_steps,
@@ -321,21 +365,41 @@ def figures(obs: list[dict], bare: list[dict], single: list[dict], sfx: str,
     return figs
 
 
-def measure(repeats: int = 3, compare: bool = False, baseline: Path | None = None,
+def ceiling_figures(runs: list[dict]) -> Figures:
+    """The bare loop's figures (the ceiling of this invocation)."""
+    figs: Figures = {}
+    rtf = median([r["rtf"] for r in runs])
+    figure(figs, "lockstep.ceiling.rtf", rtf, "x",
+           "the bare three-process loop with the rig's message types (ceiling_loop.py: a "
+           "5-sample TopsideFrame, an estimate frame and a command per control period, "
+           f"nothing else), interleaved with the rig's runs; median of {len(runs)}: "
+           + ", ".join(f"x{r['rtf']:.1f}" for r in runs)
+           + f"; other load {median([r['other'] for r in runs]):.2f} cores"
+           + issues_note([i for r in runs for i in r["issues"]]))
+    figure(figs, "lockstep.ceiling.steps_per_s", median([r["steps_per_s"] for r in runs]),
+           "steps/s", "as lockstep.steps_per_s, of the bare loop")
+    figure(figs, "cpu.lockstep.ceiling.ms_per_period",
+           median([cpu_ms_per_period(r) for r in runs]), "ms",
+           "CPU of the bare loop's three processes per control period; CPU of the median run "
+           + cpu_text(middle(runs)))
+    figure(figs, "latency.lockstep.ceiling.p99", median([r["p99_ms"] for r in runs]), "ms",
+           "the bare loop's plant: frame written to its command taken, p99 (median of runs; "
+           f"p50 {median([r['p50_ms'] for r in runs]):.2f} ms); the rig's: latency.lockstep.*")
+    return figs
+
+
+def measure(repeats: int = 5, compare: bool = False, baseline: Path | None = None,
             profile: bool = True, probe: bool = False) -> Figures:
-    runs = {s: {"obs": [], "bare": [], "single": [], "together": []} for s in sides(baseline)}
-    variants = [("obs", True, "events"), ("together", True, "events"),
-                ("bare", False, "events")]
+    runs = {s: {"obs": [], "bare": [], "single": []} for s in sides(baseline)}
+    ceiling: list[dict] = []
+    variants = [("obs", True, "events"), ("bare", False, "events")]
     if compare:
         variants.append(("single", False, "single"))
     for i in range(repeats):
         for kind, observers, executor in variants:
             for side in runs:
-                if kind == "together" and side.root is not None:
-                    continue  # an option of this checkout (a baseline may not have it)
-                extra = {"together": True} if kind == "together" else {}
                 r = run_on(side, one_run, tag=f"lockstep_{kind}_{i + 1}{side.suffix}",
-                           observers=observers, executor=executor, probe=probe, **extra)
+                           observers=observers, executor=executor, probe=probe)
                 held = (f"; held {r['held_logged']:.2f} s (plant's log)"
                         if r["held_logged"] is not None else "")
                 if r["holds"]:
@@ -343,12 +407,19 @@ def measure(repeats: int = 3, compare: bool = False, baseline: Path | None = Non
                              f"{r['holds']['held_n']}")
                 log(f"lock-step {kind} ({side.label}) run {i + 1}/{repeats}: {r['wall']:.2f} "
                     f"s wall, {r['steps_per_s']:.0f} steps/s, x{r['rtf']:.1f}, CPU "
-                    f"{cpu_text(r)}; other load {r['other']:.2f} cores{held}")
+                    f"{cpu_text(r)} ({cpu_ms_per_period(r):.2f} ms per period); other load "
+                    f"{r['other']:.2f} cores{held}")
                 runs[side][kind].append(r)
-    figs: Figures = {}
+        r = ceiling_run(f"lockstep_ceiling_{i + 1}")
+        log(f"lock-step ceiling run {i + 1}/{repeats}: x{r['rtf']:.1f}, CPU {cpu_text(r)} "
+            f"({cpu_ms_per_period(r):.2f} ms per period), p99 {r['p99_ms']:.2f} ms; other "
+            f"load {r['other']:.2f} cores")
+        ceiling.append(r)
+    figs = ceiling_figures(ceiling)
+    top = figs["lockstep.ceiling.rtf"]["value"]
     for side, by_kind in runs.items():
         figs.update(figures(by_kind["obs"], by_kind["bare"], by_kind["single"], side.suffix,
-                            by_kind["together"]))
+                            top))
     if profile:
         log(f"lock-step: profiled run ({PROFILE_DURATION:g} s sim) ...")
         path, first = profile_run()
@@ -361,7 +432,7 @@ def measure(repeats: int = 3, compare: bool = False, baseline: Path | None = Non
 
 def main() -> int:
     p = parser(__doc__.splitlines()[0], baseline=True)
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--compare-executors", action="store_true",
                    help="also run without observers under SingleThreadedExecutor")
     p.add_argument("--no-profile", action="store_true", help="skip the profiled run")

@@ -24,6 +24,7 @@ import math
 import os
 import platform
 import re
+import signal
 import statistics
 import subprocess
 import sys
@@ -273,6 +274,32 @@ def wait_or_dump(rig, name: str, timeout: float) -> int | None:
             except (OSError, subprocess.TimeoutExpired):
                 pass
         return None
+
+
+def recorded_observers(rig) -> list[str]:
+    """The observer processes ``rig``'s launcher starts for a recorded run (``start_rig(bag=
+    ...)``), in start order: the recorder alone (one observer), or the monitor and the recorder
+    on code from before the one observer (a baseline)."""
+    return [n.name for n in rig.run_plan("timeseries.csv", "bag").started() if n.observer]
+
+
+def end_observers(rig, timeout: float) -> float | None:
+    """After the plant's exit: wait for the run's observer that writes the time series (the
+    monitor where there is one, else the recorder) to end by itself, then stop the others with
+    SIGTERM (a recorder beside a monitor records until stopped); RuntimeError on an exit
+    other than 0. The wall time the writer took to end, None if it hung (its C stacks saved
+    by :func:`wait_or_dump`; the caller decides)."""
+    started = [n for n in ("monitor", "recorder") if n in rig.procs]
+    writer = started[0]
+    t0 = time.monotonic()
+    code = wait_or_dump(rig, writer, timeout)
+    if code is None:
+        return None
+    check_exit(rig, writer, code)
+    took = time.monotonic() - t0
+    for name in started[1:]:
+        check_exit(rig, name, rig.stop(name, signal.SIGTERM))
+    return took
 
 
 def check_alive(rig, names: Iterable[str]) -> None:

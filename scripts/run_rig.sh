@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Run the virtual MPD rig: plant, estimator and controller as three ROS 2 processes, plus the
-# monitor that shows progress and writes the run's time series. Bootstraps .venv on first use.
+# Run the virtual MPD rig: plant, estimator and controller as three ROS 2 processes, plus one
+# observer that shows progress and writes the run's time series: the recorder (which also
+# records the bag), or with --no-record the monitor. Bootstraps .venv on first use.
 #
 # Usage: scripts/run_rig.sh [options]
 #   --scenario NAME|FILE   scenario to run (default: `mpd-scenario default`; `mpd-scenario list`)
@@ -22,13 +23,10 @@
 #   --no-record            do not record the run (default: a bag in the run folder)
 #   --max-bag-duration S   split the bag into files of S sim seconds (default: one file)
 #   --max-bag-size BYTES   split the bag into files of about BYTES (default: one file)
-#   --observers-together   record in the monitor's process (one process for both observers:
-#                          lock-step 15-20 % faster; docs/performance.md); its log is the
-#                          monitor's
 #   --quiet                no progress lines
 # Ctrl-C stops every process cleanly. Exit status: 0 when the run completed, 1 when a node
 # died (the message names it; its log is in the run folder), 2 on bad arguments. A process
-# that ends by itself with exit 0 as the run ends (the monitor, a controller of your own that
+# that ends by itself with exit 0 as the run ends (the observer, a controller of your own that
 # stops on the end-of-run status) has not died; one that ends before the run's end has.
 set -euo pipefail
 
@@ -44,7 +42,6 @@ NAMESPACE=""
 QUIET=""
 RECORD=1
 SPLIT=()
-TOGETHER=()
 WELL="$ROOT/config/well.yaml"
 CONTROLLER=""
 CONTROLLER_PARAMS=""
@@ -71,7 +68,6 @@ while [[ $# -gt 0 ]]; do
         --quiet) QUIET=--quiet; shift ;;
         --no-record) RECORD=0; shift ;;
         --max-bag-duration|--max-bag-size) SPLIT+=("$1" "${2:?}"); shift 2 ;;
-        --observers-together) TOGETHER=(--observers-together); shift ;;
         -h|--help) usage; exit 0 ;;
         *) usage >&2; die "unknown option $1" ;;
     esac
@@ -141,7 +137,7 @@ fi
 PLAN=(--scenario-file "$SCENARIO_FILE" --mode "$MODE" --scale "$SCALE" --duration "$DURATION"
       --namespace "$NAMESPACE" --csv "$OUT/timeseries.csv" "${SPLIT[@]}")
 [[ -n "$QUIET" ]] || PLAN+=(--progress)
-[[ $RECORD -eq 0 ]] || PLAN+=(--bag "$OUT/bag" "${TOGETHER[@]}")
+[[ $RECORD -eq 0 ]] || PLAN+=(--bag "$OUT/bag")
 for node in plant estimator controller; do
     [[ -n "$CONTROLLER" && $node == controller && -z "$CONTROLLER_PARAMS" ]] && continue
     PLAN+=(--params-file "$node" "${PARAMS[$node]}")
@@ -154,12 +150,15 @@ while IFS=$'\t' read -r -a CMD; do
     start "${CMD[@]}"
 done <<<"$PLAN_TEXT"
 [[ $RECORD -eq 0 ]] || echo "run_rig: recording to $OUT/bag"
-# the monitor prints progress: show its log as it grows
-tail -n +1 -F "$OUT/logs/monitor.log" 2>/dev/null &
+# the run's one observer (the recorder of a recorded run, else the monitor) writes the time
+# series, prints progress and ends by itself with the run: show its log as it grows
+OBSERVER=monitor
+[[ -z "${PIDS[recorder]:-}" ]] || OBSERVER=recorder
+tail -n +1 -F "$OUT/logs/$OBSERVER.log" 2>/dev/null &
 TAIL=$!
 
 # The plant ends the run: it exits 0 once its duration is reached (or it is stopped). A process
-# that ends by itself with exit 0 is done, not dead, when the run ends too: the monitor stops
+# that ends by itself with exit 0 is done, not dead, when the run ends too: the observer stops
 # once the plant has left the graph and a controller of your own may stop on the end-of-run
 # status, both while the plant's process may still be exiting. So such a process waits for the
 # plant's exit 0 for END_WAIT s; without it, it ended before the run's end. Any other exit, at
@@ -188,9 +187,9 @@ while true; do
             died plant "died (exit $RC)"
             break
         fi
-        # the run is over: the monitor finishes by itself; give it time to write
+        # the run is over: the observer finishes by itself; give it time to write
         for _ in $(seq 100); do
-            kill -0 "${PIDS[monitor]:-}" 2>/dev/null || break
+            kill -0 "${PIDS[$OBSERVER]:-}" 2>/dev/null || break
             sleep 0.1
         done
         # what has exited by itself since the run's end must have exited 0; the rest is stopped

@@ -257,9 +257,14 @@ def test_mpd_record_passes_the_split_options(monkeypatch):
     monkeypatch.setattr(recorder, "Recorder", lambda *a, **kw: made.append((a, kw)))
     monkeypatch.setattr(recorder, "run", lambda factory, argv: factory() or 0)
     assert recorder.main(["b", "--max-bag-duration", "2.5", "--max-bag-size", "1000"]) == 0
-    assert made[-1][1] == {"max_duration": 2.5, "max_size": 1000, "controller_state": True}
+    follow = {"csv": None, "quiet": False, "set_point": None}  # no time series
+    assert made[-1][1] == {"max_duration": 2.5, "max_size": 1000, "controller_state": True,
+                           **follow}
     assert recorder.main(["b", "--no-controller-state"]) == 0
-    assert made[-1][1] == {"max_duration": 0.0, "max_size": 0, "controller_state": False}
+    assert made[-1][1] == {"max_duration": 0.0, "max_size": 0, "controller_state": False,
+                           **follow}
+    assert recorder.main(["b", "--csv", "t.csv", "--quiet"]) == 0
+    assert made[-1][1]["csv"] == Path("t.csv") and made[-1][1]["quiet"]
 
 
 @pytest.mark.parametrize("option,value", [("--max-bag-duration", "-1"),

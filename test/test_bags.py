@@ -27,7 +27,7 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-WAIT = ("estimator", "controller", "monitor", "recorder")
+WAIT = ("estimator", "controller", "recorder")
 
 
 def recorded_run(rig, scenario, sub=""):
@@ -35,8 +35,8 @@ def recorded_run(rig, scenario, sub=""):
             params={"plant": {"duration": float(get_scenario(scenario).duration)}})
     r.start_rig(bag="bag")
     assert r.wait("plant", 240.0) == 0, r.log("plant")[-3000:]
-    assert r.wait("monitor", 60.0) == 0
-    r.stop("recorder")  # SIGTERM: the bag is closed completely
+    # the run's one observer: it wrote the time series and closed the bag, and ended with the run
+    assert r.wait("recorder", 60.0) == 0, r.log("recorder")[-3000:]
     assert "messages on" in r.log("recorder"), r.log("recorder")
     return r, r.workdir / "bag"
 

@@ -11,7 +11,6 @@ scenario, which the single-host lock-step run equals exactly (test_rig_ros).
 import json
 import math
 import os
-import signal
 import sys
 from pathlib import Path
 
@@ -54,17 +53,17 @@ def lab():
 
 
 def start_across(rig, lab, tmp_path, faults=(), **plant):
-    """The rig with one node per host (monitor, recorder and the fault agent on the plant's);
+    """The rig with one node per host (the recorder and the fault agent on the plant's);
     ``faults``: the agent's schedule."""
     profile = tmp_path / "fastdds.xml"
     profile.write_text(profile_xml())
     on_plant = lab.prefix("plant")
-    hosts = {"plant": on_plant, "monitor": on_plant, "recorder": on_plant, "faults": on_plant,
+    hosts = {"plant": on_plant, "recorder": on_plant, "faults": on_plant,
              "estimator": lab.prefix("estimator"), "controller": lab.prefix("controller")}
     env = host_env(list(lab.address.values()), profile)
     plant.setdefault("duration", float(get_scenario(SCENARIO).duration))
     r = rig(scenario=SCENARIO, params={"plant": plant}, hosts=hosts, env=env,
-            wait_for=("estimator", "controller", "monitor", "recorder"))
+            wait_for=("estimator", "controller", "recorder"))
     if faults:
         (tmp_path / "faults.json").write_text(json.dumps(list(faults)))
         r.start("faults", [sys.executable, str(AGENT), str(tmp_path / "faults.json"),
@@ -76,10 +75,10 @@ def start_across(rig, lab, tmp_path, faults=(), **plant):
 def finish(r):
     """Wait for the end of the run; the time series, the bag's top-side frames, its alarms."""
     assert r.wait("plant", RUN_TIMEOUT) == 0, r.log("plant")[-3000:]
-    assert r.wait("monitor", 60.0) == 0, r.log("monitor")[-3000:]
-    for node in ("estimator", "controller", "recorder"):
+    # the run's one observer: it wrote the time series and closed the bag
+    assert r.wait("recorder", 60.0) == 0, r.log("recorder")[-3000:]
+    for node in ("estimator", "controller"):
         assert r.alive(node), f"{node} died:\n{r.log(node)[-3000:]}"
-    r.stop("recorder", signal.SIGINT)
     bag = r.workdir / "bag"
     frames = [deserialize_message(m.data, TopsideFrame)
               for m in read_messages(bag, ["/mpd/topside"])]
@@ -89,7 +88,7 @@ def finish(r):
 
 def assert_bag_complete(r, frames, data):
     """Nothing lost from the bag on the plant's host: every plant sample once, in order, and
-    the recorded run is the monitor's. A frame may repeat only as the plant's re-send while
+    the recorded run is the time series'. A frame may repeat only as the plant's re-send while
     it waits for the first command (lock-step start, also free-running; it logs each)."""
     kept = [f for i, f in enumerate(frames) if i == 0 or f != frames[i - 1]]
     resent = [f.step[-1] for i, f in enumerate(frames) if i and f == frames[i - 1]]

@@ -27,10 +27,9 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_the_plant_starts_last_and_waits_for_every_other_process():
     run = RigRun("s.yaml", "free", 20.0, 60.0, bag="b")
     plan = run.plan()
-    assert [n.name for n, _ in plan] == ["estimator", "controller", "monitor", "recorder",
-                                         "plant"]
+    assert [n.name for n, _ in plan] == ["estimator", "controller", "recorder", "plant"]
     plant = dict(plan)[NODES[-1]]
-    assert "wait_for:=estimator,controller,monitor,recorder" in plant
+    assert "wait_for:=estimator,controller,recorder" in plant
     assert {"time_mode:=free", "time_scale:=20.0", "duration:=60.0",
             "scenario_file:=s.yaml"} <= set(plant)
     assert plant[plant.index("--params-file") + 1] == str(config_dir() / "plant.yaml")
@@ -39,22 +38,25 @@ def test_the_plant_starts_last_and_waits_for_every_other_process():
     assert "wait_for:=estimator,controller" in dict(without)[NODES[-1]]
 
 
-def test_observers_together_record_in_the_monitors_process_and_the_plant_waits_for_both():
+def test_a_run_has_one_observer_the_recorder_of_a_recorded_run_else_the_monitor():
     run = RigRun("s.yaml", bag="b", bag_split=("--max-bag-size", "100"), namespace="rig2",
-                 observers_together=True)
+                 quiet=False)
     plan = dict((n.name, args) for n, args in run.plan())
-    assert list(plan) == ["estimator", "controller", "monitor", "plant"]
-    monitor = plan["monitor"]
-    assert monitor[monitor.index("--bag"):monitor.index("--ros-args")] == [
-        "--bag", "b", "--max-bag-size", "100"]
-    assert "__ns:=/rig2" in monitor  # both nodes of the process move with it
-    assert "wait_for:=estimator,controller,monitor,recorder" in plan["plant"]
-    # without a bag or without a monitor there is nothing to put together
-    assert [n.name for n, _ in RigRun(observers_together=True).plan()] == [
+    assert list(plan) == ["estimator", "controller", "recorder", "plant"]
+    recorder = plan["recorder"]
+    assert recorder[:recorder.index("--ros-args")] == [
+        "b", "--max-bag-size", "100", "--csv", "timeseries.csv"]
+    assert "__ns:=/rig2" in recorder
+    assert run.follower() == "recorder"
+    # without a bag: the monitor; without a CSV either: no observer
+    assert [n.name for n, _ in RigRun().plan()] == [
         "estimator", "controller", "monitor", "plant"]
-    alone = RigRun(csv=None, bag="b", observers_together=True)
+    assert RigRun().follower() == "monitor" and RigRun(csv=None).follower() is None
+    alone = RigRun(csv=None, bag="b")  # a bag without a time series: records until stopped
     assert [n.name for n in alone.started()] == ["estimator", "controller", "recorder", "plant"]
+    assert alone.arguments(NODES[3]) == ["b"]
     assert alone.awaited() == ["estimator", "controller", "recorder"]
+    assert alone.follower() is None
 
 
 def test_a_namespace_moves_every_process_and_its_clock():
@@ -73,12 +75,15 @@ def test_a_controller_of_your_own_takes_the_controllers_place():
     assert args[:4] == ["my_ctrl.py", "--fast", "--ros-args", "-r"]
     assert "__node:=controller" in args and "--params-file" not in args  # not ours
     assert {"use_sim_time:=true", "scenario_file:=s.yaml"} <= set(args)
-    for observer in ("monitor", "recorder"):
-        assert "--no-controller-state" in plan[observer][1]  # it may publish no state
-    monitor = plan["monitor"][1]  # r of the progress line: the scenario's and the well's
-    assert monitor[monitor.index("--scenario") + 1] == "s.yaml"
-    assert monitor[monitor.index("--well") + 1] == str(config_dir() / "well.yaml")
-    assert "--no-controller-state" not in dict(RigRun(bag="b").plan())[NODES[2]]
+    unrecorded = RigRun("s.yaml", controller_command=["python", "my_ctrl.py"])
+    for observer, observed in (("recorder", run), ("monitor", unrecorded)):
+        args = dict((n.name, a) for n, a in observed.plan())[observer]
+        assert "--no-controller-state" in args  # it may publish no state
+        # r of the progress line: the scenario's and the well's
+        assert args[args.index("--scenario") + 1] == "s.yaml"
+        assert args[args.index("--well") + 1] == str(config_dir() / "well.yaml")
+    assert "--no-controller-state" not in dict(RigRun(bag="b").plan())[NODES[3]]
+    assert "--no-controller-state" not in dict(RigRun().plan())[NODES[2]]
     given = RigRun(controller_command=["ctrl"], params_files={"controller": "/c.yaml"})
     args = dict((n.name, a) for n, a in given.plan())["controller"]
     assert args[args.index("--params-file") + 1] == "/c.yaml"
@@ -137,10 +142,10 @@ def test_mpd_rig_plan_prints_the_table_for_run_rig_sh(tmp_path):
                           "plant", str(tmp_path / "p.yaml")],
                          capture_output=True, text=True, timeout=60, check=True).stdout
     lines = [line.split("\t") for line in out.splitlines()]
-    assert [line[0] for line in lines] == ["estimator", "controller", "monitor", "recorder",
-                                           "plant"]
-    assert lines[3][1:] == ["mpd-record", str(tmp_path / "bag"), "--max-bag-duration", "5"]
-    assert str(tmp_path / "p.yaml") in lines[4] and "duration:=12.0" in lines[4]
+    assert [line[0] for line in lines] == ["estimator", "controller", "recorder", "plant"]
+    assert lines[2][1:] == ["mpd-record", str(tmp_path / "bag"), "--max-bag-duration", "5",
+                            "--csv", str(tmp_path / "ts.csv"), "--quiet"]
+    assert str(tmp_path / "p.yaml") in lines[3] and "duration:=12.0" in lines[3]
     bad = subprocess.run([executable("mpd-rig-plan"), "--params-file", "pump", "x.yaml"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "unknown nodes ['pump']" in bad.stderr
@@ -193,10 +198,10 @@ def test_a_launch_writes_a_new_folder_per_run_and_refuses_a_used_one(tmp_path, m
 
 
 def test_the_launch_ends_the_run_as_run_rig_sh_does():
-    names = ["estimator", "controller", "monitor", "recorder", "plant"]
+    names = ["estimator", "controller", "monitor", "plant"]
     # a process that dies, at once or later: the run is stopped, naming it
-    with pytest.raises(ProcessDiedError, match=r"recorder died \(exit 2\)"):
-        RunWatch(names).exited("recorder", 2)
+    with pytest.raises(ProcessDiedError, match=r"monitor died \(exit 2\)"):
+        RunWatch(names).exited("monitor", 2)
     watch = RunWatch(names)
     with pytest.raises(ProcessDiedError, match="plant died"):
         watch.exited("plant", -9)
@@ -206,8 +211,13 @@ def test_the_launch_ends_the_run_as_run_rig_sh_does():
     assert watch.exited("plant", 0) == ""
     assert watch.exited("controller", 0) == ""
     assert watch.exited("monitor", 0) == "end"
-    assert watch.exited("recorder", 1) == ""  # stopped by the launch
+    assert watch.exited("estimator", 1) == ""  # stopped by the launch
     assert RunWatch(["estimator", "controller", "plant"]).exited("plant", 0) == "end"
+    # a recorded run: its observer, the recorder, ends the launch
+    recorded = RunWatch(["estimator", "controller", "recorder", "plant"], "recorder")
+    assert recorded.exited("plant", 0) == "" and recorded.exited("recorder", 0) == "end"
+    alone = RunWatch(["estimator", "controller", "recorder", "plant"], None)
+    assert alone.exited("plant", 0) == "end"  # a recorder without a time series: stopped
     # the monitor (or a controller of your own) done before the plant's exit 0: the run
     # ends when the plant ends in time, else the process counts as dead
     watch = RunWatch(names)
@@ -227,7 +237,7 @@ def test_the_launch_ends_the_run_as_run_rig_sh_does():
 def test_the_launch_file_watches_every_process_through_the_run_watch():
     text = (ROOT / "src" / "mpd_rig" / "launch" / "rig.launch.py").read_text()
     assert "run = launch_run(values)" in text  # the folder checks before any action
-    assert "watch = RunWatch(list(actions))" in text
+    assert "watch = RunWatch(list(actions), run.follower())" in text
     assert ("[RegisterEventHandler(OnProcessExit(target_action=action, on_exit=on_exit(name)))"
             "\n            for name, action in actions.items()]") in text
     assert "verdict = watch.exited(name, event.returncode)" in text

@@ -241,7 +241,7 @@ def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros
     node, shows it), and the bag holds each one, as relayed by the plant, replayable."""
     tester = RigProbe(ros)
     r = rig(scenario="paper_integrated",
-            wait_for=("estimator", "controller", "monitor", "recorder", "tester"),
+            wait_for=("estimator", "controller", "recorder", "tester"),
             params={"plant": {"pause_at": 5.0, "duration": 6.0}})
     r.start_rig(bag="bag")
     tester.wait_paused()
@@ -271,8 +271,7 @@ def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros
     assert "incompatible QoS" not in r.log("plant")
     assert tester.set("plant", paused=False)[0].successful
     assert r.wait("plant", 120.0) == 0, r.log("plant")[-3000:]
-    assert r.wait("monitor", 60.0) == 0
-    r.stop("recorder")  # SIGTERM: the bag is closed completely
+    assert r.wait("recorder", 60.0) == 0  # the run's observer: the bag is closed completely
     recorded = [(m.log_time_ns, deserialize_message(m.data, ScenarioEvent))
                 for m in read_messages(r.workdir / "bag") if m.topic == "/mpd/relayed_events"]
     assert [(e.source, e.node) for _, e in recorded] == sent

@@ -25,7 +25,7 @@ def test_plant_waits_for_a_lagging_observer_and_forgets_a_silent_one(rig, ros):
     r = rig(scenario="paper_integrated", wait_for=("estimator", "controller"),
             params={"plant": {"duration": 100.0, "observer_max_lag": 300, "paused": True,
                               "observer_silence": 3.0}})
-    r.start_rig(monitor_csv=None)
+    r.start_rig(csv=None)
 
     def spin(seconds, report_step=None):
         end = time.monotonic() + seconds

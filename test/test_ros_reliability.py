@@ -82,7 +82,8 @@ class Watch:
 
 
 def run_watched(rig, watch, scenario, bag=None, **plant):
-    wait = ("estimator", "controller", "monitor") + (("recorder",) if bag else ())
+    # one observer: the recorder of a recorded run, else the monitor
+    wait = ("estimator", "controller", "recorder" if bag else "monitor")
     plant.setdefault("duration", float(get_scenario(scenario).duration))
     r = rig(scenario=scenario, wait_for=wait, params={"plant": plant})
     r.start_rig(bag=bag)
@@ -92,7 +93,8 @@ def run_watched(rig, watch, scenario, bag=None, **plant):
 def finish(r, watch):
     watch.spin_until(lambda: not r.alive("plant"), "the end of the run", RUN_TIMEOUT)
     assert r.wait("plant", 1.0) == 0, r.log("plant")[-3000:]
-    assert r.wait("monitor", 60.0) == 0, r.log("monitor")[-2000:]
+    observer = "recorder" if "recorder" in r.procs else "monitor"
+    assert r.wait(observer, 60.0) == 0, r.log(observer)[-2000:]
     watch.spin_for(0.5)
     return read_csv(r.workdir / "timeseries.csv")
 
@@ -170,8 +172,7 @@ def test_killed_and_restarted_estimator_and_controller_rejoin_during_the_pump_dr
     watch.spin_until(lambda: watch.status and watch.status[-1].running, "the start")
     _kill_and_restart(r, watch, "estimator", 35.0, "estimator2")
     _kill_and_restart(r, watch, "controller", 41.0, "controller2")
-    ros_data = finish(r, watch)
-    r.stop("recorder", signal.SIGINT)
+    ros_data = finish(r, watch)  # the recorder wrote the time series, closed the bag, ended
     assert "messages on" in r.log("recorder"), r.log("recorder")
     for label in ("estimator2", "controller2"):
         assert r.alive(label), r.log(label)[-2000:]

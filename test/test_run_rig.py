@@ -19,7 +19,7 @@ from mpd_rig.timeseries import read_csv
 ROOT = Path(__file__).resolve().parents[1]
 RUN_RIG = ROOT / "scripts" / "run_rig.sh"
 TIMEOUT = 240.0  # wall s for a short run on a loaded 2-core machine
-NODES = ("plant", "estimator", "controller", "monitor", "recorder")
+NODES = ("plant", "estimator", "controller", "recorder")  # a recorded run's one observer
 
 
 def _as_from_a_terminal() -> None:
@@ -51,15 +51,16 @@ def _stand_ins(folder: Path, scripts: dict[str, str]) -> dict[str, str]:
             "MARKS": str(folder / "marks")}
 
 
-#: the monitor's process marks its exit; the plant's, once its node has left the graph, waits
-#: for that mark and 2 s more: the plant's process ends after the monitor's, as a plant slow to
-#: exit under load does
-MONITOR_FIRST = {
-    "mpd-monitor": '"$REAL" "$@" && rc=0 || rc=$?\ntouch "$MARKS/monitor"\nexit $rc\n',
-    "plant_node": '"$REAL" "$@" && rc=0 || rc=$?\n'
-                  'for _ in $(seq 1200); do [[ -e "$MARKS/monitor" ]] && break; sleep 0.1; done\n'
-                  'sleep 2\ntouch "$MARKS/plant"\nexit $rc\n',
-}
+def observer_first(observer: str) -> dict[str, str]:
+    """Stand-ins: the observer's process (``observer``: mpd-record or mpd-monitor) marks its
+    exit; the plant's, once its node has left the graph, waits for that mark and 2 s more: the
+    plant's process ends after the observer's, as a plant slow to exit under load does."""
+    return {
+        observer: '"$REAL" "$@" && rc=0 || rc=$?\ntouch "$MARKS/observer"\nexit $rc\n',
+        "plant_node": '"$REAL" "$@" && rc=0 || rc=$?\n'
+                      'for _ in $(seq 1200); do [[ -e "$MARKS/observer" ]] && break; sleep 0.1; '
+                      'done\nsleep 2\ntouch "$MARKS/plant"\nexit $rc\n',
+    }
 
 
 def _rig_processes(domain_id: int) -> dict[int, str]:
@@ -114,16 +115,24 @@ def test_a_run_goes_to_its_end_and_is_the_offline_run(tmp_path, domain_id):
     assert not _rig_processes(domain_id)
 
 
-def test_a_monitor_that_finishes_before_the_plants_process_ends_is_no_death(tmp_path, domain_id):
+@pytest.mark.parametrize("observer,args", [("mpd-record", ()),
+                                           ("mpd-monitor", ("--no-record",))])
+def test_an_observer_that_finishes_before_the_plants_process_ends_is_no_death(
+        tmp_path, domain_id, observer, args):
+    # the run's one observer: the recorder of a recorded run, the monitor without recording
     out = tmp_path / "run"
-    env = _stand_ins(tmp_path, MONITOR_FIRST)
-    proc = _start(domain_id, out, "--scenario", "paper_pump_drop", "--duration", "2", env=env)
+    env = _stand_ins(tmp_path, observer_first(observer))
+    proc = _start(domain_id, out, "--scenario", "paper_pump_drop", "--duration", "2", *args,
+                  env=env)
     stdout, stderr = proc.communicate(timeout=TIMEOUT)
     assert proc.returncode == 0, stdout[-2000:] + stderr[-2000:]
     assert "died" not in stderr and f"run_rig: done; time series in {out}" in stdout, stderr
-    marks = tmp_path / "marks"  # the stand-ins ran, and the monitor's process ended first
-    assert (marks / "monitor").stat().st_mtime < (marks / "plant").stat().st_mtime
+    marks = tmp_path / "marks"  # the stand-ins ran, and the observer's process ended first
+    assert (marks / "observer").stat().st_mtime < (marks / "plant").stat().st_mtime
     assert len(read_csv(out / "timeseries.csv")["t"]) == 201
+    logs = sorted(f.stem for f in (out / "logs").iterdir())
+    assert logs == sorted(["plant", "estimator", "controller",
+                           "monitor" if args else "recorder"])
     assert not _rig_processes(domain_id)
 
 
@@ -131,12 +140,12 @@ def test_a_process_that_ends_with_exit_0_before_the_runs_end_is_named(tmp_path, 
     out = tmp_path / "run"
     proc = _start(domain_id, out, "--mode", "free", "--duration", "600")
     _wait_for_time_to_start(out)
-    (monitor,) = [pid for pid, cmd in _rig_processes(domain_id).items() if "mpd-monitor" in cmd]
-    os.kill(monitor, signal.SIGTERM)  # it writes its time series and exits 0
+    (recorder,) = [pid for pid, cmd in _rig_processes(domain_id).items() if "mpd-record" in cmd]
+    os.kill(recorder, signal.SIGTERM)  # it closes its bag, writes its time series, exits 0
     stdout, stderr = proc.communicate(timeout=TIMEOUT)
     assert proc.returncode == 1, stdout[-2000:] + stderr[-2000:]
-    assert "run_rig: monitor ended (exit 0) but the plant did not end the run within 30 s, " \
-        f"see {out}/logs/monitor.log" in stderr, stderr
+    assert "run_rig: recorder ended (exit 0) but the plant did not end the run within 30 s, " \
+        f"see {out}/logs/recorder.log" in stderr, stderr
     assert not _rig_processes(domain_id)
 
 

@@ -3,16 +3,16 @@
 [controller:=CMD] [design:=NAME]``: the whole rig.
 
 For users on a full ROS 2 install (launch and launch_ros); ``scripts/run_rig.sh`` stays the
-primary start. Both start what :mod:`mpd_rig.processes.rig_plan` lists, in its order and with its
-arguments (one table of nodes, parameter files and start order), so the two cannot drift.
-Each node is a launch_ros ``Node`` of its package (``lib/<package>/<executable>``); the
-arguments carry the parameter files, the scenario and the namespace remappings. As with
-``run_rig.sh`` (:class:`mpd_rig.processes.rig_plan.RunWatch` holds its rules), the launch ends with
-the run: once the monitor has written the end of the run (or, without one, the plant has
-exited) every other process is stopped; when a process dies, the others are stopped (the
-bag closed) and ``ros2 launch`` exits 1, naming it. Without ``out:=`` each launch writes a
-new folder ``runs/<date>_<time>_<scenario>``; an ``out:=`` folder that is not empty is
-refused before anything starts.
+primary start. Both start what :mod:`mpd_rig.processes.rig_plan` lists, in its order and
+with its arguments (one table of nodes, parameter files and start order), so the two cannot
+drift. Each node is a launch_ros ``Node`` of its package (``lib/<package>/<executable>``);
+the arguments carry the parameter files, the scenario and the namespace remappings. As with
+``run_rig.sh`` (:class:`mpd_rig.processes.rig_plan.RunWatch` holds its rules), the launch
+ends with the run: once the run's observer (the recorder of a recorded run, else the
+monitor) has written the end of the run every other process is stopped; when a process dies,
+the others are stopped (the bag closed) and ``ros2 launch`` exits 1, naming it. Without
+``out:=`` each launch writes a new folder ``runs/<date>_<time>_<scenario>``; an ``out:=``
+folder that is not empty is refused before anything starts.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def _nodes(context):
                if node.package else
                ExecuteProcess(cmd=[node.executable, *arguments], name=node.name, output="screen")
                for node, arguments in run.plan()}
-    watch = RunWatch(list(actions))
+    watch = RunWatch(list(actions), run.follower())
 
     def on_exit(name):
         def handle(event, _context):

@@ -4,7 +4,7 @@ well's and the events'."""
 from mpd_common.ros.time import to_time_msg
 from mpd_common.well import default_well_file, load_well
 from mpd_interfaces.msg import ScenarioEvent
-from mpd_rig.observers.monitor import SetPoint
+from mpd_rig.observers.follower import SetPoint
 
 
 def test_r_follows_the_scenario_then_the_relayed_events(tmp_path):

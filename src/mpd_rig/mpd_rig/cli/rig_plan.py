@@ -22,13 +22,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scale", type=float)
     p.add_argument("--duration", type=float)
     p.add_argument("--namespace", default="")
-    p.add_argument("--csv", help="the monitor's CSV (default: no monitor)")
-    p.add_argument("--progress", action="store_true", help="the monitor prints progress")
-    p.add_argument("--bag", help="the recorder's bag folder (default: no recorder)")
+    p.add_argument("--csv", help="the time series (the observer's CSV; default: none)")
+    p.add_argument("--progress", action="store_true", help="the observer prints progress")
+    p.add_argument("--bag", help="the recorder's bag folder: the recorder is the run's "
+                   "observer (default: no recorder, the monitor)")
     p.add_argument("--max-bag-duration", help="passed to mpd-record")
     p.add_argument("--max-bag-size", help="passed to mpd-record")
-    p.add_argument("--observers-together", action="store_true", help="the recorder as a "
-                   "second node of the monitor's process (mpd-monitor --bag)")
     p.add_argument("--params-file", nargs=2, action="append", default=[],
                    metavar=("NODE", "FILE"))
     p.add_argument("--well-file", help="the well description (default: config's well.yaml)")
@@ -50,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
                      {node: str(Path(f).resolve()) for node, f in args.params_file},
                      well_file=str(Path(args.well_file).resolve()) if args.well_file else None,
                      controller_command=shlex.split(args.controller),
-                     observers_together=args.observers_together, design=args.design)
+                     design=args.design)
     except ValueError as exc:
         print(f"mpd-rig-plan: error: {exc}", file=sys.stderr)
         return 2

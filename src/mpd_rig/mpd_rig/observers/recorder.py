@@ -1,6 +1,10 @@
 """The recorder node: every rig topic, /clock and parameter events into a rosbag2 MCAP bag.
 
 Raw subscriptions: the CDR bytes are written as they arrive, never decoded and re-encoded.
+With ``--csv`` it is the run's one observer (a recorded run has no monitor): it also decodes
+what the time series, the progress line and the run's end need (the sample streams, command,
+controller state, status, alarms, relayed events), follows the run as the monitor does
+(:class:`~mpd_rig.observers.follower.RunFollower`) and ends by itself with it.
 Log times are sim time: the rig's messages' own stamps; messages stamped by other clocks
 (parameter events) get the latest sim time seen. A channel is registered with the QoS its
 publishers offer when its first message arrives. The file is flushed every second (wall), so
@@ -18,13 +22,23 @@ from pathlib import Path
 
 from mpd_common.ros import topics
 from mpd_common.ros.main import run
-from mpd_interfaces.msg import TopsideFrame
+from mpd_interfaces.msg import (
+    Alarm,
+    BottomholeEstimateFrame,
+    BottomholeTruthFrame,
+    ChokeCommand,
+    ControllerState,
+    RigStatus,
+    ScenarioEvent,
+    TopsideFrame,
+)
 from rclpy.node import Node
 from rclpy.qos import qos_profile_parameter_events
 from rclpy.serialization import deserialize_message
 
 from ..bags.bagio import BagWriter, qos_dicts, stamp_ns
 from ..bags.msgdefs import message_class
+from .follower import RunFollower, SetPoint, add_follow_arguments
 from .lost_messages import LostMessages
 from .readiness import AS_OFFERED, NO_STATE_OPTION, ProgressReporter, TopsideGate, required
 
@@ -32,12 +46,16 @@ PARAMETER_EVENTS = ("/parameter_events", "rcl_interfaces/msg/ParameterEvent")
 
 
 class Recorder(Node):
-    """Records the given topics (default: all of the rig's, /clock and parameter events)."""
+    """Records the given topics (default: all of the rig's, /clock and parameter events);
+    with ``csv``, also follows the run: its time series, progress (unless ``quiet``), end."""
 
     def __init__(self, bag: Path, names: Sequence[str] | None = None, name: str = "recorder",
                  flush_period: float = 1.0, max_duration: float = 0.0, max_size: int = 0,
-                 controller_state: bool = True) -> None:
+                 controller_state: bool = True, csv: Path | None = None, quiet: bool = True,
+                 set_point: SetPoint | None = None) -> None:
         super().__init__(name)
+        if csv is not None and names:
+            raise ValueError("a time series (--csv) needs every rig topic: no --topics")
         self.writer = BagWriter(bag, flush_period=flush_period,
                                 max_duration_ns=round(max_duration * 1e9), max_size=max_size)
         wanted = [(t.name, t.type_name, t.qos) for t in topics.ALL]
@@ -53,6 +71,10 @@ class Recorder(Node):
         self._received = 0
         self._latest = 0  # the latest sim time (ns) seen in a sim-stamped message
         self._sim_stamped = {self.resolve_topic_name(t.name) for t in topics.ALL}
+        self.follower = None if csv is None else RunFollower(
+            self, "mpd-record", quiet, csv, controller_state, set_point)
+        #: resolved topic -> (type, handler) of what is decoded besides writing it
+        self._decoded = {} if self.follower is None else self._decoders(self.follower)
         subs = {}
         as_offered = {}  # truth, estimate, command, state: the gate subscribes to them
         offered = {t.name for t in AS_OFFERED}
@@ -79,6 +101,17 @@ class Recorder(Node):
         self.create_timer(flush_period, self._flush)
         self.get_logger().info(f"recording {len(self._types)} topics to {self.writer.path}")
 
+    def _decoders(self, follower: RunFollower) -> dict[str, tuple[type, object]]:
+        """The topics the follower takes decoded, each with its type and handler."""
+        handlers = ((topics.TRUTH, BottomholeTruthFrame, follower.take),
+                    (topics.ESTIMATE, BottomholeEstimateFrame, follower.take),
+                    (topics.COMMAND, ChokeCommand, follower.take),
+                    (topics.CONTROLLER_STATE, ControllerState, follower.take),
+                    (topics.RIG_STATUS, RigStatus, follower.on_status),
+                    (topics.ALARMS, Alarm, follower.on_alarm),
+                    (topics.RELAYED_EVENTS, ScenarioEvent, follower.on_event))
+        return {self.resolve_topic_name(t.name): (kind, handle) for t, kind, handle in handlers}
+
     def _subscribe(self, topic: str, type_name: str, qos, resolved: str):
         return self.create_subscription(message_class(type_name), topic,
                                         lambda data: self._on_message(resolved, data), qos,
@@ -101,8 +134,22 @@ class Recorder(Node):
         self.writer.write(topic, data, log_time)
         if topic == self._topside:
             m = deserialize_message(data, TopsideFrame)
+            if self.follower is not None:
+                self.follower.take(m)
             if m.step:
                 self.progress_reporter.saw(m.step[-1], m.header.stamp, self._received)
+            return
+        decoded = self._decoded.get(topic)
+        if decoded is not None:
+            kind, handle = decoded
+            handle(deserialize_message(data, kind))
+
+    def spin_once(self, executor) -> None:
+        """Main-loop body: take what came; following a run, the follower's turn
+        (:meth:`RunFollower.tick`: ``NodeExit`` once the run is over)."""
+        executor.spin_once(timeout_sec=0.1)
+        if self.follower is not None:
+            self.follower.tick()
 
     def _flush(self) -> None:
         if self.writer.topics:
@@ -118,13 +165,18 @@ class Recorder(Node):
                 count, last = self._received, time.monotonic()
 
     def close(self) -> None:
-        """Complete the bag: summary, metadata record, metadata.yaml."""
-        self.writer.close()
-        counts = {t.name: t.count for t in self.writer.topics.values()}
-        lost = self.lost.summary()
-        print(f"mpd-record: {sum(counts.values())} messages on {len(counts)} topics in "
-              f"{self.writer.path}" + (f"; {lost} (DDS reported them lost)" if lost else ""),
-              flush=True)
+        """Complete the bag (summary, metadata record, metadata.yaml), then the time series
+        (if following a run)."""
+        try:
+            self.writer.close()
+            counts = {t.name: t.count for t in self.writer.topics.values()}
+            lost = self.lost.summary()
+            print(f"mpd-record: {sum(counts.values())} messages on {len(counts)} topics in "
+                  f"{self.writer.path}" + (f"; {lost} (DDS reported them lost)" if lost else ""),
+                  flush=True)
+        finally:
+            if self.follower is not None:
+                self.follower.close()
 
 
 def _non_negative(kind: type, unit: str):
@@ -152,8 +204,9 @@ def add_split_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``mpd-record BAG [--topics T ...] [--max-bag-duration S] [--max-bag-size B]``: record
-    until SIGINT/SIGTERM, splitting the bag into several files like ``ros2 bag record``."""
+    """``mpd-record BAG [--topics T ...] [--max-bag-duration S] [--max-bag-size B]
+    [--csv FILE [--quiet]]``: record until SIGINT/SIGTERM (with ``--csv``: until the run
+    ends), splitting the bag into several files like ``ros2 bag record``."""
     parser = argparse.ArgumentParser(prog="mpd-record", description=__doc__)
     parser.add_argument("bag", type=Path, help="bag folder to create (must not exist)")
     parser.add_argument("--topics", nargs="+", help="only these topics")
@@ -161,9 +214,15 @@ def main(argv: list[str] | None = None) -> int:
     add_split_arguments(parser)
     parser.add_argument(NO_STATE_OPTION, action="store_true", help="the controller publishes "
                         "no ControllerState (one of your own): do not wait for it")
+    add_follow_arguments(parser, "also write the run's time series here (as mpd-monitor "
+                         "does) and end with the run")
     args, ros_args = parser.parse_known_args(argv if argv is not None else sys.argv[1:])
+    if args.csv is None and (args.quiet or args.scenario or args.well):
+        parser.error("--quiet, --scenario and --well need --csv")
+    set_point = SetPoint(args.scenario, args.well) if args.csv else None
     return run(lambda: Recorder(args.bag, args.topics, args.name,
                                 max_duration=args.max_bag_duration,
                                 max_size=args.max_bag_size,
-                                controller_state=not args.no_controller_state),
+                                controller_state=not args.no_controller_state,
+                                csv=args.csv, quiet=args.quiet, set_point=set_point),
                [sys.argv[0], *ros_args])

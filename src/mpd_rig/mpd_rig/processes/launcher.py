@@ -66,13 +66,12 @@ class RigProcesses:
         return namespace_args(self.namespace)
 
     def run_plan(self, csv: str | None = None, bag: str | None = None,
-                 bag_split: Sequence[str] = (), observers_together: bool = False) -> RigRun:
+                 bag_split: Sequence[str] = ()) -> RigRun:
         """This rig as a :class:`RigRun` (the table every launcher starts from)."""
         return RigRun(self.scenario_file, namespace=self.namespace, csv=csv, bag=bag,
                       bag_split=bag_split, params=self.params,
                       wait_for=[n for n in self.wait_for.split(",") if n],
-                      controller_command=self.controller_command,
-                      observers_together=observers_together)
+                      controller_command=self.controller_command)
 
     def _observer_args(self) -> list[str]:
         """The monitor's and the recorder's ROS arguments (only the remappings)."""
@@ -110,12 +109,11 @@ class RigProcesses:
             argv += ["--topics", *topics]
         self.start(name, argv + self._observer_args())
 
-    def start_rig(self, monitor_csv: str | None = "timeseries.csv",
-                  bag: str | None = None, observers_together: bool = False) -> None:
-        """Estimator, controller, the monitor (writing monitor_csv), the recorder (if a bag is
-        given; add "recorder" to wait_for; in the monitor's process if
-        ``observers_together``), then the plant: :meth:`RigRun.plan`'s order."""
-        plan = self.run_plan(monitor_csv, bag, observers_together=observers_together).plan()
+    def start_rig(self, csv: str | None = "timeseries.csv", bag: str | None = None) -> None:
+        """Estimator, controller, the run's observer, then the plant (:meth:`RigRun.plan`'s
+        order): the monitor writing ``csv``, or with a bag the recorder writing both (put
+        "recorder" in wait_for instead of "monitor")."""
+        plan = self.run_plan(csv, bag).plan()
         for node, arguments in plan:
             self.start(node.name, [executable(node.executable), *arguments])
 

@@ -29,10 +29,12 @@ class RigNode:
     name: str  #: node and process name
     package: str  #: the ROS package whose lib/<package>/ holds the executable
     executable: str  #: console script
-    observer: bool  #: monitor or recorder: namespace remappings only, no parameter file
+    observer: bool  #: monitor or recorder: no parameter file
 
 
-#: every process, in start order: the plant last, so it starts time once the others are up
+#: every process, in start order: the plant last, so it starts time once the others are up;
+#: one observer per run: the recorder of a recorded run writes the time series too, a run
+#: without recording has the monitor
 NODES = (RigNode("estimator", "mpd_estimator", "estimator_node", False),
          RigNode("controller", "mpd_l1_controller", "controller_node", False),
          RigNode("monitor", "mpd_rig", "mpd-monitor", True),
@@ -69,9 +71,9 @@ class RigRun:
     scale: float | None = None  #: free-running speed (None: as in the parameter file)
     duration: float | None = None  #: sim s (None: as in the parameter file)
     namespace: str = ""
-    csv: str | None = "timeseries.csv"  #: the monitor's CSV (None: no monitor)
-    quiet: bool = True  #: the monitor prints no progress
-    bag: str | None = None  #: the recorder's bag folder (None: no recorder)
+    csv: str | None = "timeseries.csv"  #: the observer's CSV (None: none, no monitor)
+    quiet: bool = True  #: the observer prints no progress
+    bag: str | None = None  #: the recorder's bag folder (None: no recorder, the monitor)
     bag_split: Sequence[str] = ()  #: mpd-record options, e.g. ("--max-bag-duration", "3600")
     params_files: Mapping[str, str] = field(default_factory=dict)  #: node -> file
     params: Mapping[str, Mapping[str, object]] = field(default_factory=dict)  #: -p values
@@ -83,9 +85,6 @@ class RigRun:
     #: the named design of our controller (``-p design:=NAME``; "": the scenario's, else the
     #: default)
     design: str = ""
-    #: with a monitor and a recorder: run the recorder as a second node of the monitor's
-    #: process (``mpd-monitor --bag``), one process for both observers (faster lock-step)
-    observers_together: bool = False
 
     def __post_init__(self) -> None:
         if self.mode is not None and self.mode not in MODES:
@@ -107,9 +106,9 @@ class RigRun:
     def started(self) -> list[RigNode]:
         """The processes of this run, in start order (an external controller as the
         controller, its command's first word as the executable)."""
-        skip = {"monitor"} if self.csv is None else set()
-        if self.bag is None or self._recorder_in_monitor():
-            skip.add("recorder")
+        skip = {"recorder"} if self.bag is None else {"monitor"}
+        if self.csv is None:
+            skip.add("monitor")
         nodes = [n for n in NODES if n.name not in skip]
         if self.controller_command:
             nodes = [RigNode("controller", "", self.controller_command[0], False)
@@ -121,16 +120,14 @@ class RigRun:
         ros = namespace_args(self.namespace)
         # a controller of your own need not publish a ControllerState: observers do not wait
         no_state = [NO_STATE_OPTION] if self.controller_command else []
-        if node.name == "monitor":
-            args = ["--csv", str(self.csv)] + (["--quiet"] if self.quiet else []) + no_state
-            if self.controller_command:  # r of its progress line, without a controller state
-                args += ["--well", self.well_file or str(config_dir() / "well.yaml")]
-                args += ["--scenario", self.scenario_file] if self.scenario_file else []
-            if self._recorder_in_monitor():
-                args += ["--bag", str(self.bag), *self.bag_split]
-            return args + (["--ros-args", *ros] if ros else [])
-        if node.name == "recorder":
-            args = [str(self.bag), *self.bag_split, *no_state]
+        if node.observer:
+            args = [str(self.bag), *self.bag_split] if node.name == "recorder" else []
+            args += no_state
+            if self.csv is not None:
+                args += ["--csv", str(self.csv)] + (["--quiet"] if self.quiet else [])
+                if self.controller_command:  # r of the progress line, without a state
+                    args += ["--well", self.well_file or str(config_dir() / "well.yaml")]
+                    args += ["--scenario", self.scenario_file] if self.scenario_file else []
             return args + (["--ros-args", *ros] if ros else [])
         values = dict(self.params.get(node.name, {}))
         values.setdefault("well_file", self.well_file or str(config_dir() / "well.yaml"))
@@ -163,12 +160,14 @@ class RigRun:
         """The nodes the plant waits for before it starts time."""
         if self.wait_for is not None:
             return list(self.wait_for)
-        names = [n.name for n in self.started() if n.name != "plant"]
-        return names + ["recorder"] if self._recorder_in_monitor() else names
+        return [n.name for n in self.started() if n.name != "plant"]
 
-    def _recorder_in_monitor(self) -> bool:
-        """Whether the recorder runs in the monitor's process."""
-        return self.observers_together and self.csv is not None and self.bag is not None
+    def follower(self) -> str | None:
+        """The observer that writes the time series and ends by itself once the run is over
+        (the recorder of a recorded run, else the monitor; None: no time series)."""
+        if self.csv is None:
+            return None
+        return "monitor" if self.bag is None else "recorder"
 
     def plan(self) -> list[tuple[RigNode, list[str]]]:
         """Every process of the run with its arguments, in start order."""
@@ -230,13 +229,15 @@ class RunWatch:
     """``run_rig.sh``'s rules for the exits of a run's processes, for ``rig.launch.py``.
 
     Any exit other than 0 is a death, at any time before the run's end. The plant's exit 0
-    is the run's end; the monitor, which exits by itself once the plant has gone, ends the
-    launch (without a monitor, the plant's exit does). Another process that ends by itself
-    with exit 0 (a controller of your own that stops on the end-of-run status, the monitor)
-    while the plant still runs is done only if the plant ends within :data:`END_WAIT` s.
+    is the run's end; the follower (:meth:`RigRun.follower`: the observer that writes the
+    time series, which exits by itself once the plant has gone) ends the launch (without
+    one, the plant's exit does). Another process that ends by itself with exit 0 (a
+    controller of your own that stops on the end-of-run status, the follower) while the plant
+    still runs is done only if the plant ends within :data:`END_WAIT` s.
     """
 
     names: Sequence[str]  #: the processes of the run
+    follower: str | None = "monitor"  #: the observer that ends by itself (None: none)
     ended: set[str] = field(default_factory=set)  #: those that exited 0
     over: bool = False  #: the launch is stopping the rest: exits no longer count
 
@@ -255,7 +256,8 @@ class RunWatch:
             self.over = True
             raise ProcessDiedError(f"{name} died (exit {returncode}); the run is stopped")
         self.ended.add(name)
-        if self.plant_ended and ("monitor" in self.ended or "monitor" not in self.names):
+        if self.plant_ended and (self.follower in self.ended
+                                 or self.follower not in self.names):
             self.over = True
             return "end"
         return "" if self.plant_ended else "wait"
