@@ -1,8 +1,9 @@
 """Figure 5 (free-running half): CPU of each rig process at time_scale 1.
 
 The rig as it is used (``RigProcesses.start_rig``): plant (``time_mode=free``,
-``time_scale=1``, ``duration=20`` s), estimator, controller, the monitor (``--csv``) and the
-recorder (a bag). utime+stime of each process is read from /proc/<pid>/stat every 0.2 s; the
+``time_scale=1``, ``duration=20`` s), estimator, controller and the recorded run's observer
+(the recorder, bag and CSV; on code from before the one observer, a baseline: the monitor and
+the recorder). utime+stime of each process is read from /proc/<pid>/stat every 0.2 s; the
 share of one core is the CPU-time increase over the wall time of the running window (from
 the first poll after the plant logged "starting time" to the last poll with all of them
 alive), so start-up imports and discovery are not counted. ``--repeats`` runs (default 2),
@@ -24,7 +25,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -33,6 +33,7 @@ from benchlib import (
     CpuPoller,
     check_alive,
     check_exit,
+    end_observers,
     figure,
     issues_note,
     log,
@@ -40,17 +41,18 @@ from benchlib import (
     median,
     next_domain,
     parser,
+    recorded_observers,
     run_dir,
     run_on,
     serve_or_measure,
     sides,
-    wait_or_dump,
 )
 
 SCENARIO = "paper_integrated"
 NODES = ("estimator", "controller", "plant")
-OBSERVERS = ("monitor", "recorder")
 TARGET = 3.0  # % of a core, each node
+TARGET_MS = 1.5  # ms CPU per control period, every process together
+PERIOD = 0.05  # s sim, control period
 
 
 def one_run(tag: str, duration: float) -> dict:
@@ -59,36 +61,35 @@ def one_run(tag: str, duration: float) -> dict:
 
     rig = RigProcesses(run_dir(tag), next_domain(), scenario=SCENARIO,
                        params={"plant": {"time_mode": "free", "time_scale": 1.0,
-                                         "duration": duration}},
-                       wait_for=("estimator", "controller", *OBSERVERS))
+                                         "duration": duration}})
+    observers = recorded_observers(rig)
+    rig.wait_for = ",".join(("estimator", "controller", *observers))
     with rig:
         rig.start_rig(bag="bag")
-        poller = CpuPoller(rig, (*NODES, *OBSERVERS))
+        poller = CpuPoller(rig, (*NODES, *observers))
         check_exit(rig, "plant", poller.wait("plant", 3 * duration + 120.0))
-        check_alive(rig, ("estimator", "controller", "recorder"))
-        code = wait_or_dump(rig, "monitor", 30.0)
-        if code is None:
-            raise RuntimeError("monitor still running 30 s after the plant's end; log tail:\n"
-                               + rig.log("monitor")[-2000:])
-        check_exit(rig, "monitor", code)
-        check_exit(rig, "recorder", rig.stop("recorder", signal.SIGTERM))
+        check_alive(rig, ("estimator", "controller"))
+        if end_observers(rig, 30.0) is None:
+            raise RuntimeError(f"{observers[0]} still running 30 s after the plant's end; log "
+                               f"tail:\n{rig.log(observers[0])[-2000:]}")
         rig.stop_all()
         issues = log_issues(rig)
     shares, wall = poller.shares()
-    return {"cpu": shares, "wall": wall, "other": poller.other_load(), "issues": issues}
+    return {"cpu": shares, "wall": wall, "other": poller.other_load(), "issues": issues,
+            "observers": observers}
 
 
 def floor_run(duration: float) -> dict:
-    """One io_floor.py run (the plant's traffic, an answerer, one reader per observer) for
+    """One io_floor.py run (the plant's traffic, an answerer, one reader: the observer) for
     ``duration`` wall s."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(next_domain()))
     script = str(Path(__file__).with_name("io_floor.py"))
     others = [subprocess.Popen([sys.executable, script, role, str(duration + 90.0)], env=env,
                                stdout=subprocess.DEVNULL)
-              for role in ("answerer", *("reader" for _ in OBSERVERS))]
+              for role in ("answerer", "reader")]
     try:
         out = subprocess.run([sys.executable, script, "plant", str(duration),
-                              str(len(OBSERVERS))], env=env, capture_output=True, text=True,
+                              "1"], env=env, capture_output=True, text=True,
                              timeout=duration + 120.0)
     finally:
         for p in others:
@@ -113,7 +114,7 @@ def figures(runs: list[dict], sfx: str) -> dict:
         value, each = share(node)
         figure(figs, f"cpu.free_x1.{node}{sfx}", value, "% core",
                f"utime+stime / wall over ~{runs[0]['wall']:.0f} s of a free-running x1 run "
-               f"with monitor and recorder (100 Hz samples, 20 Hz frames and commands); "
+               f"recorded (100 Hz samples, 20 Hz frames and commands); "
                f"median of {n}: {each}; target <= {TARGET:g}: "
                + ("met" if value <= TARGET else "TARGET MISSED")
                + (issues if node == "plant" else ""))
@@ -121,10 +122,18 @@ def figures(runs: list[dict], sfx: str) -> dict:
     figure(figs, f"cpu.free_x1.total{sfx}", total, "% core",
            f"sum of the three nodes (of 200 % on this 2-core machine); other load on the "
            f"machine meanwhile {median([r['other'] for r in runs]):.2f} cores")
-    for obs in OBSERVERS:
+    observers = runs[0]["observers"]
+    for obs in observers:
         value, each = share(obs)
         figure(figs, f"cpu.free_x1.observer.{obs}{sfx}", value, "% core",
                f"the {obs} in the same runs; median of {n}: {each}")
+    # at x1 a wall second holds 20 control periods: % of a core / 100 * 50 ms
+    every = sum(share(name)[0] for name in (*NODES, *observers))
+    per_period = every / 100.0 * PERIOD * 1e3
+    figure(figs, f"cpu.free_x1.ms_per_period{sfx}", per_period, "ms",
+           f"CPU of every process together ({', '.join((*NODES, *observers))}) per control "
+           f"period (50 ms) at x1; target <= {TARGET_MS:g} ms: "
+           + ("met" if per_period <= TARGET_MS else "TARGET MISSED"))
     return figs
 
 
@@ -145,7 +154,7 @@ def measure(duration: float = 20.0, repeats: int = 2, baseline: Path | None = No
     vals = [100 * f["cpu"] for f in floors]
     figure(figs, "cpu.free_x1.plant_io_floor", median(vals), "% core",
            f"io_floor.py: the free-running plant's messages at x1 (5-sample top-side and "
-           f"truth frames at 20 Hz to 3 and 2 readers, /clock at 4 Hz, commands polled), no "
+           f"truth frames at 20 Hz to 2 readers and 1, /clock at 4 Hz, commands polled), no "
            f"model, checks, parameters or status; median of {len(vals)}: "
            + ", ".join(f"{v:.1f}" for v in vals)
            + f"; {floors[-1]['frames']} frames, {floors[-1]['commands']} commands taken")

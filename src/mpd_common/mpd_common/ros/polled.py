@@ -33,11 +33,16 @@ from rclpy.type_support import check_is_valid_msg_type
 
 
 class PolledSubscription:
-    """Subscription of ``node`` to ``topic`` whose messages :meth:`take` returns."""
+    """Subscription of ``node`` to ``topic`` whose messages :meth:`take` returns (with
+    ``raw``: as their CDR bytes, undecoded)."""
 
-    def __init__(self, node: Node, msg_type: type, topic: str, qos: QoSProfile) -> None:
+    def __init__(self, node: Node, msg_type: type, topic: str, qos: QoSProfile,
+                 raw: bool = False,
+                 event_callbacks: SubscriptionEventCallbacks | None = None) -> None:
+        """``event_callbacks``: for the middleware's events (default: rclpy's handlers)."""
         check_is_valid_msg_type(msg_type)  # also loads the type support
         self.msg_type = msg_type
+        self.raw = raw
         self._node = node
         with node.handle:
             # the name as given: rcl resolves it and applies the remappings, as for rclpy's
@@ -46,8 +51,9 @@ class PolledSubscription:
         try:
             with self._handle:
                 resolved = self._handle.get_topic_name()
-            self._events = SubscriptionEventCallbacks().create_event_handlers(
-                node.default_callback_group, self._handle, resolved)
+            self._events = (event_callbacks or SubscriptionEventCallbacks()
+                            ).create_event_handlers(node.default_callback_group, self._handle,
+                                                    resolved)
         except Exception:
             self._handle.destroy_when_not_in_use()
             raise
@@ -58,7 +64,7 @@ class PolledSubscription:
         """Every message queued so far, oldest first, each with its arrival (s, on the
         ``time.monotonic`` clock): the reception time the middleware stamped on it (system
         clock), or now if it stamped none."""
-        while (taken := self._handle.take_message(self.msg_type, False)) is not None:
+        while (taken := self._handle.take_message(self.msg_type, self.raw)) is not None:
             msg, info = taken
             received = int(info.get("received_timestamp") or 0)
             now = time.monotonic()

@@ -1,6 +1,9 @@
 """The recorder node: every rig topic, /clock and parameter events into a rosbag2 MCAP bag.
 
-Raw subscriptions: the CDR bytes are written as they arrive, never decoded and re-encoded.
+Raw subscriptions: the CDR bytes are written as they come, never decoded and re-encoded. They
+are polled (:class:`~mpd_common.ros.polled.PolledSubscription`), every ``poll_period`` s of
+wall time, not dispatched one by one: the recorder wakes a few dozen times a wall second
+however fast the run, instead of once per message (six per control period in lock-step).
 With ``--csv`` it is the run's one observer (a recorded run has no monitor): it also decodes
 what the time series, the progress line and the run's end need (the sample streams, command,
 controller state, status, alarms, relayed events), follows the run as the monitor does
@@ -22,6 +25,7 @@ from pathlib import Path
 
 from mpd_common.ros import topics
 from mpd_common.ros.main import run
+from mpd_common.ros.polled import PolledSubscription
 from mpd_interfaces.msg import (
     Alarm,
     BottomholeEstimateFrame,
@@ -52,8 +56,12 @@ class Recorder(Node):
     def __init__(self, bag: Path, names: Sequence[str] | None = None, name: str = "recorder",
                  flush_period: float = 1.0, max_duration: float = 0.0, max_size: int = 0,
                  controller_state: bool = True, csv: Path | None = None, quiet: bool = True,
-                 set_point: SetPoint | None = None) -> None:
+                 set_point: SetPoint | None = None, poll_period: float = 0.05) -> None:
+        """``flush_period``, ``poll_period`` [s wall]: how often the bag is flushed, the
+        subscriptions' queues taken."""
         super().__init__(name)
+        self.poll_period = poll_period
+        self._polled: dict[str, PolledSubscription] = {}  # resolved topic -> subscription
         if csv is not None and names:
             raise ValueError("a time series (--csv) needs every rig topic: no --topics")
         self.writer = BagWriter(bag, flush_period=flush_period,
@@ -112,11 +120,17 @@ class Recorder(Node):
                     (topics.RELAYED_EVENTS, ScenarioEvent, follower.on_event))
         return {self.resolve_topic_name(t.name): (kind, handle) for t, kind, handle in handlers}
 
-    def _subscribe(self, topic: str, type_name: str, qos, resolved: str):
-        return self.create_subscription(message_class(type_name), topic,
-                                        lambda data: self._on_message(resolved, data), qos,
-                                        event_callbacks=self.lost.callbacks(resolved),
-                                        raw=True)
+    def _subscribe(self, topic: str, type_name: str, qos, resolved: str) -> PolledSubscription:
+        sub = PolledSubscription(self, message_class(type_name), topic, qos, raw=True,
+                                 event_callbacks=self.lost.callbacks(resolved))
+        self._polled[resolved] = sub
+        return sub
+
+    def _take(self) -> None:
+        """Everything queued on every subscription, topic by topic."""
+        for topic, sub in list(self._polled.items()):
+            for data, _ in sub.take():
+                self._on_message(topic, data)
 
     def _subscriber(self, topic: str, type_name: str, resolved: str):
         """A function subscribing to ``topic`` with a given profile."""
@@ -145,9 +159,11 @@ class Recorder(Node):
             handle(deserialize_message(data, kind))
 
     def spin_once(self, executor) -> None:
-        """Main-loop body: take what came; following a run, the follower's turn
-        (:meth:`RunFollower.tick`: ``NodeExit`` once the run is over)."""
-        executor.spin_once(timeout_sec=0.1)
+        """Main-loop body: timers and graph events for up to ``poll_period``, then take what
+        came; following a run, the follower's turn (:meth:`RunFollower.tick`: ``NodeExit``
+        once the run is over)."""
+        executor.spin_once(timeout_sec=self.poll_period)
+        self._take()
         if self.follower is not None:
             self.follower.tick()
 
@@ -161,8 +177,16 @@ class Recorder(Node):
         count = self._received
         while time.monotonic() - last < quiet and time.monotonic() - start < limit:
             executor.spin_once(timeout_sec=0.05)
+            self._take()
             if self._received != count:
                 count, last = self._received, time.monotonic()
+
+    def destroy_node(self) -> None:
+        """The polled subscriptions first (they are not rclpy's), then the node."""
+        for sub in self._polled.values():
+            sub.destroy()
+        self._polled.clear()
+        super().destroy_node()
 
     def close(self) -> None:
         """Complete the bag (summary, metadata record, metadata.yaml), then the time series
