@@ -130,6 +130,8 @@ def test_an_observer_that_finishes_before_the_plants_process_ends_is_no_death(
     marks = tmp_path / "marks"  # the stand-ins ran, and the observer's process ended first
     assert (marks / "observer").stat().st_mtime < (marks / "plant").stat().st_mtime
     assert len(read_csv(out / "timeseries.csv")["t"]) == 201
+    # run_rig.sh shows the observer's log as it grows (its progress, its closing lines)
+    assert f"{observer}: wrote 201 samples to {out}/timeseries.csv" in stdout, stdout[-2000:]
     logs = sorted(f.stem for f in (out / "logs").iterdir())
     assert logs == sorted(["plant", "estimator", "controller",
                            "monitor" if args else "recorder"])
