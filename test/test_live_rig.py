@@ -1,8 +1,8 @@
-"""The live view of a running rig (``run_rig.sh --live``, ``mpd-monitor --live``): a Foxglove
-WebSocket client connects to the monitor's server, sees the channels advertised, subscribes
-to every one and receives, while the rig runs, every row of the run's time series CSV with
-its values and sim time, and every alarm the monitor prints; a port in use stops the run at
-its start with the reason."""
+"""The live view of a running rig (``run_rig.sh --live``: ``mpd-record --live`` in a recorded
+run, ``mpd-monitor --live`` in one without a bag): a Foxglove WebSocket client connects to the
+observer's server, sees the channels advertised, subscribes to every one and receives, while
+the rig runs, every row of the run's time series CSV with its values and sim time, and every
+alarm the observer prints; a port in use stops the run at its start with the reason."""
 
 import dataclasses
 import math
@@ -31,29 +31,32 @@ def _same(a: float, b: float) -> bool:
 
 
 def test_a_client_receives_every_row_of_the_csv_and_every_alarm_while_the_rig_runs(rig):
-    r = rig(scenario="topside_dropout", params={"plant": {"duration": DURATION}})
-    run = dataclasses.replace(r.run_plan("timeseries.csv"), live="127.0.0.1:0")
+    r = rig(scenario="topside_dropout", wait_for=("estimator", "controller", "recorder"),
+            params={"plant": {"duration": DURATION}})
+    run = dataclasses.replace(r.run_plan("timeseries.csv", "bag"), live="127.0.0.1:0")
+    observer = run.follower()
+    assert observer == "recorder"  # a recorded run, as run_rig.sh starts by default
     plan = run.plan()
     assert plan[-1][0].name == "plant"
     for node, arguments in plan[:-1]:  # the plant once the client has subscribed
         r.start(node.name, [executable(node.executable), *arguments])
-    wait_until(lambda: "live view on ws://" in r.log("monitor") or not r.alive("monitor"),
-               TIMEOUT, "the monitor's live view")
-    url = re.search(r"live view on (ws://\S+)", r.log("monitor"))[1]
+    wait_until(lambda: "live view on ws://" in r.log(observer) or not r.alive(observer),
+               TIMEOUT, "the observer's live view")
+    url = re.search(r"live view on (ws://\S+)", r.log(observer))[1]
     client = FoxgloveClient(url)
     try:
         client.until(lambda: set(client.channels) == {*CHANNELS, ALARMS}, 30.0,
                      "the advertised channels")
         client.subscribe([*CHANNELS, ALARMS])
-        wait_until(lambda: r.log("monitor").count("subscribed to /mpd/live/") == 6, 30.0,
-                   "the monitor to report the subscriptions")
+        wait_until(lambda: r.log(observer).count("subscribed to /mpd/live/") == 6, 30.0,
+                   "the observer to report the subscriptions")
         r.start_node("plant")
-        with pytest.raises(ConnectionError):  # the monitor's end closes the connection
+        with pytest.raises(ConnectionError):  # the observer's end closes the connection
             client.until(lambda: False, TIMEOUT, "the end of the run")
     finally:
         client.close()
     assert r.wait("plant", TIMEOUT) == 0, r.log("plant")[-3000:]
-    assert r.wait("monitor", 60.0) == 0, r.log("monitor")[-3000:]
+    assert r.wait(observer, 60.0) == 0, r.log(observer)[-3000:]
     csv = read_csv(r.workdir / "timeseries.csv")
     n = len(csv["t"])
     assert n == round(DURATION / 0.01) + 1
@@ -66,7 +69,7 @@ def test_a_client_receives_every_row_of_the_csv_and_every_alarm_while_the_rig_ru
                 assert _same(getattr(m.value, c), csv[c][i]), (topic, i, c)
     lost = (csv["t"] > 60.5) & (csv["t"] < 64.5)  # the outage: no top-side samples
     assert np.isnan(csv["p_pump"][lost]).all() and not np.isnan(csv["p_bit"]).any()
-    printed = re.findall(r"t = +([\d.]+) s  (ALARM|cleared) (\w+)/(\w+)", r.log("monitor"))
+    printed = re.findall(r"t = +([\d.]+) s  (ALARM|cleared) (\w+)/(\w+)", r.log(observer))
     served = [(f"{a.value['t']:.2f}", "ALARM" if a.value["active"] else "cleared",
                a.value["node"], a.value["code"]) for a in client.messages[ALARMS]]
     assert {"topside_stale", "safe_hold"} <= {code for *_, code in served}
