@@ -13,12 +13,16 @@ a ROS domain (the ``domain_id`` fixture, which every rig and test node of test/c
 uses) is marked so here; any other test runs with rclpy refused in its process and an invalid
 ROS_DOMAIN_ID in its environment, so one that starts rclpy or a node without the marker fails
 (in both tiers) instead of slipping into the fast one.
+
+The ``offline`` fixture: the offline runs several test files repeat with the same inputs,
+each computed once per session.
 """
 
 import contextlib
 import os
 import pathlib
 import subprocess
+import types
 
 import pytest
 
@@ -98,3 +102,51 @@ def pytest_runtest_protocol(item, nextitem):
         return
     with _without_ros():
         yield
+
+
+class OfflineRuns:
+    """Offline runs (mpd_rig.offline) shared by the tests of a session, each computed once per
+    scenario and controller overrides (``controller`` keywords, as ``--set controller.*``).
+    Results are read-only: a test cannot change what another one reads."""
+
+    def __init__(self) -> None:
+        self._cache: dict = {}
+
+    def _once(self, what: str, name: str, controller: dict, compute):
+        key = (what, name, tuple(sorted(controller.items())))
+        if key not in self._cache:
+            self._cache[key] = compute()
+        return self._cache[key]
+
+    def run(self, name: str, **controller) -> types.MappingProxyType:
+        """The columns of scenario ``name`` run offline (``simulate(...).data``)."""
+        from mpd_rig.offline.simulation import simulate
+        from mpd_rig.scenarios import get_scenario
+
+        def compute():
+            data = simulate(get_scenario(name), {"controller": controller}).data
+            for column in data.values():
+                column.flags.writeable = False
+            return types.MappingProxyType(data)
+
+        return self._once("run", name, controller, compute)
+
+    def reservoir_step(self, name: str, **controller):
+        """mpd_rig.design.adaptation.reservoir_step of scenario ``name`` (a named tuple)."""
+        from mpd_rig.design.adaptation import reservoir_step
+
+        return self._once("reservoir_step", name, controller,
+                          lambda: reservoir_step(name, controller))
+
+    def plugging_fraction(self, **controller) -> float:
+        """mpd_rig.design.adaptation.plugging_fraction of these controller values."""
+        from mpd_rig.design.adaptation import plugging_fraction
+
+        return self._once("plugging_fraction", "", controller,
+                          lambda: plugging_fraction(controller))
+
+
+@pytest.fixture(scope="session")
+def offline() -> OfflineRuns:
+    """The session's shared offline runs (:class:`OfflineRuns`)."""
+    return OfflineRuns()

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from mpd_l1_controller.designs import design_values
 from mpd_l1_controller.params import GENTLE_DESIGN, PAPER_DESIGN, L1Params
-from mpd_rig.design.adaptation import lumped_ratio, plugging_fraction
 from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
 
@@ -70,17 +69,20 @@ PAPER = PAPER_DESIGN
 
 
 @pytest.mark.slow
-def test_omega_learns_a_choke_plugging_only_with_the_actuator_model_in_the_predictor():
+def test_omega_learns_a_choke_plugging_only_with_the_actuator_model_in_the_predictor(offline):
     # aggressive_9 (F̂ u_c in the predictor, Γ_ω = 13): 26.5 % in 120 s (measured; gentle
     # 16.1 %); the paper's command-fed predictor learns the actuator lag instead: 3.1 %
-    assert plugging_fraction(FAST) >= 0.2
-    assert plugging_fraction(GENTLE_DESIGN) >= 0.1
-    assert plugging_fraction(PAPER) < 0.05
+    assert offline.plugging_fraction(**FAST) >= 0.2
+    assert offline.plugging_fraction(**GENTLE_DESIGN) >= 0.1
+    assert offline.plugging_fraction(**PAPER) < 0.05
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["kick", "loss"])
-def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name):
+def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name, offline):
+    def lumped_ratio(name, controller):
+        return offline.reservoir_step(name, **controller).lumped_ratio
+
     # eq. (7) at the two steady states; aggressive_9: kick 0.94, loss 0.97 (measured); the
     # paper's command-fed predictor: kick 1.40, loss 1.03
     assert abs(lumped_ratio(name, FAST) - 1.0) <= 0.1
@@ -96,18 +98,18 @@ def test_the_lumped_estimate_sizes_a_reservoir_flow_with_the_actuator_model(name
 
 
 @pytest.mark.slow
-def test_aggressive_9_keeps_the_step_and_the_delay_claims():
+def test_aggressive_9_keeps_the_step_and_the_delay_claims(offline):
     from mpd_rig.analysis.kpi import compute_kpis
     from mpd_rig.analysis.paper_claims import check, settle_time
 
-    res = simulate(get_scenario("paper_integrated"), {"controller": FAST})
+    res = offline.run("paper_integrated", **FAST)
     assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.0  # measured 14.84 s
     assert res["p_bit"].max() - 340.0 <= 0.5  # measured 0.055 bar
     for name in ("paper_delay_unmodified", "paper_delay_compensated"):
-        data = simulate(get_scenario(name), {"controller": FAST}).data
+        data = offline.run(name, **FAST)
         assert all(c.holds for c in check(name, data)), name
     scenario = get_scenario("setpoint_steps")
-    data = simulate(scenario, {"controller": FAST}).data
+    data = offline.run("setpoint_steps", **FAST)
     assert max(s.overshoot for s in compute_kpis(data, [e.t for e in scenario.events]).steps) \
         <= 0.2  # measured 0.088 bar (gentle: 0.79 bar, 330 -> 320 bar)
 

@@ -20,7 +20,7 @@ from mpd_l1_controller.designs import (
 from mpd_l1_controller.params import L1Params
 from mpd_l1_controller.runtime import ControllerRuntime
 from mpd_rig.analysis.paper_claims import check, settle_time
-from mpd_rig.design.adaptation import plugging_fraction, reservoir_step
+from mpd_rig.design.adaptation import reservoir_step
 from mpd_rig.design.envelope import envelope, envelope_condition_9
 from mpd_rig.montecarlo.study import RANGES, bounds_for, draw_plants, metrics, run_batch
 from mpd_rig.offline.simulation import simulate
@@ -82,7 +82,8 @@ def test_gentle_with_the_gain_of_condition_9_misses_the_robustness_target():
 
 
 @pytest.mark.slow
-def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the_choke_on_a_kick():
+def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the_choke_on_a_kick(
+        offline):
     # the search's best: (9) 0.54 / 0.69 / 0.96 over the envelope, +20 bar to ±1 bar in
     # 14.6 s, Monte Carlo pass 99.5 % / 99.5 % and IAE win 69 % / 100 % (N = 1000, seed 1).
     # The loop gain (9) asks for (kω 0.59 1/s at the softest plant, 1.19 at ω_0) answers a
@@ -97,14 +98,14 @@ def test_a_design_that_meets_condition_9_and_the_monte_carlo_targets_strokes_the
     ok = metrics(*run_batch(scenario, draw_plants(200, seed=1, tau_0_error=FORMER), "l1", {
         "controller": SEARCH_9}), bounds, None)["ok"]
     assert np.mean(ok) >= 0.99
-    search = reservoir_step("kick", SEARCH_9)
+    search = offline.reservoir_step("kick", **SEARCH_9)
     assert (search.lowest, search.highest) == (0.0, 1.0)  # closed and fully open
     assert search.lumped_ratio > 1.3
     # aggressive_9 meets (9) too, and strokes the choke as fully, with the kick sized right
-    default = reservoir_step("kick", AGGRESSIVE_9)
+    default = offline.reservoir_step("kick", **AGGRESSIVE_9)
     assert (default.lowest, default.highest) == (0.0, 1.0)
     assert abs(default.lumped_ratio - 1.0) <= 0.2
-    gentle = reservoir_step("kick", GENTLE_DESIGN)  # 0.36-0.70
+    gentle = offline.reservoir_step("kick", **GENTLE_DESIGN)  # 0.36-0.70
     assert gentle.lowest > 0.3 and gentle.highest < 0.75
     assert abs(gentle.lumped_ratio - 1.0) <= 0.2
 
@@ -134,7 +135,8 @@ def test_the_scaled_input_narrows_the_gain_spread_and_meets_condition_9_but_not_
 
 
 @pytest.mark.slow
-def test_aggressive_9_meets_the_step_adaptation_and_delay_targets_with_the_gain_of_omega_hat():
+def test_aggressive_9_meets_the_step_adaptation_and_delay_targets_with_the_gain_of_omega_hat(
+        offline):
     # aggressive_9 is search_l1_designs.py's SCALED_9 (--scaled --damping --hold, then
     # --polish) with Γ_ω raised from 8.38 to 13: +20 bar to ±1 bar in 14.84 s (overshoot
     # 0.055 bar), kick and loss 0.94 / 0.97 of eq. (7), ω̂ 26 % of the way after a plugging,
@@ -143,14 +145,14 @@ def test_aggressive_9_meets_the_step_adaptation_and_delay_targets_with_the_gain_
     # moves to the stiffer annulus's gain sooner.
     assert AGGRESSIVE_9 == SCALED_9 | {"gamma_omega": 13.0}
     fast = {"design": "aggressive_9"}
-    res = simulate(get_scenario("paper_integrated"), {"controller": fast})
+    res = offline.run("paper_integrated", **fast)
     assert settle_time(res["t"], res["p_bit"], 340.0, 1.0) <= 15.0
     assert max(res["p_bit"] - 340.0) <= 0.5
     for name in ("kick", "loss"):
-        assert abs(reservoir_step(name, fast).lumped_ratio - 1.0) <= 0.1, name
-    assert plugging_fraction(fast) >= 0.2
+        assert abs(offline.reservoir_step(name, **fast).lumped_ratio - 1.0) <= 0.1, name
+    assert offline.plugging_fraction(**fast) >= 0.2
     for name in ("paper_delay_unmodified", "paper_delay_compensated"):
-        claims = check(name, simulate(get_scenario(name), {"controller": fast}).data)
+        claims = check(name, offline.run(name, **fast))
         assert all(c.holds for c in claims), "\n".join(map(str, claims))
     # aggressive_9 passes >= 99 % of these plants (measured 99.4 %); with
     # the slower ω̂ of SCALED_9 fewer do (98.5 %)

@@ -11,8 +11,8 @@ from mpd_rig.offline import nominal
 from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
 
-#: a short study's settings (the tests' scenarios last 36-40 s)
-SHORT = mc.Settings(duration=40.0, oscillation=mc.Oscillation(window=4.0))
+#: a short study's settings (36 s runs, the bounds from 35 s)
+SHORT = mc.Settings(duration=36.0, oscillation=mc.Oscillation(window=1.0))
 #: the design the slow oscillation and the former targets are measured on
 AGGRESSIVE = {"controller": {"design": "aggressive_9"}}
 
@@ -24,14 +24,21 @@ def single_run(scenario, plants, i, controller_type, controller=()):
     return simulate(scenario, {"plant": plant, "controller": controller})
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name, controller_type", [
-    ("paper_integrated", "l1"), ("paper_integrated", "pi"),
-    ("paper_pump_drop", "l1"),  # a plant event (pump drop) in the batch
-    ("paper_steps", "pi"),  # set-point events in the batch
-])
-def test_batch_runs_equal_single_runs(name, controller_type):
+def shortened(name, duration):
+    """Scenario ``name`` cut to ``duration`` (s), its events kept."""
     scenario = get_scenario(name)
+    assert all(e.t < duration for e in scenario.events)
+    return dataclasses.replace(scenario, duration=duration)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, controller_type, duration", [
+    ("paper_integrated", "l1", 40.0), ("paper_integrated", "pi", 40.0),  # the 20 bar step
+    ("paper_pump_drop", "l1", 60.0),  # a plant event (pump drop at 40 s) in the batch
+    ("paper_steps", "pi", 110.0),  # set-point events (50 s, 100 s) in the batch
+])
+def test_batch_runs_equal_single_runs(name, controller_type, duration):
+    scenario = shortened(name, duration)
     plants = mc.draw_plants(3, seed=7)
     plants["tau"][0] = 1.0  # the widest delay of the range, τ_0 = 0.9 s
     t, r, p, u = mc.run_batch(scenario, plants, controller_type)
@@ -46,7 +53,7 @@ def test_batch_runs_equal_single_runs(name, controller_type):
 @pytest.mark.slow
 def test_batch_runs_with_the_scaled_input_equal_single_runs():
     # input_scaling: sqrt_dp scales each run's input by its own p_choke (an array per sample)
-    scenario, design = get_scenario("paper_pump_drop"), {"input_scaling": "sqrt_dp"}
+    scenario, design = shortened("paper_pump_drop", 60.0), {"input_scaling": "sqrt_dp"}
     plants = mc.draw_plants(3, seed=7)
     _, _, p, _ = mc.run_batch(scenario, plants, "l1", {"controller": design})
     _, _, unscaled, _ = mc.run_batch(scenario, plants, "l1", {"controller": {
@@ -107,7 +114,6 @@ def test_bad_study_sizes_and_seeds_are_refused():
 @pytest.mark.slow
 def test_statistics_repeat_with_the_seed_and_change_without_it(tmp_path):
     scenario = get_scenario("paper_integrated")
-    scenario = type(scenario)(**{**scenario.__dict__, "duration": 40.0})
 
     def study(seed, folder):
         return Study(scenario, 6, seed, tmp_path / folder, 4, SHORT).run(InProcess())

@@ -136,16 +136,16 @@ def test_the_command_line_refuses_another_study_or_a_corrupt_chunk(tmp_path, sce
 def test_corrupt_or_foreign_chunk_files_are_refused(tmp_path):
     folder = tmp_path / "chunks"
     scenario = short_scenario()
-    Study(scenario, 3, 1, folder, 1, SHORT).run(InProcess())  # chunk size 1: 3 chunk files
+    Study(scenario, 2, 1, folder, 1, SHORT).run(InProcess())  # chunk size 1: 2 chunk files
 
     def refused(match):
         with pytest.raises(StoreError, match=match):
-            Study(scenario, 3, 1, folder, 1, SHORT)
+            Study(scenario, 2, 1, folder, 1, SHORT)
 
     good = files(folder)
     (folder / "chunk_000001.npz").write_bytes(good["chunk_000001.npz"][:200])  # truncated
     refused(r"chunk_000001.npz: unreadable chunk file .*remove it")
-    (folder / "chunk_000001.npz").write_bytes(good["chunk_000002.npz"])  # another chunk's
+    (folder / "chunk_000001.npz").write_bytes(good["chunk_000000.npz"])  # another chunk's
     refused(r"chunk_000001.npz: its plants are not those of this study's chunk")
     (folder / "chunk_000001.npz").write_bytes(good["chunk_000001.npz"])
     (folder / MANIFEST).write_text("{not json")

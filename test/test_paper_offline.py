@@ -15,14 +15,44 @@ def run(name, **plant):
     return simulate(get_scenario(name), {"plant": dict(plant)} if plant else None)
 
 
+@functools.cache
+def long_run(name):
+    """The scenario run for four times its duration."""
+    scenario = get_scenario(name)
+    return simulate(dataclasses.replace(scenario, duration=4.0 * scenario.duration))
+
+
 #: the claims whose runs take the longest (the 1 s input delay): in the full suite only
 SLOW_CLAIMS = ("paper_delay_compensated", "paper_delay_unmodified")
+
+
+def run_data(name) -> dict:
+    """The columns of the scenario's run; of a slow claim, the first samples of its long run,
+    which are that run (a sample does not depend on the run's duration, see
+    test_a_longer_run_starts_with_the_shorter_one)."""
+    if name not in SLOW_CLAIMS:
+        return run(name).data
+    data = long_run(name).data
+    samples = int(np.searchsorted(data["t"], get_scenario(name).duration + 1e-9))
+    return {k: v[:samples] for k, v in data.items()}
+
+
+def test_a_longer_run_starts_with_the_shorter_one():
+    # the 1 s input delay, the compensating predictor and an event (paper_delay_compensated
+    # with paper_pump_drop's pump drop at 5 s): every column, sample for sample
+    scenario = get_scenario("paper_delay_compensated")
+    drop = get_scenario("paper_pump_drop").events
+    short, longer = (simulate(dataclasses.replace(scenario, duration=d, events=tuple(
+        dataclasses.replace(e, t=5.0) for e in drop))).data for d in (8.0, 16.0))
+    assert len(longer["t"]) == 2 * len(short["t"]) - 1
+    for k, v in short.items():
+        np.testing.assert_array_equal(longer[k][:len(v)], v, err_msg=k)
 
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_CLAIMS
                                   else n for n in sorted(CHECKS)])
 def test_paper_claims_hold_offline(name):
-    claims = check(name, run(name).data)
+    claims = check(name, run_data(name))
     assert claims and all(c.holds for c in claims), "\n".join(map(str, claims))
 
 
@@ -30,9 +60,7 @@ def test_paper_claims_hold_offline(name):
 @pytest.mark.parametrize("name", sorted(CHECKS))
 def test_paper_claims_hold_at_four_times_the_duration(name):
     # a claim about stability, not about a window: it must not depend on when the run stops
-    scenario = get_scenario(name)
-    long = simulate(dataclasses.replace(scenario, duration=4.0 * scenario.duration))
-    claims = check(name, long.data)
+    claims = check(name, long_run(name).data)
     assert claims and all(c.holds for c in claims), "\n".join(map(str, claims))
 
 
@@ -62,9 +90,9 @@ def test_unmodified_delay_check_takes_a_limit_cycle_at_the_opening_limits():
 
 
 @pytest.mark.parametrize("name", ["paper_integrated", "paper_decoupled"])
-def test_a_fast_design_saturates_the_choke_and_settles_near_the_physical_limit(name):
+def test_a_fast_design_saturates_the_choke_and_settles_near_the_physical_limit(name, offline):
     # aggressive_9, whose reference model is faster than the closed choke allows
-    res = simulate(get_scenario(name), {"controller": {"design": "aggressive_9"}})
+    res = offline.run(name, design="aggressive_9")
     assert np.all((res["u_c"] >= 0.0) & (res["u_c"] <= 1.0))
     assert res["u_c"].min() == 0.0  # the choke really closes fully on the way up
     # the physics allow about 13 s for +20 bar at 600 l/min; the paper shows about 15 s
@@ -92,7 +120,7 @@ def test_robust_to_annulus_uncertainty():
 @pytest.mark.slow
 def test_all_scenarios_start_at_320_steady_state():
     for name in CHECKS:
-        assert run(name)["p_bit"][0] == pytest.approx(320.0, abs=1e-9)
+        assert run_data(name)["p_bit"][0] == pytest.approx(320.0, abs=1e-9)
 
 
 @pytest.mark.slow

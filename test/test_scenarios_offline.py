@@ -38,8 +38,8 @@ def test_connection_loses_flow_and_telemetry_and_recovers():
 
 
 @pytest.mark.slow
-def test_setpoint_steps_each_settle_within_their_window():
-    d = run("setpoint_steps")
+def test_setpoint_steps_each_settle_within_their_window(offline):
+    d = offline.run("setpoint_steps")
     t, p, r = d["t"], d["p_bit"], d["r"]
     for start in range(100, 700, 100):
         window = (t >= start + 60.0) & (t < start + 100.0)

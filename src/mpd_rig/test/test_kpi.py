@@ -11,7 +11,6 @@ import pytest
 from mpd_rig.analysis.kpi import SKIP_GROUPS, compute_kpis, infer_command_period, segment_starts
 from mpd_rig.cli import kpi as kpi_cli
 from mpd_rig.cli import plot as plot_cli
-from mpd_rig.offline.simulation import simulate
 from mpd_rig.processes.launcher import executable
 from mpd_rig.scenarios import get_scenario
 from mpd_rig.timeseries import write_csv
@@ -224,9 +223,9 @@ def test_segments_split_at_events_and_merge_close_boundaries():
 # ------------------------------------------------------------------ the offline rig
 
 @pytest.mark.slow
-def test_setpoint_steps_scenario_segments_and_settling():
+def test_setpoint_steps_scenario_segments_and_settling(offline):
     scenario = get_scenario("setpoint_steps")
-    data = simulate(scenario).data
+    data = offline.run("setpoint_steps")
     k = compute_kpis(data, [e.t for e in scenario.events])
     assert k.boundaries == [0.0, 100.0, 200.0, 300.0, 400.0, 500.0, 600.0]
     assert [s.cause for s in k.segments] == ["start"] + ["r+event"] * 6
