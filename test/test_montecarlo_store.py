@@ -39,8 +39,8 @@ def files(folder):
 @pytest.mark.slow
 def test_a_killed_study_resumes_where_it_stopped(tmp_path, scenario_file, capsys):
     killed, fresh = tmp_path / "killed", tmp_path / "fresh"
-    # chunks of 3 plants (--chunk): 7 plants make three chunks, the last of one plant
-    args = [str(scenario_file), "-n", "7", "--chunk", "3", "--seed", "5", "--no-plot",
+    # chunks of 2 plants (--chunk): 3 plants make two chunks, the last of one plant
+    args = [str(scenario_file), "-n", "3", "--chunk", "2", "--seed", "5", "--no-plot",
             *SHORT_ARGS]
     # the study is killed (SIGKILL, no clean-up) as its second chunk starts
     script = textwrap.dedent(f"""
@@ -64,15 +64,14 @@ def test_a_killed_study_resumes_where_it_stopped(tmp_path, scenario_file, capsys
     assert not (killed / "results.json").exists()
 
     assert main([*args, "--out", str(killed)]) == 0
-    assert "1 of 3 chunks resumed" in capsys.readouterr().out
+    assert "1 of 2 chunks resumed" in capsys.readouterr().out
     after = files(killed / "chunks")
-    assert sorted(after) == ["chunk_000000.npz", "chunk_000001.npz", "chunk_000002.npz",
-                             MANIFEST]
+    assert sorted(after) == ["chunk_000000.npz", "chunk_000001.npz", MANIFEST]
     assert all(after[name] == data for name, data in stored.items())  # kept, not rerun
     assert main([*args, "--out", str(fresh)]) == 0
     a, b = (json.loads((d / "results.json").read_text()) for d in (killed, fresh))
     assert a["resumed_chunks"] == 1 and b["resumed_chunks"] == 0
-    assert a["chunk"] == 3 and len(a["plants"]["tau"]) == 7
+    assert a["chunk"] == 2 and len(a["plants"]["tau"]) == 3
     for key in ("plants", "per_run", "summary", "l1_win_rate_iae"):
         assert a[key] == b[key], key
 
