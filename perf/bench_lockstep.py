@@ -38,10 +38,17 @@ script's ``one_run`` under DIR's python, see benchlib.run_on), alternating this,
 run, so both share the machine's conditions; figures ``NAME.baseline``. The baseline is not
 profiled. ``--compare-executors`` adds, on each side, the runs without observers with every
 node under rclpy's SingleThreadedExecutor (st_node.py).
+Live view (``--live``, this checkout only): each repeat adds two runs with the observer's live
+view (``run_rig.sh --live``): one with no client, one with a Foxglove client subscribed to
+every channel before time starts (live_client.py, as Foxglove with the layout open; its CPU is
+not counted), against the runs with observers of the same repeats: the live view's cost, as
+the observer's CPU per plant step and the throughput. The speed figures above are measured
+without it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pstats
 import re
@@ -94,10 +101,35 @@ DRAIN_TIMEOUT = 60.0  # s wall for the monitor to finish after the plant
 PROFILE_TXT = RESULTS / "lockstep_profile.txt"
 
 
-def start(rig, observers: bool, executor: str, profile: Path | None) -> None:
-    """Start the rig's processes, the plant last: as ``RigProcesses.start_rig`` does, or with
-    the three nodes under st_node.py (``executor='single'``, no observers), or with every
+def start_live(rig, client: bool) -> None:
+    """Start the recorded rig as ``start_rig`` does, its observer with the live view on a free
+    port; with ``client``, live_client.py subscribed to every channel before the plant."""
+    from mpd_rig.processes.launcher import executable, wait_until
+
+    plan = dataclasses.replace(rig.run_plan("timeseries.csv", "bag"), live="127.0.0.1:0")
+    observer = plan.follower()
+    *others, (plant, plant_args) = plan.plan()
+    for node, arguments in others:
+        rig.start(node.name, [executable(node.executable), *arguments])
+    if client:
+        wait_until(lambda: "live view on ws://" in rig.log(observer), 60.0,
+                   "the observer's live view")
+        url = re.search(r"live view on (ws://\S+)", rig.log(observer))[1]
+        rig.start("live_client", [sys.executable, str(BENCH / "live_client.py"), url,
+                                  "--out", str(rig.workdir / "live_client.json")])
+        wait_until(lambda: rig.log(observer).count("subscribed to /mpd/live/") == 6, 60.0,
+                   "the live client's subscriptions")
+    rig.start(plant.name, [executable(plant.executable), *plant_args])
+
+
+def start(rig, observers: bool, executor: str, profile: Path | None, live: str = "") -> None:
+    """Start the rig's processes, the plant last: as ``RigProcesses.start_rig`` does (with
+    the observer's live view, ``live`` "idle", and a client of it, "client"), or with the
+    three nodes under st_node.py (``executor='single'``, no observers), or with every
     process under cProfile (``profile``: the folder of the profiles)."""
+    if live:
+        start_live(rig, live == "client")
+        return
     if executor == "events" and profile is None:
         if observers:  # estimator, controller, the observer(s), plant
             rig.start_rig(bag="bag")
@@ -122,9 +154,10 @@ def start(rig, observers: bool, executor: str, profile: Path | None) -> None:
 
 
 def one_run(tag: str, observers: bool, executor: str = "events", duration: float = DURATION,
-            profile: bool = False, probe: bool = False) -> dict:
+            profile: bool = False, probe: bool = False, live: str = "") -> dict:
     """One lock-step run: steps/s, RTF, CPU shares, holds for observers (also seen by
-    hold_probe.py if ``probe``), log issues."""
+    hold_probe.py if ``probe``), log issues; ``live``: with the observer's live view ("idle":
+    no client; "client": live_client.py, whose counts go to ``live_received``)."""
     from mpd_rig.processes.launcher import RigProcesses
 
     rig = RigProcesses(run_dir(tag), next_domain(), scenario=SCENARIO,
@@ -141,7 +174,7 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
                                      str(rig.workdir / "hold_probe.json")])
         if profile:
             (rig.workdir / "profile").mkdir()
-        start(rig, observers, executor, rig.workdir / "profile" if profile else None)
+        start(rig, observers, executor, rig.workdir / "profile" if profile else None, live)
         poller = CpuPoller(rig, names)
         check_exit(rig, "plant", poller.wait("plant", RUN_TIMEOUT))
         plant_end = time.monotonic()
@@ -153,6 +186,8 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
             drain = time.monotonic() - plant_end
         if probe:
             check_exit(rig, "hold_probe", rig.stop("hold_probe", signal.SIGTERM))
+        if live == "client":
+            check_exit(rig, "live_client", rig.wait("live_client", DRAIN_TIMEOUT))
         rig.stop_all()
         issues = log_issues(rig)
     plant_log = rig.log("plant")
@@ -167,6 +202,8 @@ def one_run(tag: str, observers: bool, executor: str = "events", duration: float
          "drain": drain, "monitor_samples": int(wrote[1]) if wrote else None,
          "held_logged": float(held_log[1]) if held_log else None,
          "dir": str(rig.workdir), "holds": None, "observers": list(watched)}
+    if live == "client":
+        r["live_received"] = json.loads((rig.workdir / "live_client.json").read_text())
     if probe:
         r["holds"] = holds(json.loads((rig.workdir / "hold_probe.json").read_text()),
                            log_time(plant_log, "all nodes matched: starting time"),
@@ -388,9 +425,40 @@ def ceiling_figures(runs: list[dict]) -> Figures:
     return figs
 
 
+def observer_ms_per_step(r: dict) -> float:
+    """The observer's CPU per plant step (ms) over the running window."""
+    return 1e3 * r["cpu"][r["observers"][0]] * r["wall"] / r["steps"]
+
+
+def live_figures(obs: list[dict], live: dict[str, list[dict]]) -> Figures:
+    """The live view's cost: throughput and the observer's CPU per step, idle and with a
+    client, against the runs with observers of the same repeats."""
+    figs: Figures = {}
+    base_rtf = median([r["rtf"] for r in obs])
+    base_cpu = median([observer_ms_per_step(r) for r in obs])
+    figure(figs, "lockstep.live.observer_ms_per_step.off", base_cpu, "ms",
+           "the observer's CPU per plant step without the live view (the same repeats)")
+    for kind, runs in live.items():
+        rtf = median([r["rtf"] for r in runs])
+        cpu = median([observer_ms_per_step(r) for r in runs])
+        figure(figs, f"lockstep.live.{kind}.rtf", rtf, "x",
+               f"lock-step with the live view ({kind}); {rtf / base_rtf:.2f} of the runs "
+               "without it")
+        figure(figs, f"lockstep.live.{kind}.observer_ms_per_step", cpu, "ms",
+               f"the observer's CPU per plant step with the live view ({kind}): "
+               f"{cpu - base_cpu:+.3f} ms against the runs without it")
+    received = [r["live_received"]["received"] for r in live.get("client", [])]
+    if received:
+        figure(figs, "lockstep.live.client.received", min(min(x.values()) for x in received),
+               "messages", "the fewest messages the client took on one channel in a run (of "
+               f"{obs[0]['steps']} rows)")
+    return figs
+
+
 def measure(repeats: int = 5, compare: bool = False, baseline: Path | None = None,
-            profile: bool = True, probe: bool = False) -> Figures:
+            profile: bool = True, probe: bool = False, live: bool = False) -> Figures:
     runs = {s: {"obs": [], "bare": [], "single": []} for s in sides(baseline)}
+    live_runs: dict[str, list[dict]] = {"idle": [], "client": []} if live else {}
     ceiling: list[dict] = []
     variants = [("obs", True, "events"), ("bare", False, "events")]
     if compare:
@@ -410,6 +478,11 @@ def measure(repeats: int = 5, compare: bool = False, baseline: Path | None = Non
                     f"{cpu_text(r)} ({cpu_ms_per_period(r):.2f} ms per period); other load "
                     f"{r['other']:.2f} cores{held}")
                 runs[side][kind].append(r)
+        for kind, kept in live_runs.items():
+            r = one_run(f"lockstep_live_{kind}_{i + 1}", True, live=kind)
+            log(f"lock-step with the live view ({kind}) run {i + 1}/{repeats}: x{r['rtf']:.1f}, "
+                f"observer {observer_ms_per_step(r):.3f} ms per step")
+            kept.append(r)
         r = ceiling_run(f"lockstep_ceiling_{i + 1}")
         log(f"lock-step ceiling run {i + 1}/{repeats}: x{r['rtf']:.1f}, CPU {cpu_text(r)} "
             f"({cpu_ms_per_period(r):.2f} ms per period), p99 {r['p99_ms']:.2f} ms; other "
@@ -420,6 +493,9 @@ def measure(repeats: int = 5, compare: bool = False, baseline: Path | None = Non
     for side, by_kind in runs.items():
         figs.update(figures(by_kind["obs"], by_kind["bare"], by_kind["single"], side.suffix,
                             top))
+    if live_runs:
+        this = next(iter(runs))
+        figs.update(live_figures(runs[this]["obs"], live_runs))
     if profile:
         log(f"lock-step: profiled run ({PROFILE_DURATION:g} s sim) ...")
         path, first = profile_run()
@@ -438,11 +514,13 @@ def main() -> int:
     p.add_argument("--no-profile", action="store_true", help="skip the profiled run")
     p.add_argument("--hold-probe", action="store_true",
                    help="also measure the holds for observers from outside (hold_probe.py)")
+    p.add_argument("--live", action="store_true", help="also runs with the observer's live "
+                   "view, without and with a Foxglove client: its cost")
     args = p.parse_args()
     if args.call:
         return serve_call(args, globals())
     emit(measure(args.repeats, args.compare_executors, args.baseline, not args.no_profile,
-                 args.hold_probe), args.json)
+                 args.hold_probe, args.live), args.json)
     return 0
 
 

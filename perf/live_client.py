@@ -1,9 +1,9 @@
 """A Foxglove client of the rig's live view for the lock-step benchmark, as Foxglove with the
 layout open: every channel subscribed, every message taken (not decoded).
 
-``python live_client.py URL --out FILE``: connects to the monitor's live view at URL,
+``python live_client.py URL --out FILE``: connects to the observer's live view at URL,
 subscribes to every advertised channel and reads until the server closes the connection (the
-monitor's end) or SIGTERM; then writes JSON ``{"received": {topic: n}, "times": n}``. The
+observer's end) or SIGTERM; then writes JSON ``{"received": {topic: n}, "times": n}``. The
 client is the tests' (test/tools/foxglove_client.py).
 """
 
