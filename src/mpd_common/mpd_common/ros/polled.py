@@ -16,7 +16,10 @@ wrapper. The subscription belongs to the node (it
 is listed under it by ``ros2 topic info -v``) and is destroyed with :meth:`destroy`, before the
 node. Its middleware events get rclpy's default handlers, so a publisher offering an
 incompatible QoS or type is warned about, as for any subscription (they are the node's
-waitables: the executor wakes for those events only).
+waitables: the executor wakes for those events only). With ``poll_lost`` the count of
+messages the middleware reports lost (``message_lost``) is polled too (:meth:`take_lost`),
+not dispatched: a burst of such reports needs no executor turn per report, and the count is
+complete whenever it is taken.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
-from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.event_handler import QoSSubscriptionEventType, SubscriptionEventCallbacks
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -38,8 +41,10 @@ class PolledSubscription:
 
     def __init__(self, node: Node, msg_type: type, topic: str, qos: QoSProfile,
                  raw: bool = False,
-                 event_callbacks: SubscriptionEventCallbacks | None = None) -> None:
-        """``event_callbacks``: for the middleware's events (default: rclpy's handlers)."""
+                 event_callbacks: SubscriptionEventCallbacks | None = None,
+                 poll_lost: bool = False) -> None:
+        """``event_callbacks``: for the middleware's events (default: rclpy's handlers; with
+        ``poll_lost`` none for ``message_lost``, which :meth:`take_lost` takes)."""
         check_is_valid_msg_type(msg_type)  # also loads the type support
         self.msg_type = msg_type
         self.raw = raw
@@ -48,9 +53,15 @@ class PolledSubscription:
             # the name as given: rcl resolves it and applies the remappings, as for rclpy's
             self._handle = _rclpy.Subscription(node.handle, msg_type, topic,
                                                qos.get_c_qos_profile(), None)
+        self._lost = None
         try:
             with self._handle:
                 resolved = self._handle.get_topic_name()
+                if poll_lost:
+                    if event_callbacks is not None and event_callbacks.message_lost:
+                        raise ValueError("message_lost is polled (poll_lost): no callback")
+                    self._lost = _rclpy.EventHandle(
+                        self._handle, QoSSubscriptionEventType.RCL_SUBSCRIPTION_MESSAGE_LOST)
             self._events = (event_callbacks or SubscriptionEventCallbacks()
                             ).create_event_handlers(node.default_callback_group, self._handle,
                                                     resolved)
@@ -71,6 +82,13 @@ class PolledSubscription:
             age = (time.time_ns() - received) * 1e-9 if received > 0 else 0.0
             yield msg, now - min(max(age, 0.0), 1.0)  # a stepped system clock moves it ≤ 1 s
 
+    def take_lost(self) -> int:
+        """Messages the middleware reported lost since the last call (``poll_lost``)."""
+        if self._lost is None:
+            raise ValueError("this subscription does not poll its lost messages (poll_lost)")
+        with self._lost:
+            return self._lost.take_event().total_count_change
+
     def get_publisher_count(self) -> int:
         """Publishers matched to this subscription."""
         return self._handle.get_publisher_count()
@@ -81,4 +99,7 @@ class PolledSubscription:
             self._node.remove_waitable(handler)
             handler.destroy()
         self._events = []
+        if self._lost is not None:
+            self._lost.destroy_when_not_in_use()
+            self._lost = None
         self._handle.destroy_when_not_in_use()

@@ -127,15 +127,17 @@ class Recorder(Node):
 
     def _subscribe(self, topic: str, type_name: str, qos, resolved: str) -> PolledSubscription:
         sub = PolledSubscription(self, message_class(type_name), topic, qos, raw=True,
-                                 event_callbacks=self.lost.callbacks(resolved))
+                                 poll_lost=True)
         self._polled[resolved] = sub
         return sub
 
     def _take(self) -> None:
-        """Everything queued on every subscription, topic by topic."""
+        """Everything queued on every subscription, topic by topic, and what DDS reported
+        lost on it."""
         for topic, sub in list(self._polled.items()):
             for data, _ in sub.take():
                 self._on_message(topic, data)
+            self.lost.add(topic, sub.take_lost())
 
     def _subscriber(self, topic: str, type_name: str, resolved: str):
         """A function subscribing to ``topic`` with a given profile."""
