@@ -2,16 +2,13 @@
 topic and scenario files, and the refusals of bad ones."""
 
 import math
-import queue
 import re
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 import yaml
 from mpd_common.ros import topics
 from mpd_common.ros.time import to_time_msg
@@ -252,25 +249,14 @@ def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros
            "estimator": ("gamma_1", "900.0", "unstable"),
            "controller": ("q_pmp", "1.0", "unknown parameter 'q_pmp'")}
     sent = []
-    # one new publisher process per event, forked from a parent that has imported rclpy
-    # (test/tools/stock_pub_once.py --fork): each one a new DDS participant, as the stock one
-    forks = subprocess.Popen([sys.executable, str(STOCK_PUB), "--fork"], env=r.env,
-                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
-    codes: queue.Queue[str] = queue.Queue()
-    threading.Thread(target=lambda: [codes.put(line) for line in forks.stdout],
-                     daemon=True).start()
     for i in range(50):
         node = ("plant", "estimator", "controller")[i % 3]
         parameter, value, _ = bad[node]
-        forks.stdin.write(f"{node} {parameter} {value} stock-{i}\n")
-        forks.stdin.flush()
-        tester.spin_until(lambda: not codes.empty() or forks.poll() is not None,
-                          f"stock publisher {i}")
-        code = None if codes.empty() else codes.get().strip()
-        if code != "0":
-            forks.kill()
-            pytest.fail(f"stock publisher {i} exited {code}: {forks.stderr.read()}")
+        proc = subprocess.Popen([sys.executable, str(STOCK_PUB), node, parameter, value,
+                                 f"stock-{i}"], env=r.env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, text=True)
+        tester.spin_until(lambda p=proc: p.poll() is not None, f"stock publisher {i}")
+        assert proc.returncode == 0, proc.stderr.read()
         sent.append((f"stock-{i}", node))
         # the next one once this one's refusal is in, as a user sends a command after the
         # reply to the last one (a lost event waits its 15 s and is counted below)
@@ -278,8 +264,6 @@ def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros
         while f"stock-{i}" not in {c.source for c in tester.changes} \
                 and time.monotonic() < deadline:
             tester.executor.spin_once(timeout_sec=0.05)
-    forks.stdin.close()
-    assert forks.wait(30.0) == 0, forks.stderr.read()
     lost = [s for s, _ in sent if s not in {c.source for c in tester.changes}]
     assert not lost, f"{len(lost)} of 50 events did not reach their node: {lost}"
     for source, node in sent:
