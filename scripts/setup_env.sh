@@ -240,7 +240,7 @@ _mpd_setup_env() (
             # setuptools never prunes its build/lib: removed modules would be installed again
             rm -rf "${COLCON_BUILD:?}/$pkg/build"
         done
-        log "colcon build ${changed[*]} (about 40 s for all of them) ..."
+        log "colcon build ${changed[*]} (about 2 min, most of it the C and C++ type support of mpd_interfaces) ..."
         mkdir -p "$BUILD/logs"
         local blog="$BUILD/logs/colcon_build.log" t1=$SECONDS
         if ! (cd "$ROOT" && "$VENV/bin/colcon" --log-base "$COLCON_BUILD/log" build \
