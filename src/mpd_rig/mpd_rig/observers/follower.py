@@ -20,11 +20,20 @@ from pathlib import Path
 
 import yaml
 from mpd_common import yamlio
+from mpd_common.ros import topics
 from mpd_common.ros.main import NodeExit
 from mpd_common.ros.time import from_time_msg
 from mpd_common.scenario import load_scenario
 from mpd_common.well import default_well_file, load_well
-from mpd_interfaces.msg import Alarm, RigStatus, ScenarioEvent
+from mpd_interfaces.msg import (
+    Alarm,
+    BottomholeEstimateFrame,
+    BottomholeTruthFrame,
+    ChokeCommand,
+    ControllerState,
+    RigStatus,
+    ScenarioEvent,
+)
 from rclpy.node import Node
 
 from ..timeseries import COLUMNS, CsvWriter
@@ -102,6 +111,17 @@ class RunFollower:
         self._last_print = 0.0
         self._last_graph = 0.0
         self._ended_since = 0.0
+
+    def streams(self) -> tuple[tuple[topics.Topic, type, Callable[[object], None]], ...]:
+        """The topics the follower takes besides the top-side stream, each with its message
+        type and handler (an observer subscribes them, or decodes them from raw data)."""
+        return ((topics.TRUTH, BottomholeTruthFrame, self.take),
+                (topics.ESTIMATE, BottomholeEstimateFrame, self.take),
+                (topics.COMMAND, ChokeCommand, self.take),
+                (topics.CONTROLLER_STATE, ControllerState, self.take),
+                (topics.RIG_STATUS, RigStatus, self.on_status),
+                (topics.ALARMS, Alarm, self.on_alarm),
+                (topics.RELAYED_EVENTS, ScenarioEvent, self.on_event))
 
     def take(self, m) -> None:
         """A sample, command or state into the time series; what the assembler refuses is

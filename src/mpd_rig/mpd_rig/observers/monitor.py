@@ -16,21 +16,12 @@ import sys
 from pathlib import Path
 
 from mpd_common.ros import topics
-from mpd_interfaces.msg import (
-    Alarm,
-    BottomholeEstimateFrame,
-    BottomholeTruthFrame,
-    ChokeCommand,
-    ControllerState,
-    RigStatus,
-    ScenarioEvent,
-    TopsideFrame,
-)
+from mpd_interfaces.msg import TopsideFrame
 from rclpy.node import Node
 
 from .follower import RunFollower, SetPoint, add_follow_arguments, with_live
 from .live import LiveView
-from .readiness import NO_STATE_OPTION, ProgressReporter, TopsideGate, required
+from .readiness import AS_OFFERED, NO_STATE_OPTION, ProgressReporter, TopsideGate, required
 
 
 class Monitor(Node):
@@ -47,27 +38,24 @@ class Monitor(Node):
                                     set_point, live)
         subs = {}
         # truth, estimate, command, state: subscribed by the gate, with the history offered
-        as_offered = {self.resolve_topic_name(topic.name): self._subscriber(msg_type, topic)
-                      for msg_type, topic in ((BottomholeTruthFrame, topics.TRUTH),
-                                              (BottomholeEstimateFrame, topics.ESTIMATE),
-                                              (ChokeCommand, topics.COMMAND),
-                                              (ControllerState, topics.CONTROLLER_STATE))}
-        sub = self.create_subscription(RigStatus, topics.RIG_STATUS.name,
-                                       self.follower.on_status, topics.RIG_STATUS.qos)
-        subs[sub.topic_name] = sub
-        self.create_subscription(Alarm, topics.ALARMS.name, self.follower.on_alarm,
-                                 topics.ALARMS.qos)
-        self.create_subscription(ScenarioEvent, topics.RELAYED_EVENTS.name,
-                                 self.follower.on_event, topics.RELAYED_EVENTS.qos)
+        offered = {t.name for t in AS_OFFERED}
+        as_offered = {}
+        for topic, msg_type, handle in self.follower.streams():
+            if topic.name in offered:
+                as_offered[self.resolve_topic_name(topic.name)] = self._subscriber(
+                    msg_type, topic.name, handle)
+            else:
+                sub = self.create_subscription(msg_type, topic.name, handle, topic.qos)
+                if topic is topics.RIG_STATUS:
+                    subs[sub.topic_name] = sub
         self.progress_reporter = ProgressReporter(self)
         TopsideGate(self, subs, lambda: self.create_subscription(
             TopsideFrame, topics.TOPSIDE.name, self._on_topside, topics.TOPSIDE.qos),
             awaited=required(controller_state), as_offered=as_offered)
 
-    def _subscriber(self, msg_type: type, topic: topics.Topic):
-        """A function subscribing this monitor's follower to ``topic`` with a given profile."""
-        return lambda qos: self.create_subscription(msg_type, topic.name, self.follower.take,
-                                                    qos)
+    def _subscriber(self, msg_type: type, topic: str, handle):
+        """A function subscribing ``handle`` to ``topic`` with a given profile."""
+        return lambda qos: self.create_subscription(msg_type, topic, handle, qos)
 
     def _on_topside(self, m: TopsideFrame) -> None:
         self.follower.take(m)

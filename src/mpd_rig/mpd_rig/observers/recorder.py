@@ -26,16 +26,7 @@ from pathlib import Path
 from mpd_common.ros import topics
 from mpd_common.ros.main import run
 from mpd_common.ros.polled import PolledSubscription
-from mpd_interfaces.msg import (
-    Alarm,
-    BottomholeEstimateFrame,
-    BottomholeTruthFrame,
-    ChokeCommand,
-    ControllerState,
-    RigStatus,
-    ScenarioEvent,
-    TopsideFrame,
-)
+from mpd_interfaces.msg import TopsideFrame
 from rclpy.node import Node
 from rclpy.qos import qos_profile_parameter_events
 from rclpy.serialization import deserialize_message
@@ -87,7 +78,9 @@ class Recorder(Node):
         self.follower = None if csv is None else RunFollower(
             self, "mpd-record", quiet, csv, controller_state, set_point, live)
         #: resolved topic -> (type, handler) of what is decoded besides writing it
-        self._decoded = {} if self.follower is None else self._decoders(self.follower)
+        self._decoded = {} if self.follower is None else {
+            self.resolve_topic_name(t.name): (kind, handle)
+            for t, kind, handle in self.follower.streams()}
         subs = {}
         as_offered = {}  # truth, estimate, command, state: the gate subscribes to them
         offered = {t.name for t in AS_OFFERED}
@@ -113,17 +106,6 @@ class Recorder(Node):
                     make(spec.live_qos)
         self.create_timer(flush_period, self._flush)
         self.get_logger().info(f"recording {len(self._types)} topics to {self.writer.path}")
-
-    def _decoders(self, follower: RunFollower) -> dict[str, tuple[type, object]]:
-        """The topics the follower takes decoded, each with its type and handler."""
-        handlers = ((topics.TRUTH, BottomholeTruthFrame, follower.take),
-                    (topics.ESTIMATE, BottomholeEstimateFrame, follower.take),
-                    (topics.COMMAND, ChokeCommand, follower.take),
-                    (topics.CONTROLLER_STATE, ControllerState, follower.take),
-                    (topics.RIG_STATUS, RigStatus, follower.on_status),
-                    (topics.ALARMS, Alarm, follower.on_alarm),
-                    (topics.RELAYED_EVENTS, ScenarioEvent, follower.on_event))
-        return {self.resolve_topic_name(t.name): (kind, handle) for t, kind, handle in handlers}
 
     def _subscribe(self, topic: str, type_name: str, qos, resolved: str) -> PolledSubscription:
         sub = PolledSubscription(self, message_class(type_name), topic, qos, raw=True,
