@@ -40,6 +40,18 @@ def test_the_profile_announces_every_half_second_as_the_default_participant():
     assert seconds == pytest.approx(0.5)
 
 
+def test_the_default_reader_asks_a_new_writer_for_what_it_missed_within_a_millisecond():
+    """A stock ``ros2 topic pub --once`` sends on its first match and leaves 0.1 s later; the
+    sample a reader drops because it has not matched the writer yet comes again only when
+    the reader asks, so the reader must ask soon (Fast DDS's default: 70 ms)."""
+    ns = {"d": "http://www.eprosima.com"}
+    reader = ET.parse(PROFILE).getroot().find("d:profiles/d:data_reader", ns)
+    assert reader.get("is_default_profile") == "true"
+    delay = reader.find("d:times/d:initial_acknack_delay", ns)
+    seconds = int(delay.find("d:sec", ns).text) + int(delay.find("d:nanosec", ns).text) * 1e-9
+    assert seconds == pytest.approx(0.001)
+
+
 def _start_node(profile: Path) -> subprocess.CompletedProcess:
     env = dict(os.environ, FASTDDS_DEFAULT_PROFILES_FILE=str(profile))
     return subprocess.run([sys.executable, "-c", _NODE], env=env, capture_output=True,

@@ -22,6 +22,17 @@ def test_profile_sets_the_heartbeat_of_the_default_writer():
         ("1", "500000000")
 
 
+def test_profile_keeps_the_rigs_reader_times_and_answers_heartbeats_at_once():
+    times = ET.fromstring(profile_xml()).find("d:profiles/d:data_reader/d:times", NS)
+    assert [t.tag.split("}")[1] for t in times] == ["initial_acknack_delay",
+                                                  "heartbeat_response_delay"]
+    acknack = times.find("d:initial_acknack_delay", NS)
+    assert (acknack.find("d:sec", NS).text, acknack.find("d:nanosec", NS).text) == \
+        ("0", "1000000")  # as config/fastdds.xml
+    response = times.find("d:heartbeat_response_delay", NS)
+    assert (response.find("d:sec", NS).text, response.find("d:nanosec", NS).text) == ("0", "0")
+
+
 @pytest.mark.parametrize("bad", [0.0, -1.0, 11.0, float("nan")])
 def test_profile_refuses_a_heartbeat_out_of_range(bad):
     with pytest.raises(ValueError, match="heartbeat_period"):

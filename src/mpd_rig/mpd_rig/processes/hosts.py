@@ -10,8 +10,9 @@ of such a rig needs, as environment variables, is:
 * ``FASTDDS_DEFAULT_PROFILES_FILE``: a Fast DDS profile (:func:`profile_xml`) that makes
   reliable writers send heartbeats every ``heartbeat_period`` s instead of Fast DDS's 3 s, so
   that a sample lost on a link is repaired within a fraction of a control period's worth of
-  frames, not seconds later, with the rig's participant profile (``config/fastdds.xml``:
-  announcements every 0.5 s, so a node that starts or restarts late is matched soon).
+  frames, not seconds later, with the rig's participant and reader profiles
+  (``config/fastdds.xml``: announcements every 0.5 s, so a node that starts or restarts late
+  is matched soon; a reader's first request to a new writer 1 ms after the match).
 
 Pure: no rclpy; ``mpd-hosts-env`` (:mod:`mpd_rig.cli.hosts`) prints the lines for a shell.
 """
@@ -26,25 +27,43 @@ from ..scenarios import config_dir
 HEARTBEAT_PERIOD = 0.05  #: s, the reliable writers' heartbeat period (Fast DDS default: 3 s)
 
 
+def _rig_profile(tag: str) -> str:
+    """The ``<tag>`` profile of the rig's ``config/fastdds.xml``, as text."""
+    path = config_dir() / "fastdds.xml"
+    text = path.read_text(encoding="utf-8")
+    start, end = text.find(f"<{tag} "), text.find(f"</{tag}>")
+    if start < 0 or end < 0:
+        raise ValueError(f"{path}: no <{tag}> profile")
+    return text[start:end + len(f"</{tag}>")]
+
+
 def participant_xml() -> str:
     """The ``<participant>`` profile of the rig's ``config/fastdds.xml`` (its participants
     announce themselves every 0.5 s), as text."""
-    text = (config_dir() / "fastdds.xml").read_text(encoding="utf-8")
-    start, end = text.find("<participant "), text.find("</participant>")
-    if start < 0 or end < 0:
-        raise ValueError(f"{config_dir() / 'fastdds.xml'}: no <participant> profile")
-    return text[start:end + len("</participant>")]
+    return _rig_profile("participant")
+
+
+def reader_xml() -> str:
+    """The ``<data_reader>`` profile of the rig's ``config/fastdds.xml`` (a reader asks a
+    newly matched writer for what it missed 1 ms after the match), as text."""
+    return _rig_profile("data_reader")
 
 
 def profile_xml(heartbeat_period: float = HEARTBEAT_PERIOD) -> str:
-    """A Fast DDS XML profile: the rig's participant profile (:func:`participant_xml`), and
-    the default data writer sends heartbeats every ``heartbeat_period`` s, the default data
-    reader answers them at once. Nothing else is changed (the participant's transports and
-    peers come from the environment)."""
+    """A Fast DDS XML profile: the rig's participant and reader profiles
+    (:func:`participant_xml`, :func:`reader_xml`), and the default data writer sends
+    heartbeats every ``heartbeat_period`` s, the default data reader answers them at once.
+    Nothing else is changed (the participant's transports and peers come from the
+    environment)."""
     if not 0.001 <= heartbeat_period <= 10.0:
         raise ValueError(f"heartbeat_period must be in [0.001, 10] s, got {heartbeat_period!r}")
     sec = int(heartbeat_period)
     nanosec = round((heartbeat_period - sec) * 1e9)
+    reader = reader_xml()
+    if "</times>" not in reader:
+        raise ValueError(f"{config_dir() / 'fastdds.xml'}: its <data_reader> has no <times>")
+    reader = reader.replace("</times>", "  <heartbeat_response_delay><sec>0</sec><nanosec>0"
+                                        "</nanosec></heartbeat_response_delay>\n      </times>")
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <!-- written by mpd-hosts-env: reliable repair within {heartbeat_period:g} s on lossy links -->
 <dds xmlns="http://www.eprosima.com">
@@ -55,11 +74,7 @@ def profile_xml(heartbeat_period: float = HEARTBEAT_PERIOD) -> str:
         <heartbeat_period><sec>{sec}</sec><nanosec>{nanosec}</nanosec></heartbeat_period>
       </times>
     </data_writer>
-    <data_reader profile_name="mpd_rig_reader" is_default_profile="true">
-      <times>
-        <heartbeat_response_delay><sec>0</sec><nanosec>0</nanosec></heartbeat_response_delay>
-      </times>
-    </data_reader>
+    {reader}
   </profiles>
 </dds>
 """
