@@ -46,10 +46,9 @@ def assert_identical(ros, offline):
 
 
 @pytest.mark.parametrize("name", sorted(CHECKS))
-def test_lockstep_run_reproduces_paper_and_matches_offline(rig, name):
+def test_lockstep_run_reproduces_paper_and_matches_offline(rig, offline, name):
     ros, _ = ros_run(rig, name)
-    offline = simulate(get_scenario(name)).data
-    assert_identical(ros, offline)  # float64 survives CDR and the CSV
+    assert_identical(ros, offline.run(name))  # float64 survives CDR and the CSV
     for column in ("p_bit_est", "u_c", "q_bit"):
         assert not np.isnan(ros[column]).any(), f"{column} has gaps: samples were lost"
     claims = check(name, ros)
@@ -57,79 +56,71 @@ def test_lockstep_run_reproduces_paper_and_matches_offline(rig, name):
 
 
 @pytest.mark.wallclock
-def test_free_running_at_10x_tracks_offline(rig):
+def test_free_running_at_10x_tracks_offline(rig, offline):
     # x10 (one frame per control period) leaves room on a loaded 2-core machine; the highest
     # passing scale is a benchmark figure (bench_free_scale.py)
     ros, r = ros_run(rig, "paper_integrated", mode="free", scale=10.0)
-    offline = simulate(get_scenario("paper_integrated")).data
-    assert compare(ros, offline) < 0.5
+    assert compare(ros, offline.run("paper_integrated")) < 0.5
     assert "cannot keep time_scale" not in r.log("plant")
 
 
-def test_lockstep_controller_period_not_a_multiple_of_dt_matches_offline(rig):
+def test_lockstep_controller_period_not_a_multiple_of_dt_matches_offline(rig, offline):
     # a 45 ms controller on the 10 ms plant: its instants t_0 + n·T fall between samples, so
     # frames hold 4 or 5 samples, each ending at the first sample at or after an instant; the
     # plant waits there for the command, so the run is the offline run exactly
     controller = {"control_period": 0.045}
     ros, _ = ros_run(rig, "paper_integrated", params={"controller": controller})
-    offline = simulate(get_scenario("paper_integrated"), {"controller": controller}).data
-    assert_identical(ros, offline)
-    default = simulate(get_scenario("paper_integrated")).data
-    assert compare(ros, default) > 1e-3  # the period does change the run
+    assert_identical(ros, offline.run("paper_integrated", **controller))
+    assert compare(ros, offline.run("paper_integrated")) > 1e-3  # the period does change the run
 
 
-def test_telemetry_correction_removes_bias_end_to_end(rig):
+def test_telemetry_correction_removes_bias_end_to_end(rig, offline):
     # without the correction the biased model leaves p_bit > 1 bar off (offline; a lock-step
     # ROS run is the offline run, as the corrected one below shows again)
-    raw = simulate(get_scenario("telemetry_bias_uncorrected")).data
+    raw = offline.run("telemetry_bias_uncorrected")
     last = raw["t"] >= 180.0
     assert np.mean(raw["p_bit"][last] - 340.0) > 1.0
     corrected, _ = ros_run(rig, "telemetry_bias")
     last = corrected["t"] >= 180.0
     assert np.max(np.abs(corrected["p_bit"][last] - 340.0)) < 0.3
-    offline = simulate(get_scenario("telemetry_bias")).data
-    assert_identical(corrected, offline)
+    assert_identical(corrected, offline.run("telemetry_bias"))
 
 
-def test_lockstep_with_the_paper_structure_matches_offline(rig):
+def test_lockstep_with_the_paper_structure_matches_offline(rig, offline):
     # the paper's structure (u_c in the predictor, D(s) = 1/s; docs/model.md, 'The default
     # design') set through the node's parameters runs as offline, as the default design does
     design = dict(PAPER_DESIGN)
     ros, _ = ros_run(rig, "paper_pump_drop", params={"controller": design})
-    offline = simulate(get_scenario("paper_pump_drop"), {"controller": design}).data
-    assert_identical(ros, offline)
-    default = simulate(get_scenario("paper_pump_drop")).data
-    assert compare(ros, default) > 0.01  # the design does change the run
+    assert_identical(ros, offline.run("paper_pump_drop", **design))
+    assert compare(ros, offline.run("paper_pump_drop")) > 0.01  # the design does change the run
 
 
-def test_lockstep_with_the_opening_as_input_matches_offline(rig):
+def test_lockstep_with_the_opening_as_input_matches_offline(rig, offline):
     # the default's input_scaling: sqrt_dp scales the L1's input by each control instant's
     # measured p_choke, which the pump drop moves (94 -> 69 bar; the paper scenarios above run
     # it); with input_scaling: opening (GENTLE_DESIGN's) p_choke is not used
     design = {"input_scaling": "opening"}
     ros, _ = ros_run(rig, "paper_pump_drop", params={"controller": design})
-    offline = simulate(get_scenario("paper_pump_drop"), {"controller": design}).data
-    assert_identical(ros, offline)
-    assert compare(ros, simulate(get_scenario("paper_pump_drop")).data) > 0.1
+    assert_identical(ros, offline.run("paper_pump_drop", **design))
+    assert compare(ros, offline.run("paper_pump_drop")) > 0.1
 
 
-def test_lockstep_pi_baseline_matches_offline(rig):
+def test_lockstep_pi_baseline_matches_offline(rig, offline):
     ros, _ = ros_run(rig, "pi_integrated")
-    offline = simulate(get_scenario("pi_integrated")).data
-    assert_identical(ros, offline)
+    assert_identical(ros, offline.run("pi_integrated"))
     assert np.all(ros["mode"][~np.isnan(ros["mode"])] == 3.0)  # ChokeCommand.MODE_PI
     assert np.isnan(ros["omega_hat"]).all()  # the L1 fields of ControllerState carry NaN
     assert np.max(np.abs(ros["p_bit"][ros["t"] >= 60.0] - 340.0)) < 0.1
 
 
-def test_lockstep_on_the_distributed_plant_matches_offline(rig):
+def test_lockstep_on_the_distributed_plant_matches_offline(rig, offline):
     """The ROS plant node with model distributed steps the same core as the offline run."""
     plant = {"model": "distributed", "segments": 20}
     ros, _ = ros_run(rig, "paper_integrated", params={"plant": plant})
-    offline = simulate(get_scenario("paper_integrated"), {"plant": plant}).data
-    assert_identical(ros, offline)
-    lumped = simulate(get_scenario("paper_integrated")).data
-    assert np.max(np.abs(offline["p_bit"] - lumped["p_bit"])) > 1.0  # another plant
+    distributed = simulate(get_scenario("paper_integrated"), {"plant": plant}).data
+    assert_identical(ros, distributed)
+    lumped = offline.run("paper_integrated")
+    assert np.max(np.abs(distributed["p_bit"] - lumped["p_bit"])) > 1.0  # another plant
 
 
 def test_lockstep_run_with_an_excitation_matches_offline(rig, tmp_path):
@@ -147,7 +138,7 @@ def test_lockstep_run_with_an_excitation_matches_offline(rig, tmp_path):
     assert margins(identify_run(ros, excitation)) == margins(identify_run(offline, excitation))
 
 
-def test_two_namespaced_rigs_in_one_domain_run_without_crosstalk(rig):
+def test_two_namespaced_rigs_in_one_domain_run_without_crosstalk(rig, offline):
     # /rig1 and /rig2 share the DDS domain; each has its own topics and its own /clock, and
     # the parameter files' /**/node sections apply under either namespace
     duration = float(get_scenario("paper_integrated").duration)
@@ -165,5 +156,5 @@ def test_two_namespaced_rigs_in_one_domain_run_without_crosstalk(rig):
     runs = {ns: read_csv(rigs[ns].workdir / "timeseries.csv") for ns in designs}
     assert compare(runs["rig1"], runs["rig2"]) > 0.01  # the two designs do differ
     for ns, controller in designs.items():
-        offline = simulate(get_scenario("paper_integrated"), {"controller": controller}).data
-        assert_identical(runs[ns], offline)  # nothing of the other rig
+        # nothing of the other rig
+        assert_identical(runs[ns], offline.run("paper_integrated", **controller))
