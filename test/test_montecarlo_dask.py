@@ -98,14 +98,15 @@ def test_bad_workers_and_unusable_schedulers_exit_2_with_a_message(tmp_path, cap
 def test_a_worker_with_other_code_or_a_failing_chunk_stops_the_study(tmp_path):
     scenario = short_scenario()
     with cluster(1) as running, Client(running) as client:
-        for patch, message in (
+        for i, (patch, message) in enumerate((
                 ("w.code_version = lambda: 'mpd_rig 0.0.1 sha256:0'",
                  r"a worker on .* runs other code \(mpd_rig 0\.0\.1 sha256:0; here mpd_rig "),
                 ("def fail(*args):\n    raise OSError('disk full')\nw.run_chunk = fail",
-                 r"chunk 0 failed on the Dask workers: OSError: disk full")):
+                 r"chunk 0 failed on the Dask workers: OSError: disk full"))):
+            if i:
+                client.restart()  # a fresh worker, without the patch of the case before
             client.run(exec, f"import mpd_rig.montecarlo.workers as w\n{patch}", {})
             with open_workers(scheduler=running.scheduler_address) as on_cluster, \
                     pytest.raises(WorkersError, match=message):
                 Study(scenario, 2, 1, tmp_path / "chunks", 2, SHORT).run(on_cluster)
-            client.restart()
         assert not list((tmp_path / "chunks").glob("chunk_*"))  # nothing stored from them
