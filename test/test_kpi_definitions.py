@@ -7,13 +7,12 @@ from mpd_rig.analysis import benchmark as bench
 from mpd_rig.analysis.kpi import compute_kpis, iae, settling_time
 from mpd_rig.analysis.paper_claims import settle_time
 from mpd_rig.montecarlo import study as mc
-from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
 
 
 @pytest.fixture(scope="module")
-def run():
-    return simulate(get_scenario("paper_integrated")).data
+def run(offline):
+    return offline.run("paper_integrated")
 
 
 def test_the_settling_time_is_interpolated_and_batched():

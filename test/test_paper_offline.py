@@ -12,7 +12,8 @@ from mpd_rig.scenarios import get_scenario
 
 @functools.cache
 def run(name, **plant):
-    return simulate(get_scenario(name), {"plant": dict(plant)} if plant else None)
+    """The scenario's run on a changed plant (the shipped plant's: the ``offline`` fixture)."""
+    return simulate(get_scenario(name), {"plant": dict(plant)})
 
 
 @functools.cache
@@ -26,12 +27,12 @@ def long_run(name):
 SLOW_CLAIMS = ("paper_delay_compensated", "paper_delay_unmodified")
 
 
-def run_data(name) -> dict:
-    """The columns of the scenario's run; of a slow claim, the first samples of its long run,
-    which are that run (a sample does not depend on the run's duration, see
-    test_a_longer_run_starts_with_the_shorter_one)."""
+def run_data(name, offline) -> dict:
+    """The columns of the scenario's run (``offline``: the session's shared runs); of a slow
+    claim, the first samples of its long run, which are that run (a sample does not depend on
+    the run's duration, see test_a_longer_run_starts_with_the_shorter_one)."""
     if name not in SLOW_CLAIMS:
-        return run(name).data
+        return offline.run(name)
     data = long_run(name).data
     samples = int(np.searchsorted(data["t"], get_scenario(name).duration + 1e-9))
     return {k: v[:samples] for k, v in data.items()}
@@ -51,8 +52,8 @@ def test_a_longer_run_starts_with_the_shorter_one():
 
 @pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW_CLAIMS
                                   else n for n in sorted(CHECKS)])
-def test_paper_claims_hold_offline(name):
-    claims = check(name, run_data(name))
+def test_paper_claims_hold_offline(name, offline):
+    claims = check(name, run_data(name, offline))
     assert claims and all(c.holds for c in claims), "\n".join(map(str, claims))
 
 
@@ -101,8 +102,8 @@ def test_a_fast_design_saturates_the_choke_and_settles_near_the_physical_limit(n
     assert res["p_bit"].max() - 340.0 <= 0.5
 
 
-def test_pump_drop_starts_at_1000_and_drops_to_250_lpm():
-    res = run("paper_pump_drop")
+def test_pump_drop_starts_at_1000_and_drops_to_250_lpm(offline):
+    res = offline.run("paper_pump_drop")
     assert res["q_pump"][0] == pytest.approx(1000 / 60000)
     assert res["q_pump"][-1] == pytest.approx(250 / 60000)
     i = np.searchsorted(res["t"], 40.0)
@@ -118,15 +119,15 @@ def test_robust_to_annulus_uncertainty():
 
 
 @pytest.mark.slow
-def test_all_scenarios_start_at_320_steady_state():
+def test_all_scenarios_start_at_320_steady_state(offline):
     for name in CHECKS:
-        assert run_data(name)["p_bit"][0] == pytest.approx(320.0, abs=1e-9)
+        assert run_data(name, offline)["p_bit"][0] == pytest.approx(320.0, abs=1e-9)
 
 
 @pytest.mark.slow
-def test_telemetry_correction_removes_drill_string_bias_offline():
-    corrected = run("telemetry_bias")
-    raw = run("telemetry_bias_uncorrected")
+def test_telemetry_correction_removes_drill_string_bias_offline(offline):
+    corrected = offline.run("telemetry_bias")
+    raw = offline.run("telemetry_bias_uncorrected")
     last = corrected["t"] >= 180.0
     assert np.mean(raw["p_bit"][last] - 340.0) > 1.0  # the uncorrected loop is biased
     assert np.max(np.abs(corrected["p_bit"][last] - 340.0)) < 0.3

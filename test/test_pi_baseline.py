@@ -5,7 +5,6 @@ import pytest
 from mpd_l1_controller.pi import PIParams
 from mpd_rig.analysis.paper_claims import settle_time
 from mpd_rig.design.envelope import pi_plant_step, simc_pi
-from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
 
 THETA = 1.4 + 0.025  # actuator 2 zeta / wn + half the control period (s)
@@ -21,8 +20,8 @@ def test_shipped_gains_follow_the_simc_rule_on_the_nominal_step():
     assert PIParams().ti == pytest.approx(ti, rel=0.01)
 
 
-def test_pi_reaches_340_on_the_nominal_plant():
-    res = simulate(get_scenario("pi_integrated"))
+def test_pi_reaches_340_on_the_nominal_plant(offline):
+    res = offline.run("pi_integrated")
     t, p = res["t"], res["p_bit"]
     assert np.all(res["mode"] == 3.0)  # MODE_PI throughout
     assert 13.0 < settle_time(t, p, 340.0, 1.0) < 15.0  # 14.5 s; physics allow about 13 s

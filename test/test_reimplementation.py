@@ -116,8 +116,8 @@ class PaperL1:
 
 
 @pytest.mark.parametrize("name", ["paper_integrated", "paper_pump_drop", "paper_steps"])
-def test_the_estimator_is_eqs_2_to_5(name):
-    data = simulate(get_scenario(name)).data
+def test_the_estimator_is_eqs_2_to_5(name, offline):
+    data = offline.run(name)
     p_bar, q_bar = estimate(data["p_pump"], data["q_pump"])
     assert np.max(np.abs(p_bar - data["p_bit_est"])) < 1e-9  # bar
     assert np.max(np.abs(q_bar - data["q_bit_est"])) < 1e-12  # m³/s

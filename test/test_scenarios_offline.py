@@ -1,7 +1,5 @@
 """The benchmark-style scenarios run offline with the shipped gains: what a rig team expects."""
 
-import functools
-
 import numpy as np
 import pytest
 from mpd_common.units import m3s_to_lpm
@@ -9,17 +7,12 @@ from mpd_rig.offline.simulation import simulate
 from mpd_rig.scenarios import get_scenario
 
 
-@functools.cache
-def run(name):
-    return simulate(get_scenario(name)).data
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name, max_error", [
     ("flow_ramps", 1.5), ("connection", 1.5), ("pump_shutdown", 2.5), ("kick", 2.5),
     ("loss", 2.5)])
-def test_disturbances_are_rejected(name, max_error):
-    d = run(name)
+def test_disturbances_are_rejected(name, max_error, offline):
+    d = offline.run(name)
     e = d["p_bit"] - d["r"]
     assert np.max(np.abs(e)) < max_error
     assert abs(e[-1]) < 0.05
@@ -27,8 +20,8 @@ def test_disturbances_are_rejected(name, max_error):
 
 
 @pytest.mark.slow
-def test_connection_loses_flow_and_telemetry_and_recovers():
-    d = run("connection")
+def test_connection_loses_flow_and_telemetry_and_recovers(offline):
+    d = offline.run("connection")
     off = (d["t"] > 135.0) & (d["t"] < 245.0)
     assert np.all(d["q_pump"][off] == 0.0)
     # no float valve is modelled: the drill string U-tubes back slightly while the pumps are off
@@ -47,17 +40,17 @@ def test_setpoint_steps_each_settle_within_their_window(offline):
 
 
 @pytest.mark.slow
-def test_mud_density_change_is_absorbed_with_telemetry():
-    d = run("mud_density_change")
+def test_mud_density_change_is_absorbed_with_telemetry(offline):
+    d = offline.run("mud_density_change")
     late = d["t"] >= 350.0
     assert np.max(np.abs(d["p_bit"][late] - 330.0)) < 0.1
     # the estimator trusts the old rho_d: the telemetry correction carries the +9.8 bar
     assert d["p_bit_correction"][-1] == pytest.approx(9.8, abs=0.1)
 
 
-def test_halving_the_plant_step_changes_the_closed_loop_by_less_than_a_microbar():
+def test_halving_the_plant_step_changes_the_closed_loop_by_less_than_a_microbar(offline):
     # RK4 at 10 ms is converged for the closed loop too (measured: 2.5e-7 bar); substeps does
     # take effect (a change above zero)
-    base = simulate(get_scenario("paper_integrated")).data["p_bit"]
+    base = offline.run("paper_integrated")["p_bit"]
     halved = simulate(get_scenario("paper_integrated"), {"plant": {"substeps": 2}}).data["p_bit"]
     assert 0.0 < np.max(np.abs(halved - base)) < 1e-6
