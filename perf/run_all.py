@@ -60,7 +60,12 @@ OPTIONAL = {
     "soak": "bench_soak.py",
     "designs": "bench_l1_designs.py",
     "search": "search_l1_designs.py",
+    "live": "bench_lockstep.py",
 }
+#: optional names that run a script with arguments of their own, and keep only the figures
+#: under a prefix (the live view's cost: the lock-step runs with and without it, of which the
+#: speed figures stay those of ``lockstep``, measured without it)
+VARIANTS = {"live": (["--live", "--no-profile", "--repeats", "3"], "lockstep.live.")}
 #: the scripts that take --baseline
 AB = ("lockstep", "free_scale", "latency", "cpu", "startup")
 
@@ -175,10 +180,11 @@ def main() -> int:
     errors = []
     for name in args.only:
         print(f"[bench] ===== {name} =====", file=sys.stderr, flush=True)
-        figs, error, wall = run_one(name, scripts[name], parts,
-                                    ["--baseline", str(baseline)] if baseline and name in AB
-                                    else [])
-        figures.update(figs)
+        extra, prefix = VARIANTS.get(name, ([], ""))
+        if baseline and name in AB:
+            extra = [*extra, "--baseline", str(baseline)]
+        figs, error, wall = run_one(name, scripts[name], parts, extra)
+        figures.update({k: v for k, v in figs.items() if k.startswith(prefix)})
         if error:
             errors.append(name)
             figure(figures, f"{name}.error", None, "", error)

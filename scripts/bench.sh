@@ -3,6 +3,7 @@
 # throughput (with monitor and recorder, and without), highest free-running time_scale that
 # still matches offline, loop latency, CPU per node, recorder, Monte Carlo.
 #   bash scripts/bench.sh [--only offline,lockstep,free_scale,latency,cpu,recorder,startup,montecarlo]
+#                         (optional, by name only: soak, designs, search, live)
 #                         [--baseline DIR | --baseline-ref REF]
 # Prints one table with the machine description and writes perf/results/latest.json
 # (and the lock-step run's per-process profile, perf/results/lockstep_profile.txt);
