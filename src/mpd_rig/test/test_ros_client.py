@@ -64,18 +64,22 @@ def test_no_answer_is_a_timeout_naming_the_node():
 
 
 class SlowService:
-    """A parameter client whose set is answered ``delay`` s after it was sent."""
+    """A parameter client whose set is answered ``delay`` s after it was sent, and whose
+    first ``lost_probes`` empty sets (the probe of the set service's responses) are lost."""
 
-    def __init__(self, delay: float) -> None:
+    def __init__(self, delay: float, lost_probes: int = 0) -> None:
         self.delay = delay
+        self.lost_probes = lost_probes
+        self.probes: list[Future] = []
         self.sets: list[tuple[float, Future]] = []
 
-    def get_parameters(self, names) -> Future:
-        future = Future()
-        future.set_result("values")
-        return future
-
     def set_parameters(self, parameters) -> Future:
+        if not parameters:
+            self.probes.append(Future())
+            if len(self.probes) > self.lost_probes:
+                self.probes[-1].set_result(type("Result", (), {"results": []})())
+            return self.probes[-1]
+        assert self.probes and self.probes[-1].done(), "a set before its probe was answered"
         self.sets.append((time.monotonic(), Future()))
         return self.sets[-1][1]
 
@@ -96,15 +100,28 @@ class Answering(Idle):
             self.spin_once(0.01)
 
 
+PAUSED = [type("Parameter", (), {"name": "paused"})()]
+
+
 def test_a_set_is_sent_once_even_when_its_answer_is_slow():
     # a set is not idempotent (the estimator's reset, a one-shot pause_at): never resent
     service = SlowService(delay=2.5)
-    assert set_parameters(Answering(service), service, [], 10.0, "plant") == ["done"]
+    assert set_parameters(Answering(service), service, PAUSED, 10.0, "plant") == ["done"]
     assert len(service.sets) == 1
+
+
+def test_the_set_services_own_responses_are_probed_until_one_arrives():
+    # a response path matched late loses the answer: the empty probe is sent again, the
+    # set only once the probe's answer has come, and once
+    service = SlowService(delay=0.0, lost_probes=2)
+    start = time.monotonic()
+    assert set_parameters(Answering(service), service, PAUSED, 30.0, "plant") == ["done"]
+    assert len(service.probes) == 3 and len(service.sets) == 1
+    assert time.monotonic() - start < 10.0  # resent at 2 s, 6 s (doubling)
 
 
 def test_an_unanswered_set_is_a_timeout():
     service = SlowService(delay=60.0)
     with pytest.raises(TimeoutError, match="no answer from plant within 0.5 s"):
-        set_parameters(Answering(service), service, [], 0.5, "plant")
+        set_parameters(Answering(service), service, PAUSED, 0.5, "plant")
     assert len(service.sets) == 1

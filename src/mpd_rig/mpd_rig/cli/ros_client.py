@@ -63,16 +63,18 @@ def ask(executor: EventsExecutor, send: Callable[[], Future], timeout: float, wh
 
 def set_parameters(executor: EventsExecutor, client: AsyncParameterClient,
                    parameters: Sequence[Parameter], timeout: float, what: str):
-    """Set parameters with one request, once a read (:func:`ask`) has shown that this
-    client's responses arrive; the service's SetParametersResult list.
+    """Set parameters with one request, once an empty set (:func:`ask`) has shown that this
+    client's responses of the set service arrive; the service's SetParametersResult list.
 
-    A set is not idempotent here (a trigger such as the estimator's ``reset``, a one-shot
-    ``pause_at``, the applied-change record of each set), so it is never sent twice.
-    TimeoutError if no answer within ``timeout`` s in all.
+    Each parameter service has a response path of its own, so an answered get proves nothing
+    of the set's: the probe is a set of no parameters, which the service answers with no
+    result and without calling any callback or publishing a parameter event, so it may be
+    sent again. The set itself is not idempotent here (a trigger such as the estimator's
+    ``reset``, a one-shot ``pause_at``, the applied-change record of each set), so it is
+    never sent twice. TimeoutError if no answer within ``timeout`` s in all.
     """
     deadline = time.monotonic() + timeout
-    names = [p.name for p in parameters]
-    ask(executor, lambda: client.get_parameters(names), timeout, what)
+    ask(executor, lambda: client.set_parameters([]), timeout, what)
     future = client.set_parameters(list(parameters))
     executor.spin_until_future_complete(future, timeout_sec=max(0.0, deadline - time.monotonic()))
     if not future.done():
