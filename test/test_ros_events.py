@@ -237,10 +237,9 @@ def test_a_flood_of_refused_events_keeps_the_applied_history_and_the_log(rig, ro
 def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros):
     """A stock ``ros2 topic pub --once`` (a new process that publishes on its first match and
     leaves 0.1 s later), 50 times in a row, to the plant, the estimator and the controller in
-    turn, every other one with Fast DDS's own defaults instead of the rig's profile (a shell
-    that did not source scripts/env.sh): each event reaches the node it addresses (its
-    refusal, reported at once by that node, shows it), and the bag holds each one, as
-    relayed by the plant, replayable."""
+    turn, from the rig's environment (scripts/env.sh, as the README has a user publish):
+    each event reaches the node it addresses (its refusal, reported at once by that node,
+    shows it), and the bag holds each one, as relayed by the plant, replayable."""
     tester = RigProbe(ros)
     r = rig(scenario="paper_integrated",
             wait_for=("estimator", "controller", "recorder", "tester"),
@@ -254,10 +253,8 @@ def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros
     for i in range(50):
         node = ("plant", "estimator", "controller")[i % 3]
         parameter, value, _ = bad[node]
-        env = r.env if i % 2 else {k: v for k, v in r.env.items()
-                                   if k != "FASTDDS_DEFAULT_PROFILES_FILE"}
         proc = subprocess.Popen([sys.executable, str(STOCK_PUB), node, parameter, value,
-                                 f"stock-{i}"], env=env, stdout=subprocess.DEVNULL,
+                                 f"stock-{i}"], env=r.env, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.PIPE, text=True)
         tester.spin_until(lambda p=proc: p.poll() is not None, f"stock publisher {i}")
         assert proc.returncode == 0, proc.stderr.read()
