@@ -31,25 +31,30 @@ def test_env_sh_exports_the_profile_and_keeps_one_of_your_own():
     assert _exported({"FASTDDS_DEFAULT_PROFILES_FILE": "/etc/mine.xml"}) == "/etc/mine.xml"
 
 
+NS = {"d": "http://www.eprosima.com"}
+
+
+def _default_profile_seconds(kind: str, duration: str) -> float:
+    """The duration at path ``duration`` (sec + nanosec) of the profile's ``kind`` profile,
+    which must be the default one."""
+    profile = ET.parse(PROFILE).getroot().find(f"d:profiles/d:{kind}", NS)
+    assert profile.get("is_default_profile") == "true"
+    element = profile.find(duration, NS)
+    return int(element.find("d:sec", NS).text) + int(element.find("d:nanosec", NS).text) * 1e-9
+
+
 def test_the_profile_announces_every_half_second_as_the_default_participant():
-    ns = {"d": "http://www.eprosima.com"}
-    participant = ET.parse(PROFILE).getroot().find("d:profiles/d:participant", ns)
-    assert participant.get("is_default_profile") == "true"
-    period = participant.find("d:rtps/d:builtin/d:discovery_config/d:leaseAnnouncement", ns)
-    seconds = int(period.find("d:sec", ns).text) + int(period.find("d:nanosec", ns).text) * 1e-9
-    assert seconds == pytest.approx(0.5)
+    assert _default_profile_seconds(
+        "participant", "d:rtps/d:builtin/d:discovery_config/d:leaseAnnouncement") \
+        == pytest.approx(0.5)
 
 
 def test_the_default_reader_asks_a_new_writer_for_what_it_missed_within_a_millisecond():
     """A stock ``ros2 topic pub --once`` sends on its first match and leaves 0.1 s later; the
     sample a reader drops because it has not matched the writer yet comes again only when
     the reader asks, so the reader must ask soon (Fast DDS's default: 70 ms)."""
-    ns = {"d": "http://www.eprosima.com"}
-    reader = ET.parse(PROFILE).getroot().find("d:profiles/d:data_reader", ns)
-    assert reader.get("is_default_profile") == "true"
-    delay = reader.find("d:times/d:initial_acknack_delay", ns)
-    seconds = int(delay.find("d:sec", ns).text) + int(delay.find("d:nanosec", ns).text) * 1e-9
-    assert seconds == pytest.approx(0.001)
+    assert _default_profile_seconds("data_reader", "d:times/d:initial_acknack_delay") \
+        == pytest.approx(0.001)
 
 
 def _start_node(profile: Path) -> subprocess.CompletedProcess:
