@@ -27,6 +27,8 @@
 #                          in the rig's observer on HOST:PORT (default 127.0.0.1:8765; PORT 0:
 #                          a free one, in the observer's log); open ws://HOST:PORT in Foxglove
 #                          with the layout config/foxglove_layout.json
+#   --end-wait S           how long a process that ended by itself with exit 0 waits for the
+#                          plant to end the run before it counts as dead (default 30)
 #   --quiet                no progress lines
 # Ctrl-C stops every process cleanly. Exit status: 0 when the run completed, 1 when a node
 # died (the message names it; its log is in the run folder), 2 on bad arguments. A process
@@ -50,6 +52,7 @@ WELL="$ROOT/config/well.yaml"
 CONTROLLER=""
 CONTROLLER_PARAMS=""
 LIVE=""
+END_WAIT=30
 declare -A PARAMS=([plant]="$ROOT/config/plant.yaml" [estimator]="$ROOT/config/estimator.yaml"
                    [controller]="$ROOT/config/controller.yaml")
 
@@ -71,6 +74,7 @@ while [[ $# -gt 0 ]]; do
         --controller) CONTROLLER="${2:?}"; shift 2 ;;
         --well) WELL="${2:?}"; shift 2 ;;
         --quiet) QUIET=--quiet; shift ;;
+        --end-wait) END_WAIT="${2:?}"; shift 2 ;;
         --live) if [[ $# -gt 1 && "$2" != -* ]]; then LIVE="$2"; shift 2; else LIVE=8765; shift; fi ;;
         --no-record) RECORD=0; shift ;;
         --max-bag-duration|--max-bag-size) SPLIT+=("$1" "${2:?}"); shift 2 ;;
@@ -83,6 +87,7 @@ for node in plant estimator controller; do
     [[ -f "${PARAMS[$node]}" ]] || die "parameter file ${PARAMS[$node]} not found"
 done
 [[ -f "$WELL" ]] || die "well file $WELL not found"
+[[ "$END_WAIT" =~ ^[0-9]+$ && "$END_WAIT" -ge 1 ]] || die "--end-wait must be a whole number of seconds >= 1, got '$END_WAIT'"
 
 bash "$ROOT/scripts/setup_env.sh" | grep -v "up to date" || true
 # shellcheck source=env.sh
@@ -168,9 +173,8 @@ TAIL=$!
 # that ends by itself with exit 0 is done, not dead, when the run ends too: the observer stops
 # once the plant has left the graph and a controller of your own may stop on the end-of-run
 # status, both while the plant's process may still be exiting. So such a process waits for the
-# plant's exit 0 for END_WAIT s; without it, it ended before the run's end. Any other exit, at
-# any time, is a death.
-END_WAIT=30
+# plant's exit 0 for END_WAIT s (--end-wait); without it, it ended before the run's end. Any
+# other exit, at any time, is a death.
 declare -A ENDED=()  # name -> SECONDS at its exit 0 while the plant was still running
 STATUS=0
 reap() {  # reap NAME: RC = the exit code of the exited process NAME, which leaves PIDS

@@ -140,13 +140,13 @@ def test_an_observer_that_finishes_before_the_plants_process_ends_is_no_death(
 
 def test_a_process_that_ends_with_exit_0_before_the_runs_end_is_named(tmp_path, domain_id):
     out = tmp_path / "run"
-    proc = _start(domain_id, out, "--mode", "free", "--duration", "600")
+    proc = _start(domain_id, out, "--mode", "free", "--duration", "600", "--end-wait", "3")
     _wait_for_time_to_start(out)
     (recorder,) = [pid for pid, cmd in _rig_processes(domain_id).items() if "mpd-record" in cmd]
     os.kill(recorder, signal.SIGTERM)  # it closes its bag, writes its time series, exits 0
     stdout, stderr = proc.communicate(timeout=TIMEOUT)
     assert proc.returncode == 1, stdout[-2000:] + stderr[-2000:]
-    assert "run_rig: recorder ended (exit 0) but the plant did not end the run within 30 s, " \
+    assert "run_rig: recorder ended (exit 0) but the plant did not end the run within 3 s, " \
         f"see {out}/logs/recorder.log" in stderr, stderr
     assert not _rig_processes(domain_id)
 
@@ -183,6 +183,7 @@ def test_bad_arguments_exit_2_with_the_reason(tmp_path, domain_id):
     for args, reason in ((["--mode", "fast"], "--mode must be lockstep or free"),
                          (["--scale", "-1", "--mode", "free"], "--scale must be a positive number"),
                          (["--bogus"], "unknown option --bogus"),
+                         (["--end-wait", "0"], "--end-wait must be a whole number of seconds"),
                          (["--design", "fast"], "could not plan the rig")):
         proc = _start(domain_id, tmp_path / "run", *args)
         stdout, stderr = proc.communicate(timeout=TIMEOUT)

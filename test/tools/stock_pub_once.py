@@ -1,8 +1,11 @@
 """What a stock ``ros2 topic pub --once /mpd/events mpd_interfaces/msg/ScenarioEvent
 "{node: N, parameter: P, value: 'V', source: S}"`` does (ros2cli 0.36, default options): a
-new process with one publisher of the ``default`` profile (reliable, volatile, keep last 10),
-which polls every 0.1 s for one matching subscription, publishes once right after the first
-match, sleeps the 0.1 s ``--keep-alive`` without spinning and leaves.
+new process whose node spins 0.5 s for discovery (``--spin-time``) before it creates one
+publisher of the ``default`` profile (reliable, volatile, keep last 10), which polls every
+0.1 s for one matching subscription, publishes once right after the first match, sleeps the
+0.1 s ``--keep-alive`` without spinning and leaves. After the spin the writer matches the
+plant's reader as it is created and publishes at once: the plant's reader has not yet
+matched the new writer, drops the sample and must ask for it again.
 
 Usage: ``stock_pub_once.py NODE PARAMETER VALUE SOURCE`` (in the rig's ROS domain).
 """
@@ -18,6 +21,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 def main(node_name: str, parameter: str, value: str, source: str) -> int:
     rclpy.init()
     node = rclpy.create_node("_ros2cli_stock_pub")
+    end = time.monotonic() + 0.5  # ros2cli's DirectNode: --spin-time 0.5
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
