@@ -235,7 +235,7 @@ def test_a_flood_of_refused_events_keeps_the_applied_history_and_the_log(rig, ro
     assert 1 <= lines <= 10 and lines + left_out == flood, log  # each one logged or counted
 
 
-@pytest.mark.wallclock
+@pytest.mark.alone
 def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros):
     """A stock ``ros2 topic pub --once`` (a new process that publishes on its first match and
     leaves 0.1 s later), 50 times in a row, to the plant, the estimator and the controller in
@@ -244,7 +244,8 @@ def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros
     shows it), and the bag holds each one, as relayed by the plant, replayable.
 
     A wall-time deadline: the plant must take a sample it dropped before matching the writer
-    while the publisher still lives (0.1 s), so it runs beside no worker of its own priority."""
+    while the publisher still lives (0.1 s). Beside the other tests' load the repair came too
+    late for about one such event in 50, so it runs by itself (docs/testing.md, "Phases")."""
     tester = RigProbe(ros)
     r = rig(scenario="paper_integrated",
             wait_for=("estimator", "controller", "recorder", "tester"),
