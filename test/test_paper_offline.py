@@ -74,6 +74,9 @@ def test_unmodified_delay_check_fails_on_a_decaying_oscillation():
         assert not all(c.holds for c in claims)
     steady = 340.0 + 4.0 * np.sin(0.5 * t)  # a limit cycle passes
     assert all(c.holds for c in CHECKS["paper_delay_unmodified"][0]({"t": t, "p_bit": steady}))
+    short = t < 440.0  # too short a run to tell: refused (the first 400 s fail the ratio)
+    with pytest.raises(ValueError, match="at least 450 s"):
+        CHECKS["paper_delay_unmodified"][0]({"t": t[short], "p_bit": steady[short]})
 
 
 def test_unmodified_delay_check_takes_a_limit_cycle_at_the_opening_limits():

@@ -74,11 +74,13 @@ def delay_unmodified(d: Data) -> list[Claim]:
     the last 100 s is at least that over the 100 s before mid-run (0.1 % for the sampling of
     the peaks), or, when the run has the opening u_c, both windows are a limit cycle at the
     opening limits (u_c reaches 0 and 1 in each: the saturation, not a decay, sets its
-    amplitude). The check means the same at any run length of 400 s or more."""
+    amplitude). On ``paper_delay_unmodified`` the check means the same at any run length of
+    450 s or more (offline from 450 s to 1200 s, and 2400 s); at 400 s the window before
+    mid-run still holds the first swings' overshoot, so shorter runs are refused."""
     t, p = d["t"], d["p_bit"]
     end = float(t[-1])
-    if end < 400.0:
-        raise ValueError(f"delay_unmodified needs a run of at least 400 s, got {end:g} s")
+    if end < 450.0:
+        raise ValueError(f"delay_unmodified needs a run of at least 450 s, got {end:g} s")
     in_late, in_mid = t >= end - 100.0, (t >= end / 2.0 - 100.0) & (t < end / 2.0)
     late, mid = float(np.ptp(p[in_late])), float(np.ptp(p[in_mid]))
     ratio = late / mid if mid > 0.0 else float("inf")
