@@ -53,65 +53,58 @@ if [ "$fast" = 1 ]; then
     exec python -m pytest -m "not ros and not slow" "$@"
 fi
 
-# First the alone tests, by themselves (below); then two phases. Phase 1 is every other test
-# but the wallclock ones (pyproject.toml's markers) on
+# Two phases. Phase 1 is every test but the wallclock ones (pyproject.toml's marker) on
 # MPD_TEST_WORKERS pytest-xdist workers (default 2, one per core of the 2-core machines it is
 # written for): the tests of a file stay on one worker (--dist loadfile: a module's fixtures,
 # such as the colcon workspace, are made once, and its rigs never run beside each other), and
 # concurrent tests get domains of their own (test/conftest.py). Phase 2 is the wallclock tests
 # (free-running rigs, paced replays, wall-time waits) in one process: beside another worker's
 # load at the same priority they were starved of the pace they test (docs/testing.md,
-# "Phases"). So phase 1 runs at nice 10, phase 2 beside it at the normal priority, each with
+# "Phases and the `wallclock` marker"). So phase 1 runs at nice 10, phase 2 beside it at the normal priority, each with
 # a ROS_DOMAIN_ID and a range of test domains of its own; phase 1's lines are prefixed
 # "[phase 1]". MPD_TEST_WORKERS=0 or 1 runs the two phases one after the other in this
 # process. An -m of your own replaces the phases' selection; an -n would run without loadfile.
 workers="${MPD_TEST_WORKERS:-2}"
 [[ "$workers" =~ ^[0-9]+$ ]] || { echo "[test] MPD_TEST_WORKERS must be a number, got '$workers'" >&2; exit 2; }
-# Before both, by themselves: the alone tests, whose verdict is the machine answering within a
-# tenth of a second (a stock ros2 topic pub --once leaves 0.1 s after it publishes).
-echo "[test] alone: python -m pytest -m alone $*"
-rc0=0
-python -m pytest -m alone "$@" || rc0=$?
 if [ "$workers" -le 1 ]; then
-    echo "[test] phase 1 of 2: python -m pytest -m 'not wallclock and not alone' $*"
+    echo "[test] phase 1 of 2: python -m pytest -m 'not wallclock' $*"
     rc1=0
-    python -m pytest -m "not wallclock and not alone" "$@" || rc1=$?
-    echo "[test] phase 2 of 2: python -m pytest -m 'wallclock and not alone' $*"
+    python -m pytest -m "not wallclock" "$@" || rc1=$?
+    echo "[test] phase 2 of 2: python -m pytest -m wallclock $*"
     rc2=0
-    python -m pytest -m "wallclock and not alone" "$@" || rc2=$?
+    python -m pytest -m wallclock "$@" || rc2=$?
 else
     # test domains 101-200: phase 1 the first 70 (as many as its workers divide), phase 2 the
     # last 30; its base domain is the run's, phase 2's 50 further on
     first_size=$(( 70 - 70 % workers ))
     phase2_domain=$(( (ROS_DOMAIN_ID + 49) % 100 + 1 ))
     rcfile="$(mktemp)"
-    echo "[test] phase 1 of 2 (nice 10, test domains 101-$((100 + first_size))): python -m pytest -n $workers --dist loadfile -m 'not wallclock and not alone' $*"
-    echo "[test] phase 2 of 2 (beside it, ROS_DOMAIN_ID=$phase2_domain, test domains 171-200): python -m pytest -m 'wallclock and not alone' $*"
+    echo "[test] phase 1 of 2 (nice 10, test domains 101-$((100 + first_size))): python -m pytest -n $workers --dist loadfile -m 'not wallclock' $*"
+    echo "[test] phase 2 of 2 (beside it, ROS_DOMAIN_ID=$phase2_domain, test domains 171-200): python -m pytest -m wallclock $*"
     ( rc=0
       MPD_TEST_DOMAINS="101-$((100 + first_size))" nice -n 10 \
-          python -m pytest -n "$workers" --dist loadfile -m "not wallclock and not alone" "$@" \
-          || rc=$?
+          python -m pytest -n "$workers" --dist loadfile -m "not wallclock" "$@" || rc=$?
       echo "$rc" > "$rcfile" ) 2>&1 | sed -u 's/^/[phase 1] /' &
     phase1=$!
     rc2=0
-    ROS_DOMAIN_ID="$phase2_domain" MPD_TEST_DOMAINS=171-200 \
-        python -m pytest -m "wallclock and not alone" "$@" || rc2=$?
+    ROS_DOMAIN_ID="$phase2_domain" MPD_TEST_DOMAINS=171-200 python -m pytest -m wallclock "$@" \
+        || rc2=$?
     echo "[test] phase 2 done (exit $rc2); waiting for phase 1"
     wait "$phase1"
     rc1="$(cat "$rcfile")"
     rc1="${rc1:-1}"  # no code written: phase 1 was killed
     rm -f "$rcfile"
 fi
-codes=("$rc0" "$rc1" "$rc2")
-# exit 5 is "no test collected": an error only when no step collected one
-if [ "$rc0" = 5 ] && [ "$rc1" = 5 ] && [ "$rc2" = 5 ]; then
+codes=("$rc1" "$rc2")
+# exit 5 is "no test collected": an error only when neither phase collected one
+if [ "$rc1" = 5 ] && [ "$rc2" = 5 ]; then
     echo "[test] FAILED: pytest collected no tests (exit 5)" >&2
     exit 1
 fi
 for rc in "${codes[@]}"; do
     if [ "$rc" != 0 ] && [ "$rc" != 5 ]; then
-        echo "[test] FAILED: exit codes ${codes[*]} (alone, phase 1, phase 2)" >&2
+        echo "[test] FAILED: phase exit codes ${codes[*]} (phase 1, phase 2)" >&2
         exit "$rc"
     fi
 done
-echo "[test] passed: exit codes ${codes[*]} (alone, phase 1, phase 2)"
+echo "[test] passed: phase exit codes ${codes[*]} (phase 1, phase 2)"

@@ -235,17 +235,18 @@ def test_a_flood_of_refused_events_keeps_the_applied_history_and_the_log(rig, ro
     assert 1 <= lines <= 10 and lines + left_out == flood, log  # each one logged or counted
 
 
-@pytest.mark.alone
-def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros):
-    """A stock ``ros2 topic pub --once`` (a new process that publishes on its first match and
-    leaves 0.1 s later), 50 times in a row, to the plant, the estimator and the controller in
-    turn, from the rig's environment (scripts/env.sh, as the README has a user publish):
-    each event reaches the node it addresses (its refusal, reported at once by that node,
-    shows it), and the bag holds each one, as relayed by the plant, replayable.
+@pytest.mark.wallclock
+def test_fifty_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros):
+    """``ros2 topic pub --once --keep-alive 1`` as the README writes it (a new process that
+    publishes on its first match and leaves 1 s later), 50 times in a row, to the plant, the
+    estimator and the controller in turn, from the rig's environment (scripts/env.sh): each
+    event reaches the node it addresses (its refusal, reported at once by that node, shows
+    it), and the bag holds each one, as relayed by the plant, replayable.
 
-    A wall-time deadline: the plant must take a sample it dropped before matching the writer
-    while the publisher still lives (0.1 s). Beside the other tests' load the repair came too
-    late for about one such event in 50, so it runs by itself (docs/testing.md, "Phases")."""
+    A wall-time deadline: the plant's reader often drops the sample because it has not yet
+    matched the new writer, and takes it only when it asks again while the publisher lives.
+    With ros2cli's default 0.1 s that repair can come after the publisher has left, on an
+    otherwise idle machine too (docs/architecture.md, "The Fast DDS profile")."""
     tester = RigProbe(ros)
     r = rig(scenario="paper_integrated",
             wait_for=("estimator", "controller", "recorder", "tester"),
@@ -260,7 +261,7 @@ def test_fifty_stock_once_events_in_a_row_reach_their_nodes_and_the_bag(rig, ros
         node = ("plant", "estimator", "controller")[i % 3]
         parameter, value, _ = bad[node]
         proc = subprocess.Popen([sys.executable, str(STOCK_PUB), node, parameter, value,
-                                 f"stock-{i}"], env=r.env, stdout=subprocess.DEVNULL,
+                                 f"stock-{i}", "1.0"], env=r.env, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.PIPE, text=True)
         tester.spin_until(lambda p=proc: p.poll() is not None, f"stock publisher {i}")
         assert proc.returncode == 0, proc.stderr.read()

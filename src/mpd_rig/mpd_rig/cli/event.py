@@ -2,7 +2,7 @@
 
 Equivalent on a full ROS 2 install::
 
-    ros2 topic pub --once /mpd/events mpd_interfaces/msg/ScenarioEvent \\
+    ros2 topic pub --once --keep-alive 1 /mpd/events mpd_interfaces/msg/ScenarioEvent \\
       "{node: plant, parameter: q_pump, value: '0.0041667', ramp_time: 2.0, stamp_apply: {sec: 40}}"
 
 It then listens on /mpd/refused_changes for a moment and reports a refusal (exit 1).
