@@ -121,22 +121,27 @@ def test_alarms_are_served_as_raised_and_cleared(view, client):
     assert cleared.value["active"] is False
 
 
-@pytest.mark.timeout(60)  # a publisher that waited for the client would hang here
+@pytest.mark.timeout(180)  # a publisher that waited for the client would hang here
 def test_a_client_that_never_reads_loses_the_oldest_messages_not_the_publisher():
     view = LiveView(port=0, backlog=1000)
     idle = FoxgloveClient(view.url)
+    # a small receive buffer of the client's (the kernel's own grows to tcp_rmem's maximum,
+    # 32 MB here): what the server cannot hand to the kernel waits in its backlog
+    idle.conn.stream.socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8192)
     try:
         idle.until(lambda: len(idle.channels) == len(CHANNELS) + 1, 10.0, "the channels")
         topic = "/mpd/live/choke"
         _subscribe(view, idle, [topic])
-        for k in range(20):  # 20 000 messages while the client reads none
+        n = 60  # 60 000 messages while the client reads none: more than the server's send
+        for k in range(n):  # buffer can hold (tcp_wmem's maximum, 4 MB) besides its backlog
             view.publish(_rows(1000, t0=10.0 * k))
-        assert view.published == 20_000
+        assert view.published == n * 1000
+        idle.conn.stream.socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
         while idle.read(1.0):  # now what the server kept for it
             pass
         got = idle.messages[topic]
-        assert len(got) < 20_000  # dropped ...
-        assert got[-1].timestamp == round((190.0 + 999 * 0.01) * 1e9)  # ... the oldest
+        assert len(got) < n * 1000  # dropped ...
+        assert got[-1].timestamp == round((10.0 * (n - 1) + 999 * 0.01) * 1e9)  # ... the oldest
     finally:
         idle.close()
         view.close()
