@@ -56,7 +56,7 @@ def test_lockstep_run_reproduces_paper_and_matches_offline(rig, offline, name):
     whole = offline.run(name)
     n = len(ros["t"])
     assert ros["t"][-1] == pytest.approx(LOCKSTEP_DURATION.get(name, whole["t"][-1]), abs=0.011)
-    assert_identical(ros, {k: whole[k][:n] for k in ros if k in whole})  # float64 survives CDR
+    assert_identical(ros, {k: v[:n] for k, v in whole.items()})  # float64 survives CDR, CSV
     for column in ("p_bit_est", "u_c", "q_bit"):
         assert not np.isnan(ros[column]).any(), f"{column} has gaps: samples were lost"
     claims = check(name, ros)
